@@ -1,0 +1,183 @@
+"""The ``vsdemo`` command: serve | run | list | check | bench | find-local-minimum.
+
+Exit codes: 0 when the command did its job (a run that ends ``diverged`` has
+still run), 2 with a one-line message when the input is invalid, 1 when the
+program cannot do what was asked (a busy port, the web app unavailable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from .lessons import DEFAULT_LESSON, catalogue, find_lesson
+from .scenario import ScenarioError, load_scenario, parse_override
+from .sim import simulate
+
+
+def _fail(message: str, code: int = 2) -> int:
+    print(f"vsdemo: {message}", file=sys.stderr)
+    return code
+
+
+def _overrides(items: Sequence[str]) -> dict[str, Any]:
+    return dict(parse_override(item) for item in items)
+
+
+def _summary(result) -> str:
+    translation, rotation = result.final_pose_error
+    words = {
+        "converged": "converged",
+        "max_iterations": "stopped at max_iterations",
+        "diverged": "diverged",
+        "out_of_view": "stopped: a feature left the image",
+        "behind_camera": "stopped: the target went behind the camera",
+        "singular": "stopped: singular interaction matrix",
+    }[result.stop_reason]
+    if result.local_minimum:
+        words += " (local minimum: the camera stopped while the error did not vanish)"
+    return (f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
+            f"final ||e|| = {result.final_error_norm:.3g}; final pose error {translation * 1000:.3g} mm, "
+            f"{rotation:.3g} deg")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    try:
+        scenario = load_scenario(args.file, overrides=_overrides(args.set))
+    except ValueError as error:  # ScenarioError, or a malformed --set
+        return _fail(str(error))
+    result = simulate(scenario)
+    if args.json == "-":
+        json.dump(result.to_dict(), sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    if args.json:
+        try:
+            Path(args.json).write_text(json.dumps(result.to_dict()), encoding="utf-8")
+        except OSError as error:
+            return _fail(f"{args.json}: cannot write the JSON result ({error.strerror})", 1)
+    print(_summary(result))
+    for note in scenario.notes:
+        print(f"note: {note}")
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    for entry in catalogue():
+        default = " (default)" if entry.name == DEFAULT_LESSON else ""
+        print(f"{entry.name:24s} {entry.title}{default}")
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    bad = 0
+    for name in args.files:
+        try:
+            scenario = load_scenario(name)
+        except ScenarioError as error:
+            print(f"vsdemo: {error}", file=sys.stderr)
+            bad += 1
+        else:
+            print(f"{scenario.source}: ok ({scenario.title})")
+    return 2 if bad else 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    try:
+        lesson = find_lesson(args.lesson)
+        load_scenario(lesson)
+    except ScenarioError as error:
+        return _fail(str(error))
+    try:
+        from .app import serve
+    except ImportError:
+        return _fail("the web app is not built yet (see the issue 'The web app'); "
+                     "`vsdemo run` runs the lessons headless", 1)
+    return serve(lesson, host=args.host, port=args.port)
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_benchmarks
+
+    report = run_benchmarks(quick=args.quick)
+    text = json.dumps(report, indent=2)
+    if args.json and args.json != "-":
+        Path(args.json).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
+def cmd_find_local_minimum(args: argparse.Namespace) -> int:
+    from .search import find_local_minima
+
+    try:
+        base = load_scenario(args.file, overrides=_overrides(args.set))
+    except ValueError as error:
+        return _fail(str(error))
+    found = find_local_minima(base, trials=args.trials, seed=args.seed, progress=_progress_printer(args.trials))
+    print(json.dumps(found, indent=2))
+    return 0
+
+
+def _progress_printer(total: int):
+    def progress(done: int, found: int) -> None:
+        print(f"\r{done}/{total} starts tried, {found} local minima found", end="", file=sys.stderr, flush=True)
+        if done == total:
+            print(file=sys.stderr)
+    return progress
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vsdemo", description="Visual servoing, taught by simulation.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("serve", help="start the web app (default lesson: %s)" % DEFAULT_LESSON)
+    p.add_argument("lesson", nargs="?", help="lesson name (see `vsdemo list`) or a scenario file")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.set_defaults(run=cmd_serve)
+
+    p = sub.add_parser("run", help="run one scenario headless")
+    p.add_argument("file", help="scenario file (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a key; the value is parsed as TOML (repeatable)")
+    p.add_argument("--json", metavar="OUT|-", help="write the JSON result to a file, or to stdout with -")
+    p.set_defaults(run=cmd_run)
+
+    p = sub.add_parser("list", help="list the lessons")
+    p.set_defaults(run=cmd_list)
+
+    p = sub.add_parser("check", help="validate scenario files without running them")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.set_defaults(run=cmd_check)
+
+    p = sub.add_parser("bench", help="measure speed; prints JSON")
+    p.add_argument("--json", metavar="OUT", help="also write the report to a file")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions (for a smoke test)")
+    p.set_defaults(run=cmd_bench)
+
+    p = sub.add_parser("find-local-minimum",
+                       help="search start poses where IBVS with L(s) stops in a local minimum")
+    p.add_argument("file", help="base scenario (its target, goal and law settings are kept)")
+    p.add_argument("--trials", type=int, default=200, help="random start poses to try (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    p.set_defaults(run=cmd_find_local_minimum)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""What every visual feature shares: the observation it is computed from, its
+interface, and the task that stacks several features into one vector.
+
+A feature (ViSP's ``vpBasicFeature``, course 001 "The interaction matrix") is
+
+- a value ``s = value(obs)`` computed from what the camera observes,
+- the 3D parameters its interaction matrix needs, ``p = params(obs)`` (the
+  depths Z for image points, nothing for theta-u...),
+- its analytic interaction matrix ``L = interaction(s, p)`` with ``ds/dt = L v``
+  for a camera twist ``v`` expressed in the camera frame,
+- the error to a desired value, ``error(s, s_star)`` (``s - s*`` unless a
+  feature lives on a circle).
+
+Splitting ``L(s, p)`` this way is what lets a control law build its estimate
+``L-hat`` from the current or the desired features and from true, desired or
+constant depths (course 001, "Choice of L-hat").
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..camera import PinholeCamera
+
+Array = NDArray[np.float64]
+
+
+class Observation:
+    """What the controller knows at one pose.
+
+    ``xy`` and ``origin_xy`` are normalised image coordinates as the controller
+    measures them: pixels from the true camera (plus noise), converted back with
+    the camera the controller believes in. ``points_c`` and the poses are the
+    true 3D geometry that 3D features and true depths use.
+
+    A plain class with slots rather than a dataclass: one is built at every
+    control step, and a frozen dataclass costs microseconds to construct.
+    """
+
+    __slots__ = ("cMo", "cdMo", "points_c", "xy", "_origin_xy")
+
+    def __init__(self, cMo: Array, cdMo: Array, points_c: Array, xy: Array, origin_xy: Array | None = None):
+        self.cMo = cMo  # (4, 4) true pose of the object in the camera frame
+        self.cdMo = cdMo  # (4, 4) goal pose
+        self.points_c = points_c  # (N, 3) true target points in the camera frame
+        self.xy = xy  # (N, 2) measured normalised coordinates of the target points
+        self._origin_xy = origin_xy
+
+    @property
+    def origin_xy(self) -> Array:
+        """(2,) measured normalised coordinates of the object origin (computed when first asked for)."""
+        if self._origin_xy is None:
+            t = self.cMo[:3, 3]
+            self._origin_xy = t[:2] / t[2]
+        return self._origin_xy
+
+
+class Feature(Protocol):
+    """The interface every feature family implements (see the module docstring)."""
+
+    #: one short label per component, e.g. ("x1", "y1", ...), for plots and JSON
+    labels: tuple[str, ...]
+    #: True when the value is measured in the image (pixel noise and calibration error apply)
+    uses_image: bool
+    #: True when ``params`` are depths Z that a law may replace by desired or constant ones
+    params_are_depths: bool
+
+    def value(self, obs: Observation) -> Array: ...
+
+    def params(self, obs: Observation) -> Array: ...
+
+    def interaction(self, s: Array, params: Array) -> Array: ...
+
+    def error(self, s: Array, s_star: Array) -> Array: ...
+
+
+class Task:
+    """A stack of features: ``s = (s_1, ..., s_n)``, ``L = [L_1; ...; L_n]`` (ViSP's vpServo)."""
+
+    def __init__(self, features: Sequence[Feature]):
+        if not features:
+            raise ValueError("a task needs at least one feature")
+        self.features = tuple(features)
+        self.labels = tuple(label for f in self.features for label in f.labels)
+        self.dim = len(self.labels)
+        self.uses_image = any(f.uses_image for f in self.features)
+        self.has_depths = any(f.params_are_depths for f in self.features)
+        sizes = [len(f.labels) for f in self.features]
+        self._slices = [slice(a, a + n) for a, n in zip(np.cumsum([0] + sizes[:-1]), sizes)]
+        self._single = self.features[0] if len(self.features) == 1 else None
+
+    def value(self, obs: Observation) -> Array:
+        if self._single is not None:
+            return self._single.value(obs)
+        return np.concatenate([f.value(obs) for f in self.features])
+
+    def params(self, obs: Observation) -> list[Array]:
+        return [f.params(obs) for f in self.features]
+
+    def interaction(self, s: Array, params: list[Array]) -> Array:
+        if self._single is not None:
+            return self._single.interaction(s, params[0])
+        return np.vstack([f.interaction(s[sl], p) for f, sl, p in zip(self.features, self._slices, params)])
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        if self._single is not None:
+            return self._single.error(s, s_star)
+        return np.concatenate([f.error(s[sl], s_star[sl]) for f, sl in zip(self.features, self._slices)])
+
+
+def observe(cMo: Array, cdMo: Array, points_o: Array, camera: PinholeCamera,
+            believed: PinholeCamera | None = None, pixel_noise: Array | None = None) -> Observation:
+    """The observation at pose ``cMo``: true 3D points and measured image coordinates.
+
+    ``believed`` is the camera model the controller uses to turn pixels into
+    normalised coordinates (the true one when calibration is perfect);
+    ``pixel_noise`` is an (N + 1, 2) array added to the pixels of the N target
+    points and of the object origin.
+    """
+    points_c = points_o @ cMo[:3, :3].T + cMo[:3, 3]
+    xy = points_c[:, :2] / points_c[:, 2:3]
+    if believed is None and pixel_noise is None:
+        return Observation(cMo, cdMo, points_c, xy)
+    believed = camera if believed is None else believed
+    t = cMo[:3, 3]
+    uv = np.vstack([xy, t[:2] / t[2]]) * (camera.fx, camera.fy) + (camera.cx, camera.cy)
+    if pixel_noise is not None:
+        uv = uv + pixel_noise
+    measured = (uv - (believed.cx, believed.cy)) / (believed.fx, believed.fy)
+    return Observation(cMo, cdMo, points_c, measured[:-1], measured[-1])

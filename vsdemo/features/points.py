@@ -1,0 +1,128 @@
+"""Image points: normalised coordinates (x, y), pixel coordinates (u, v).
+
+A 3D point X = (X, Y, Z) in the camera frame moves, when the camera has the
+twist v = (v, w), with dX/dt = -v - w x X = [-I3  [X]x] v. Differentiating
+x = X/Z, y = Y/Z gives the interaction matrix of a point (course 001,
+"2D visual features: image point coordinates"):
+
+    L_x = [ -1/Z    0    x/Z    xy    -(1+x^2)   y ]
+          [   0   -1/Z   y/Z  1+y^2     -xy     -x ]
+
+and in pixels, with u = cx + fx x and v = cy + fy y, L_u = diag(fx, fy) L_x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..camera import PinholeCamera
+from .base import Array, Observation
+
+
+def point_interaction(xy: Array, Z: Array) -> Array:
+    """The (2N, 6) interaction matrix of N normalised image points, rows (x1, y1, x2, y2, ...).
+
+    >>> point_interaction(np.array([[0.0, 0.0]]), np.array([2.0]))
+    array([[-0.5,  0. ,  0. ,  0. , -1. ,  0. ],
+           [ 0. , -0.5,  0. ,  1. ,  0. ,  0. ]])
+    """
+    x, y = xy[:, 0], xy[:, 1]
+    inv_z = 1.0 / Z
+    xy_prod = x * y
+    L = np.empty((xy.shape[0], 2, 6))
+    L[:, 0, 0] = -inv_z
+    L[:, 0, 1] = 0.0
+    L[:, 0, 2] = x * inv_z
+    L[:, 0, 3] = xy_prod
+    L[:, 0, 4] = -1.0 - x * x
+    L[:, 0, 5] = y
+    L[:, 1, 0] = 0.0
+    L[:, 1, 1] = -inv_z
+    L[:, 1, 2] = y * inv_z
+    L[:, 1, 3] = 1.0 + y * y
+    L[:, 1, 4] = -xy_prod
+    L[:, 1, 5] = -x
+    return L.reshape(-1, 6)
+
+
+def _point_labels(n: int, first: str, second: str) -> tuple[str, ...]:
+    return tuple(f"{c}{i}" for i in range(1, n + 1) for c in (first, second))
+
+
+@dataclass(frozen=True, eq=False)
+class ImagePoints:
+    """s = (x1, y1, ..., xN, yN): the target's points in normalised image coordinates."""
+
+    n_points: int
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "labels", _point_labels(self.n_points, "x", "y"))
+
+    def value(self, obs: Observation) -> Array:
+        return obs.xy.reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        return obs.points_c[:, 2]
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        return point_interaction(s.reshape(-1, 2), params)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        return s - s_star
+
+
+@dataclass(frozen=True, eq=False)
+class PixelPoints:
+    """s = (u1, v1, ..., uN, vN): the target's points in pixels, L_u = diag(fx, fy) L_x.
+
+    ``camera`` is the model the controller believes in; it converts the
+    measured pixels to the normalised coordinates that L_x needs.
+    """
+
+    n_points: int
+    camera: PinholeCamera
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "labels", _point_labels(self.n_points, "u", "v"))
+
+    def value(self, obs: Observation) -> Array:
+        return self.camera.normalized_to_pixel(obs.xy).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        return obs.points_c[:, 2]
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        xy = self.camera.pixel_to_normalized(s.reshape(-1, 2))
+        return point_interaction(xy, params) * self.camera.pixel_scaling(self.n_points)[:, None]
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        return s - s_star
+
+
+@dataclass(frozen=True, eq=False)
+class OriginPoint:
+    """s = (x, y): the image of the object origin (the point of 2.5D visual servoing)."""
+
+    labels: tuple[str, ...] = ("x", "y")
+    uses_image = True
+    params_are_depths = True
+
+    def value(self, obs: Observation) -> Array:
+        return obs.origin_xy
+
+    def params(self, obs: Observation) -> Array:
+        return obs.cMo[2:3, 3]
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        return point_interaction(s.reshape(1, 2), params)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        return s - s_star

@@ -1,0 +1,74 @@
+"""The lesson catalogue: every ``*.toml`` file of the top-level ``lessons/`` folder.
+
+A lesson is a scenario file with a ``[lesson]`` table (summary, markdown text,
+what to observe, and the outcome its text promises). The folder is found next
+to the package (a source checkout or an editable install); the environment
+variable ``VSDEMO_LESSONS`` points elsewhere.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .scenario import Scenario, ScenarioError, load_scenario, read_toml
+
+#: the lesson ``vsdemo serve`` opens when none is named
+DEFAULT_LESSON = "ibvs-four-points"
+
+
+def lessons_dir() -> Path:
+    """The folder that holds the lesson files."""
+    override = os.environ.get("VSDEMO_LESSONS")
+    return Path(override) if override else Path(__file__).resolve().parent.parent / "lessons"
+
+
+@dataclass(frozen=True)
+class LessonEntry:
+    """One line of the catalogue: the lesson's name (file stem), title, summary and path."""
+
+    name: str
+    title: str
+    summary: str
+    path: Path
+
+
+def catalogue() -> list[LessonEntry]:
+    """Every lesson file, the default lesson first, the others by name.
+
+    Titles and summaries are read without full validation, so that one broken
+    file still shows in the list (``vsdemo check`` says what is wrong with it).
+    """
+    entries = []
+    folder = lessons_dir()
+    for path in sorted(folder.glob("*.toml")):
+        try:
+            data = read_toml(path)
+        except ScenarioError:
+            data = {}
+        lesson = data.get("lesson", {}) if isinstance(data.get("lesson", {}), dict) else {}
+        title = data.get("title") if isinstance(data.get("title"), str) else path.stem
+        summary = lesson.get("summary") if isinstance(lesson.get("summary"), str) else ""
+        entries.append(LessonEntry(name=path.stem, title=title, summary=summary, path=path))
+    entries.sort(key=lambda e: (e.name != DEFAULT_LESSON, e.name))
+    return entries
+
+
+def find_lesson(name_or_path: str | None = None) -> Path:
+    """The file of a lesson given by name (``rotation-180``), file name or path; None gives the default."""
+    name_or_path = name_or_path or DEFAULT_LESSON
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" and candidate.exists():
+        return candidate
+    stem = candidate.stem if candidate.suffix == ".toml" else name_or_path
+    path = lessons_dir() / f"{stem}.toml"
+    if path.exists():
+        return path
+    names = ", ".join(e.name for e in catalogue()) or "none"
+    raise ScenarioError(name_or_path, "", f"no such lesson or file; lessons: {names}")
+
+
+def load_lesson(name_or_path: str | None = None) -> Scenario:
+    """The validated scenario of a lesson (see ``find_lesson``)."""
+    return load_scenario(find_lesson(name_or_path))

@@ -1,0 +1,505 @@
+"""Scenario files: TOML -> validated, frozen dataclasses.
+
+Every key of a scenario is read here and nowhere else; README.md's reference
+section documents each one. A wrong key, type or value raises ``ScenarioError``
+whose message is one line naming the file, the key, the value and what is
+allowed, e.g.::
+
+    lessons/mine.toml: control.gain = -1: must be > 0 (1/s)
+
+Nothing is clamped or ignored silently: an unknown key is an error (with a
+"did you mean" when a known key is close).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .camera import PinholeCamera, transform_points
+from .geometry import pose_from_vector
+from .targets import Target, point_cloud, square
+
+LAWS = ("ibvs", "pbvs", "2.5d")
+INTERACTIONS = ("current", "desired", "mean")
+DEPTHS = ("true", "desired", "constant")
+IBVS_FEATURES = ("points", "points_pixels", "points_3d")
+TARGET_KINDS = ("square", "points")
+PBVS_TRANSLATIONS = ("cdtc", "cto")
+PBVS_ROTATIONS = ("cdRc", "cRcd")
+STOP_REASONS = ("converged", "max_iterations", "diverged", "out_of_view", "behind_camera", "singular")
+#: a target point closer than this to the camera plane counts as behind it (m)
+MIN_DEPTH = 1e-3
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input: ``str(error)`` is the one-line message for the user."""
+
+    def __init__(self, source: str, key: str, message: str):
+        self.source, self.key, self.message = source, key, message
+        super().__init__(f"{source}: {key}: {message}" if key else f"{source}: {message}")
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+@dataclass(frozen=True)
+class TargetConfig:
+    kind: str = "square"
+    size: float = 0.2
+    points: tuple[tuple[float, float, float], ...] | None = None
+
+    def build(self) -> Target:
+        return square(self.size) if self.kind == "square" else point_cloud(self.points)
+
+
+@dataclass(frozen=True)
+class AdaptiveGainConfig:
+    at_zero: float = 4.0
+    at_infinity: float = 0.4
+    slope_at_zero: float = 30.0
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    law: str = "ibvs"
+    interaction: str = "current"
+    depth: str = "true"
+    depth_value: float = 1.0
+    gain: float = 0.5
+    adaptive_gain: AdaptiveGainConfig | None = None
+    continuous: bool = False
+    mu: float = 4.0
+    dt: float = 0.04
+    max_iterations: int = 2000
+    tolerance: float = 1e-4
+    pbvs_translation: str = "cdtc"
+    pbvs_rotation: str = "cdRc"
+    max_linear_speed: float | None = None
+    max_angular_speed_deg: float | None = None
+    stop_out_of_view: bool = False
+    max_condition: float = 1e8
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    pixel_sigma: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    fx_scale: float = 1.0
+    fy_scale: float = 1.0
+    cx_offset: float = 0.0
+    cy_offset: float = 0.0
+
+    @property
+    def is_exact(self) -> bool:
+        return (self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset) == (1.0, 1.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class LessonConfig:
+    summary: str = ""
+    text: str = ""
+    observe: tuple[str, ...] = ()
+    #: what the lesson's text promises, checked by the test suite: stop_reason, iterations, local_minimum
+    expect: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``raw`` is the TOML table it came from (with overrides applied)."""
+
+    title: str
+    source: str
+    camera: PinholeCamera
+    target: TargetConfig
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    features: str  # the IBVS feature type; the law's own features for pbvs and 2.5d
+    control: ControlConfig
+    noise: NoiseConfig
+    calibration: CalibrationConfig
+    lesson: LessonConfig
+    #: settings that the chosen law does not use, in words (printed by `vsdemo run`, shown by the app)
+    notes: tuple[str, ...] = ()
+    raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
+
+    @property
+    def cMo(self) -> np.ndarray:
+        """The start pose (object in the camera frame), 4x4."""
+        return pose_from_vector(self.start)
+
+    @property
+    def cdMo(self) -> np.ndarray:
+        """The goal pose (object in the desired camera frame), 4x4."""
+        return pose_from_vector(self.goal)
+
+    @property
+    def believed_camera(self) -> PinholeCamera:
+        """The camera model the controller uses (the true one unless [calibration] says otherwise)."""
+        c = self.calibration
+        return self.camera.with_error(c.fx_scale, c.fy_scale, c.cx_offset, c.cy_offset)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "Scenario":
+        """A new scenario with ``{"section.key": value}`` changes, validated again."""
+        return load_scenario(self.raw, source=self.source, overrides=overrides)
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _show(value: Any) -> str:
+    """A value as it would be written in TOML, for messages."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, dict):
+        return "{...}"
+    if isinstance(value, float) and value == int(value) and abs(value) < 1e15:
+        return repr(value)
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+class _Table:
+    """One TOML table being read: typed getters that raise ScenarioError, and a check for unknown keys."""
+
+    def __init__(self, data: Any, name: str, source: str):
+        self.source, self.name = source, name
+        if not isinstance(data, dict):
+            raise ScenarioError(source, name, f"must be a table ([{name}]), got {_show(data)}")
+        self.data = data
+        self.read: set[str] = set()
+
+    def key(self, key: str) -> str:
+        return f"{self.name}.{key}" if self.name else key
+
+    def fail(self, key: str, message: str) -> ScenarioError:
+        shown = f" = {_show(self.data[key])}" if key in self.data else ""
+        return ScenarioError(self.source, self.key(key) + shown, message)
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: Any) -> Any:
+        self.read.add(key)
+        return self.data.get(key, default)
+
+    def number(self, key: str, default: float | None, *, check: Callable[[float], bool] | None = None,
+               allowed: str = "a number", unit: str = "") -> float | None:
+        value = self.raw(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.fail(key, f"must be a finite number{unit and ' (' + unit + ')'}")
+        if check is not None and not check(float(value)):
+            raise self.fail(key, f"must be {allowed}{unit and ' (' + unit + ')'}")
+        return float(value)
+
+    def positive(self, key: str, default: float | None, unit: str = "", upper: float | None = None) -> float | None:
+        if upper is None:
+            return self.number(key, default, check=lambda v: v > 0, allowed="> 0", unit=unit)
+        return self.number(key, default, check=lambda v: 0 < v <= upper, allowed=f"> 0 and <= {upper:g}", unit=unit)
+
+    def integer(self, key: str, default: int, *, low: int, high: int) -> int:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"must be an integer from {low} to {high}")
+        if not low <= value <= high:
+            raise self.fail(key, f"must be an integer from {low} to {high}")
+        return int(value)
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise self.fail(key, "must be true or false")
+        return value
+
+    def text(self, key: str, default: str) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.fail(key, "must be a string")
+        return value
+
+    def choice(self, key: str, default: str, choices: tuple[str, ...]) -> str:
+        value = self.raw(key, default)
+        if value not in choices:
+            raise self.fail(key, "allowed: " + ", ".join(f'"{c}"' for c in choices))
+        return value
+
+    def vector(self, key: str, default: Any, length: int, what: str) -> tuple[float, ...]:
+        value = self.raw(key, default)
+        if value is None:
+            raise ScenarioError(self.source, self.key(key), f"is required: {what}")
+        ok = isinstance(value, list) and len(value) == length and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        if not ok:
+            raise self.fail(key, f"must be a list of {length} finite numbers: {what}")
+        return tuple(float(v) for v in value)
+
+    def strings(self, key: str) -> tuple[str, ...]:
+        value = self.raw(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.fail(key, "must be a list of strings")
+        return tuple(value)
+
+    def table(self, key: str) -> "_Table | None":
+        self.read.add(key)
+        if key not in self.data:
+            return None
+        return _Table(self.data[key], self.key(key), self.source)
+
+    def finish(self) -> None:
+        """Reject keys that nothing read, suggesting the closest known key."""
+        for key in self.data:
+            if key not in self.read:
+                close = difflib.get_close_matches(key, sorted(self.read), n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                allowed = ", ".join(sorted(self.read)) or "none"
+                raise ScenarioError(self.source, self.key(key), f"unknown key{hint}; allowed here: {allowed}")
+
+
+def _camera(t: _Table) -> PinholeCamera:
+    width = t.integer("width", 640, low=16, high=8192)
+    height = t.integer("height", 480, low=16, high=8192)
+    camera = PinholeCamera(
+        width=width, height=height,
+        fx=t.positive("fx", 800.0, "pixels"), fy=t.positive("fy", 800.0, "pixels"),
+        cx=t.number("cx", 0.5 * width, unit="pixels"), cy=t.number("cy", 0.5 * height, unit="pixels"),
+    )
+    t.finish()
+    return camera
+
+
+def _target(t: _Table) -> TargetConfig:
+    kind = t.choice("kind", "square", TARGET_KINDS)
+    if kind == "square":
+        size = t.positive("size", 0.2, "m", upper=100.0)
+        t.finish()
+        return TargetConfig(kind=kind, size=size)
+    if not t.has("points"):
+        raise ScenarioError(t.source, t.key("points"), 'is required with kind = "points": [[x, y, z], ...] in metres')
+    value = t.raw("points", None)
+    ok = isinstance(value, list) and all(
+        isinstance(p, list) and len(p) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)
+        for p in value)
+    if not ok:
+        raise t.fail("points", "must be a list of [x, y, z] points with finite coordinates (m)")
+    if len(value) < 3:
+        raise t.fail("points", f"has {len(value)} point(s); point features need at least 3 points")
+    pts = np.array(value, dtype=float)
+    for i in range(len(pts)):
+        for j in range(i):
+            if np.linalg.norm(pts[i] - pts[j]) < 1e-9:
+                raise t.fail("points", f"points {j + 1} and {i + 1} coincide; all points must be distinct")
+    t.finish()
+    return TargetConfig(kind=kind, points=tuple(tuple(float(c) for c in p) for p in value))
+
+
+def _control(t: _Table) -> ControlConfig:
+    c = ControlConfig()
+    law = t.choice("law", c.law, LAWS)
+    interaction = t.choice("interaction", c.interaction, INTERACTIONS)
+    depth = t.choice("depth", c.depth, DEPTHS)
+    depth_value = t.positive("depth_value", c.depth_value, "m", upper=1000.0)
+    adaptive_table = t.table("adaptive_gain")
+    if adaptive_table is not None and t.has("gain"):
+        raise t.fail("gain", "set either control.gain (constant) or [control.adaptive_gain], not both")
+    gain = t.positive("gain", c.gain, "1/s", upper=100.0)
+    adaptive = None
+    if adaptive_table is not None:
+        a = AdaptiveGainConfig()
+        at_zero = adaptive_table.positive("at_zero", a.at_zero, "1/s", upper=100.0)
+        at_infinity = adaptive_table.positive("at_infinity", a.at_infinity, "1/s", upper=100.0)
+        slope = adaptive_table.positive("slope_at_zero", a.slope_at_zero)
+        if not at_zero > at_infinity:
+            raise adaptive_table.fail("at_zero", f"must be greater than at_infinity = {at_infinity:g}")
+        adaptive_table.finish()
+        adaptive = AdaptiveGainConfig(at_zero, at_infinity, slope)
+    config = ControlConfig(
+        law=law, interaction=interaction, depth=depth, depth_value=depth_value, gain=gain,
+        adaptive_gain=adaptive,
+        continuous=t.boolean("continuous", c.continuous),
+        mu=t.positive("mu", c.mu, "1/s", upper=1000.0),
+        dt=t.positive("dt", c.dt, "s", upper=1.0),
+        max_iterations=t.integer("max_iterations", c.max_iterations, low=1, high=1_000_000),
+        tolerance=t.positive("tolerance", c.tolerance),
+        pbvs_translation=t.choice("pbvs_translation", c.pbvs_translation, PBVS_TRANSLATIONS),
+        pbvs_rotation=t.choice("pbvs_rotation", c.pbvs_rotation, PBVS_ROTATIONS),
+        max_linear_speed=t.positive("max_linear_speed", None, "m/s"),
+        max_angular_speed_deg=t.positive("max_angular_speed_deg", None, "deg/s"),
+        stop_out_of_view=t.boolean("stop_out_of_view", c.stop_out_of_view),
+        max_condition=t.number("max_condition", c.max_condition, check=lambda v: v > 1, allowed="> 1"),
+    )
+    t.finish()
+    return config
+
+
+def _lesson(t: _Table) -> LessonConfig:
+    summary, text, observe = t.text("summary", ""), t.text("text", ""), t.strings("observe")
+    expect: dict[str, Any] = {}
+    e = t.table("expect")
+    if e is not None:
+        if e.has("stop_reason"):
+            expect["stop_reason"] = e.choice("stop_reason", "converged", STOP_REASONS)
+        if e.has("iterations"):
+            expect["iterations"] = e.integer("iterations", 0, low=0, high=1_000_000)
+        if e.has("local_minimum"):
+            expect["local_minimum"] = e.boolean("local_minimum", False)
+        e.finish()
+    t.finish()
+    return LessonConfig(summary=summary, text=text, observe=observe, expect=expect)
+
+
+def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseConfig,
+                     calibration: CalibrationConfig) -> tuple[str, ...]:
+    """Settings kept in the file but not acting on this run, said in words rather than ignored silently."""
+    notes = []
+    law = control.law
+    if law != "ibvs":
+        if control.depth != "true":
+            notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
+    if law != "pbvs" and (control.pbvs_translation, control.pbvs_rotation) != ("cdtc", "cdRc"):
+        notes.append(f'control.pbvs_translation / pbvs_rotation act on law "pbvs" only; law is "{law}"')
+    image_based = (law == "ibvs" and ibvs_features != "points_3d") or law == "2.5d"
+    if not image_based and (noise.pixel_sigma > 0 or not calibration.is_exact):
+        what = f'law "{law}"' if law != "ibvs" else 'features "points_3d"'
+        notes.append(f"pixel noise and calibration error act on image measurements; {what} uses the true 3D "
+                     "geometry here (pose estimation is not built yet)")
+    if law == "2.5d" and (noise.pixel_sigma > 0 or not calibration.is_exact):
+        notes.append("with law \"2.5d\", pixel noise and calibration error act on the image point (x, y) only; "
+                     "log Z and theta-u use the true 3D geometry")
+    return tuple(notes)
+
+
+def _check_in_front(source: str, key: str, vector: tuple[float, ...], target: Target) -> None:
+    points_c = transform_points(pose_from_vector(vector), target.points)
+    behind = np.flatnonzero(points_c[:, 2] <= MIN_DEPTH)
+    if behind.size:
+        i = int(behind[0])
+        raise ScenarioError(source, f"{key} = {_show(list(vector))}",
+                            f"target point {i + 1} is at Z = {points_c[i, 2]:.3f} m, behind the camera; "
+                            f"allowed: every target point in front (Z > {MIN_DEPTH * 1000:g} mm)")
+
+
+def _apply_overrides(data: dict, overrides: Mapping[str, Any], source: str) -> dict:
+    data = _deep_copy(data)
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        node = data
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise ScenarioError(source, dotted, f"cannot set: '{part}' is not a table")
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def _deep_copy(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _deep_copy(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_deep_copy(v) for v in data]
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"section.key=value"`` -> ("section.key", value), the value parsed as TOML (a bare word is a string)."""
+    if "=" not in text:
+        raise ValueError(f"--set {text!r}: expected section.key=value")
+    key, _, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if not key:
+        raise ValueError(f"--set {text!r}: expected section.key=value")
+    try:
+        return key, tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, value
+
+
+def read_toml(path: str | Path) -> dict:
+    """A TOML file as a dict; unreadable or malformed files raise ScenarioError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "", "no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(str(path), "", f"cannot read the file ({error})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(str(path), "", f"not valid TOML: {error}") from None
+
+
+def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | None = None,
+                  overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """A validated Scenario from a TOML file path or from an already parsed table.
+
+    ``overrides`` maps dotted keys to values (``{"control.gain": 1.0}``), as
+    ``vsdemo run --set control.gain=1.0`` does.
+    """
+    if isinstance(scenario, (str, Path)):
+        source = source or str(scenario)
+        data = read_toml(scenario)
+    else:
+        source = source or "<scenario>"
+        data = dict(scenario)
+    data = _apply_overrides(data, overrides or {}, source)
+    root = _Table(data, "", source)
+
+    title = root.text("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
+    camera = _camera(root.table("camera") or _Table({}, "camera", source))
+    target_config = _target(root.table("target") or _Table({}, "target", source))
+    target = target_config.build()
+
+    start_table = root.table("start") or _Table({}, "start", source)
+    start = start_table.vector("cMo", None, 6, "[tx, ty, tz, tux, tuy, tuz] in metres and degrees")
+    start_table.finish()
+    goal_table = root.table("goal") or _Table({}, "goal", source)
+    goal = goal_table.vector("cdMo", None, 6, "[tx, ty, tz, tux, tuy, tuz] in metres and degrees")
+    goal_table.finish()
+    _check_in_front(source, "start.cMo", start, target)
+    _check_in_front(source, "goal.cdMo", goal, target)
+
+    control = _control(root.table("control") or _Table({}, "control", source))
+
+    features_table = root.table("features") or _Table({}, "features", source)
+    ibvs_features = features_table.choice("type", "points", IBVS_FEATURES)
+    features = ibvs_features if control.law == "ibvs" else control.law
+    features_table.finish()
+
+    noise_table = root.table("noise") or _Table({}, "noise", source)
+    noise = NoiseConfig(pixel_sigma=noise_table.number("pixel_sigma", 0.0, check=lambda v: 0 <= v <= 100,
+                                                       allowed=">= 0 and <= 100", unit="pixels"),
+                        seed=noise_table.integer("seed", 0, low=0, high=2**32 - 1))
+    noise_table.finish()
+
+    calibration_table = root.table("calibration") or _Table({}, "calibration", source)
+    calibration = CalibrationConfig(
+        fx_scale=calibration_table.number("fx_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
+        fy_scale=calibration_table.number("fy_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
+        cx_offset=calibration_table.number("cx_offset", 0.0, unit="pixels"),
+        cy_offset=calibration_table.number("cy_offset", 0.0, unit="pixels"),
+    )
+    calibration_table.finish()
+
+    notes = _unused_settings(control, ibvs_features, noise, calibration)
+
+    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source))
+    root.finish()
+    return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
+                    features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
+                    notes=notes, raw=data)

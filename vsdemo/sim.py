@@ -1,0 +1,318 @@
+"""The servo loop: from a Scenario to a recorded Result.
+
+Loop semantics (DESIGN.md), at iteration k = 0, 1, ...:
+
+1. the geometry is checked at pose k: a target point at Z <= 1 mm stops the run
+   (``behind_camera``); non-finite numbers or a camera-target distance above
+   100 times its initial value stop it (``diverged``);
+2. the features s_k are measured at pose k and recorded, with L-hat_k and its
+   condition number;
+3. the run stops with ``iterations = k`` when ||s_k - s*|| < tolerance
+   (``converged``), when a feature left the image and ``stop_out_of_view`` is
+   set (``out_of_view``), when k = max_iterations (``max_iterations``), or when
+   cond(L-hat_k) > max_condition (``singular``);
+4. otherwise the law computes v_k and the free-flying camera applies it for dt
+   as a constant twist: ``cMo <- exp(-v_k dt) @ cMo`` (= inverse(exp(v dt)) cMo).
+
+So a result holds iterations + 1 measurements and iterations velocities.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .camera import PinholeCamera, transform_points
+from .control.gains import AdaptiveGain, ConstantGain
+from .control.laws import ServoLaw
+from .features import (ImagePoints, LogDepth, Observation, OriginPoint, PixelPoints, Points3D, Task, ThetaU,
+                       Translation, observe)
+from .geometry import exp_se3_rows, inverse, thetau_from_rotation
+from .scenario import MIN_DEPTH, Scenario
+
+Array = np.ndarray
+
+#: a run is "diverged" when the camera is this many times farther from the target than at the start
+DIVERGENCE_FACTOR = 100.0
+
+
+def build_task(scenario: Scenario, n_points: int) -> Task:
+    """The features a scenario's law regulates (README, "Laws and their features")."""
+    control = scenario.control
+    if control.law == "ibvs":
+        feature = {
+            "points": lambda: ImagePoints(n_points),
+            "points_pixels": lambda: PixelPoints(n_points, scenario.believed_camera),
+            "points_3d": lambda: Points3D(n_points),
+        }[scenario.features]()
+        return Task([feature])
+    if control.law == "pbvs":
+        return Task([Translation(control.pbvs_translation), ThetaU(control.pbvs_rotation)])
+    if control.law == "2.5d":
+        return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
+    raise ValueError(f"unknown law {control.law!r}")
+
+
+def build_law(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array]) -> ServoLaw:
+    c = scenario.control
+    if c.adaptive_gain is not None:
+        a = c.adaptive_gain
+        gain = AdaptiveGain(a.at_zero, a.at_infinity, a.slope_at_zero)
+    else:
+        gain = ConstantGain(c.gain)
+    max_angular = None if c.max_angular_speed_deg is None else math.radians(c.max_angular_speed_deg)
+    return ServoLaw(task, s_star, params_star, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
+                    gain=gain, continuous=c.continuous, mu=c.mu, max_linear_speed=c.max_linear_speed,
+                    max_angular_speed=max_angular)
+
+
+@dataclass(eq=False)
+class Result:
+    """A recorded run. Arrays have one row per measured iteration (0..iterations), velocities one per step."""
+
+    title: str
+    scenario: Scenario
+    stop_reason: str
+    iterations: int
+    dt: float
+    feature_labels: tuple[str, ...]
+    desired_features: Array  # (k,)
+    t: Array  # (K+1,)
+    cMo: Array  # (K+1, 4, 4)
+    features: Array  # (K+1, k)
+    error: Array  # (K+1, k)
+    error_norm: Array  # (K+1,)
+    velocity: Array  # (K, 6)
+    condition: Array  # (K+1,) condition number of L-hat
+    in_view: Array  # (K+1,) how many target points project inside the image
+    n_points: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def converged(self) -> bool:
+        return self.stop_reason == "converged"
+
+    @property
+    def time(self) -> float:
+        """Time of the last measurement, s (iterations x dt)."""
+        return self.iterations * self.dt
+
+    @property
+    def final_cMo(self) -> Array:
+        return self.cMo[-1]
+
+    @property
+    def final_error_norm(self) -> float:
+        return float(self.error_norm[-1])
+
+    @property
+    def wMc(self) -> Array:
+        """(K+1, 4, 4) camera poses in the world (= object) frame."""
+        R = self.cMo[:, :3, :3]
+        t = self.cMo[:, :3, 3]
+        out = np.zeros_like(self.cMo)
+        Rt = np.transpose(R, (0, 2, 1))
+        out[:, :3, :3] = Rt
+        out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, t)
+        out[:, 3, 3] = 1.0
+        return out
+
+    @property
+    def image_points(self) -> Array:
+        """(K+1, N, 2) pixel coordinates of the target points in the true image (what the camera sees)."""
+        points_c = np.einsum("kij,nj->kni", self.cMo[:, :3, :3], self.scenario.target.build().points)
+        points_c += self.cMo[:, None, :3, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = points_c[..., :2] / points_c[..., 2:3]
+        return self.scenario.camera.normalized_to_pixel(xy)
+
+    @property
+    def desired_image_points(self) -> Array:
+        """(N, 2) pixel coordinates of the target points seen from the goal pose."""
+        points_c = transform_points(self.scenario.cdMo, self.scenario.target.build().points)
+        return self.scenario.camera.normalized_to_pixel(points_c[:, :2] / points_c[:, 2:3])
+
+    @property
+    def camera_path(self) -> Array:
+        """(K+1, 3) camera origin in the world (= object) frame, m."""
+        return self.wMc[:, :3, 3]
+
+    @property
+    def final_pose_error(self) -> tuple[float, float]:
+        """(translation m, rotation deg) between the final camera and the goal camera."""
+        cdMc = self.scenario.cdMo @ inverse(self.final_cMo)
+        return float(np.linalg.norm(cdMc[:3, 3])), float(np.degrees(np.linalg.norm(thetau_from_rotation(cdMc[:3, :3]))))
+
+    @property
+    def local_minimum(self) -> bool:
+        """True when the camera stopped moving while the error did not vanish: L-hat^+ e ~ 0, e != 0.
+
+        Rule: the run hit max_iterations, the last velocity is below 1% of the
+        largest one relative to how much the error decreased
+        (||v_K|| / max ||v|| < 0.01 ||e_K|| / ||e_0||), and ||e_K|| is still
+        above 10 x tolerance.
+        """
+        if self.stop_reason != "max_iterations" or len(self.velocity) == 0:
+            return False
+        speeds = np.linalg.norm(self.velocity, axis=1)
+        if speeds.max() == 0.0 or self.error_norm[0] == 0.0:
+            return False
+        error_ratio = self.error_norm[-1] / self.error_norm[0]
+        return bool(speeds[-1] / speeds.max() < 0.01 * error_ratio
+                    and self.error_norm[-1] > 10 * self.scenario.control.tolerance)
+
+    def to_dict(self, trajectory: bool = True) -> dict[str, Any]:
+        """The JSON structure of DESIGN.md (non-finite numbers become None)."""
+        translation_error, rotation_error = self.final_pose_error
+        out: dict[str, Any] = {
+            "title": self.title,
+            "source": self.scenario.source,
+            "law": self.scenario.control.law,
+            "features_type": self.scenario.features,
+            "stop_reason": self.stop_reason,
+            "converged": self.converged,
+            "local_minimum": self.local_minimum,
+            "iterations": self.iterations,
+            "time": self.time,
+            "final_error_norm": self.final_error_norm,
+            "final_cMo": self.final_cMo.tolist(),
+            "final_translation_error": translation_error,
+            "final_rotation_error_deg": rotation_error,
+            "feature_labels": list(self.feature_labels),
+            "desired_features": self.desired_features.tolist(),
+            "notes": list(self.scenario.notes),
+            **self.extra,
+        }
+        if trajectory:
+            out["trajectory"] = {
+                "t": self.t.tolist(),
+                "error_norm": self.error_norm.tolist(),
+                "cMo": self.cMo.tolist(),
+                "velocity": self.velocity.tolist(),
+                "features": self.features.tolist(),
+                "condition": self.condition.tolist(),
+                "in_view": self.in_view.tolist(),
+            }
+        return _finite_or_none(out)
+
+
+def _finite_or_none(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+class Simulation:
+    """One run of a scenario: the camera, the target, the task, the law and the loop."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.target = scenario.target.build()
+        self.points_o = self.target.points
+        self.camera: PinholeCamera = scenario.camera
+        believed = scenario.believed_camera
+        self.believed = None if scenario.calibration.is_exact else believed
+        self.task = build_task(scenario, self.target.n_points)
+        self.cdMo = scenario.cdMo
+        goal = observe(self.cdMo, self.cdMo, self.points_o, self.camera, self.believed)
+        self.s_star = self.task.value(goal).copy()
+        self.params_star = [p.copy() for p in self.task.params(goal)]
+        self.law = build_law(scenario, self.task, self.s_star, self.params_star)
+        self._rng = np.random.default_rng(scenario.noise.seed)
+        self._sigma = scenario.noise.pixel_sigma if self.task.uses_image else 0.0
+        c = self.camera
+        self._view_low = np.array([-c.cx / c.fx, -c.cy / c.fy])
+        self._view_high = np.array([(c.width - c.cx) / c.fx, (c.height - c.cy) / c.fy])
+        self._centroid_o = self.points_o.mean(axis=0)
+
+    def observe(self, cMo: Array) -> Observation:
+        """What the controller measures at pose cMo (noise drawn from the run's seeded generator)."""
+        noise = None
+        if self._sigma > 0.0:
+            noise = self._rng.normal(0.0, self._sigma, (self.points_o.shape[0] + 1, 2))
+        return observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+
+    def count_in_view(self, cMo: Array) -> Array:
+        """(K,) how many target points project inside the image at each of the (K, 4, 4) poses."""
+        points_c = np.einsum("kij,nj->kni", cMo[:, :3, :3], self.points_o) + cMo[:, None, :3, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = points_c[..., :2] / points_c[..., 2:3]
+        inside = (points_c[..., 2] > 0) & ((xy >= self._view_low) & (xy <= self._view_high)).all(axis=-1)
+        return inside.sum(axis=1)
+
+    def run(self, progress: Callable[[int], None] | None = None) -> Result:
+        """Run the loop to its stop and return the recorded Result."""
+        control = self.scenario.control
+        dt, tolerance = control.dt, control.tolerance
+        max_iterations, max_condition = control.max_iterations, control.max_condition
+        stop_out_of_view = control.stop_out_of_view
+        task, law, s_star = self.task, self.law, self.s_star
+        n_points = self.points_o.shape[0]
+
+        cMo = self.scenario.cMo
+        centroid_h = np.append(self._centroid_o, 1.0)
+        start_distance = float(np.linalg.norm((cMo @ centroid_h)[:3]))
+        max_distance = DIVERGENCE_FACTOR * start_distance
+        poses, values, errors, norms, speeds, conds = [], [], [], [], [], []
+        stop_reason = "max_iterations"
+        k = 0
+        while True:
+            obs = self.observe(cMo)
+            s = task.value(obs)
+            e = task.error(s, s_star)
+            norm = math.sqrt(float(e @ e))
+            poses.append(cMo)
+            values.append(s)
+            errors.append(e)
+            norms.append(norm)
+            if obs.points_c[:, 2].min() <= MIN_DEPTH:
+                conds.append(math.nan)
+                stop_reason = "behind_camera"
+                break
+            centroid_c = cMo @ centroid_h
+            distance = math.sqrt(centroid_c[0] ** 2 + centroid_c[1] ** 2 + centroid_c[2] ** 2)
+            if not (distance <= max_distance and math.isfinite(norm)):
+                conds.append(math.nan)
+                stop_reason = "diverged"
+                break
+            L_hat = law.estimate(s, task.params(obs))
+            v, cond = law.velocity(L_hat, e, k * dt)
+            conds.append(cond)
+            if norm < tolerance:
+                stop_reason = "converged"
+                break
+            if stop_out_of_view and self.count_in_view(cMo[None])[0] < n_points:
+                stop_reason = "out_of_view"
+                break
+            if k >= max_iterations:
+                stop_reason = "max_iterations"
+                break
+            if not cond <= max_condition:
+                stop_reason = "singular"
+                break
+            speeds.append(v)
+            cMo = np.array(exp_se3_rows(*(v * -dt).tolist())) @ cMo
+            k += 1
+            if progress is not None and k % 256 == 0:
+                progress(k)
+
+        cMo_all = np.array(poses)
+        return Result(
+            title=self.scenario.title, scenario=self.scenario, stop_reason=stop_reason, iterations=k, dt=dt,
+            feature_labels=task.labels, desired_features=s_star,
+            t=np.arange(k + 1) * dt, cMo=cMo_all, features=np.array(values), error=np.array(errors),
+            error_norm=np.array(norms), velocity=np.array(speeds).reshape(-1, 6), condition=np.array(conds),
+            in_view=self.count_in_view(cMo_all), n_points=n_points,
+        )
+
+
+def simulate(scenario: Scenario, progress: Callable[[int], None] | None = None) -> Result:
+    """Run a scenario headless: ``simulate(load_scenario("lessons/ibvs-four-points.toml"))``."""
+    return Simulation(scenario).run(progress)
