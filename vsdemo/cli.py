@@ -123,10 +123,11 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
 
 
 def _progress_printer(total: int):
+    every = max(1, total // 20)
+
     def progress(done: int, found: int) -> None:
-        print(f"\r{done}/{total} starts tried, {found} local minima found", end="", file=sys.stderr, flush=True)
-        if done == total:
-            print(file=sys.stderr)
+        if done % every == 0 or done == total:
+            print(f"{done}/{total} starts tried, {found} local minima found", file=sys.stderr, flush=True)
     return progress
 
 

@@ -165,7 +165,7 @@ def _show(value: Any) -> str:
         return f'"{value}"'
     if isinstance(value, dict):
         return "{...}"
-    if isinstance(value, float) and value == int(value) and abs(value) < 1e15:
+    if isinstance(value, float) and math.isfinite(value) and value == int(value) and abs(value) < 1e15:
         return repr(value)
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
@@ -200,10 +200,11 @@ class _Table:
         value = self.raw(key, default)
         if value is None:
             return None
+        unit = f" ({unit})" if unit else ""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(key, f"must be a finite number{unit and ' (' + unit + ')'}")
+            raise self.fail(key, f"must be a finite number{' ' + allowed if check else ''}{unit}")
         if check is not None and not check(float(value)):
-            raise self.fail(key, f"must be {allowed}{unit and ' (' + unit + ')'}")
+            raise self.fail(key, f"must be {allowed}{unit}")
         return float(value)
 
     def positive(self, key: str, default: float | None, unit: str = "", upper: float | None = None) -> float | None:
@@ -314,9 +315,17 @@ def _control(t: _Table) -> ControlConfig:
     depth = t.choice("depth", c.depth, DEPTHS)
     depth_value = t.positive("depth_value", c.depth_value, "m", upper=1000.0)
     adaptive_table = t.table("adaptive_gain")
-    if adaptive_table is not None and t.has("gain"):
-        raise t.fail("gain", "set either control.gain (constant) or [control.adaptive_gain], not both")
-    gain = t.positive("gain", c.gain, "1/s", upper=100.0)
+    wants_adaptive = t.has("gain") and t.data["gain"] == "adaptive"
+    if adaptive_table is not None and t.has("gain") and not wants_adaptive:
+        raise t.fail("gain", 'a constant gain and a [control.adaptive_gain] table: remove one, '
+                             'or set gain = "adaptive" to use the table')
+    if wants_adaptive:
+        t.read.add("gain")
+        gain = c.gain
+        adaptive_table = adaptive_table or _Table({}, t.key("adaptive_gain"), t.source)
+    else:
+        gain = t.number("gain", c.gain, check=lambda v: 0 < v <= 100.0, allowed='> 0 and <= 100, or "adaptive"',
+                        unit="1/s")
     adaptive = None
     if adaptive_table is not None:
         a = AdaptiveGainConfig()
@@ -403,7 +412,10 @@ def _apply_overrides(data: dict, overrides: Mapping[str, Any], source: str) -> d
             if not isinstance(child, dict):
                 raise ScenarioError(source, dotted, f"cannot set: '{part}' is not a table")
             node = child
-        node[parts[-1]] = value
+        if value is None:  # Python API: None removes the key
+            node.pop(parts[-1], None)
+        else:
+            node[parts[-1]] = value
     return data
 
 
@@ -449,7 +461,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     """A validated Scenario from a TOML file path or from an already parsed table.
 
     ``overrides`` maps dotted keys to values (``{"control.gain": 1.0}``), as
-    ``vsdemo run --set control.gain=1.0`` does.
+    ``vsdemo run --set control.gain=1.0`` does; a value of None removes the key.
     """
     if isinstance(scenario, (str, Path)):
         source = source or str(scenario)

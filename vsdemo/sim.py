@@ -11,8 +11,9 @@ Loop semantics (DESIGN.md), at iteration k = 0, 1, ...:
    (``converged``), when a feature left the image and ``stop_out_of_view`` is
    set (``out_of_view``), when k = max_iterations (``max_iterations``), or when
    cond(L-hat_k) > max_condition (``singular``);
-4. otherwise the law computes v_k and the free-flying camera applies it for dt
-   as a constant twist: ``cMo <- exp(-v_k dt) @ cMo`` (= inverse(exp(v dt)) cMo).
+4. otherwise the law computes v_k and the platform (the free-flying camera,
+   ``robots/free_camera.py``) applies it for dt as a constant twist:
+   ``cMo <- exp(-v_k dt) @ cMo`` (= inverse(exp(v dt)) cMo).
 
 So a result holds iterations + 1 measurements and iterations velocities.
 """
@@ -30,7 +31,8 @@ from .control.gains import AdaptiveGain, ConstantGain
 from .control.laws import ServoLaw
 from .features import (ImagePoints, LogDepth, Observation, OriginPoint, PixelPoints, Points3D, Task, ThetaU,
                        Translation, observe)
-from .geometry import exp_se3_rows, inverse, thetau_from_rotation
+from .geometry import inverse, thetau_from_rotation
+from .robots import FreeFlyingCamera
 from .scenario import MIN_DEPTH, Scenario
 
 Array = np.ndarray
@@ -231,6 +233,7 @@ class Simulation:
         self._view_low = np.array([-c.cx / c.fx, -c.cy / c.fy])
         self._view_high = np.array([(c.width - c.cx) / c.fx, (c.height - c.cy) / c.fy])
         self._centroid_o = self.points_o.mean(axis=0)
+        self.platform = FreeFlyingCamera()
 
     def observe(self, cMo: Array) -> Observation:
         """What the controller measures at pose cMo (noise drawn from the run's seeded generator)."""
@@ -256,6 +259,7 @@ class Simulation:
         task, law, s_star = self.task, self.law, self.s_star
         n_points = self.points_o.shape[0]
 
+        move = self.platform.move
         cMo = self.scenario.cMo
         centroid_h = np.append(self._centroid_o, 1.0)
         start_distance = float(np.linalg.norm((cMo @ centroid_h)[:3]))
@@ -298,7 +302,7 @@ class Simulation:
                 stop_reason = "singular"
                 break
             speeds.append(v)
-            cMo = np.array(exp_se3_rows(*(v * -dt).tolist())) @ cMo
+            cMo = move(cMo, v, dt)
             k += 1
             if progress is not None and k % 256 == 0:
                 progress(k)

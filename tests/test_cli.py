@@ -1,0 +1,118 @@
+"""The `vsdemo` command as a user runs it: exit codes, messages, JSON on stdout and in files."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+LESSON = ROOT / "lessons" / "ibvs-four-points.toml"
+
+
+def vsdemo(*args, cwd=ROOT):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "vsdemo", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=120)
+
+
+def test_run_prints_a_summary_and_exits_0():
+    p = vsdemo("run", LESSON)
+    assert p.returncode == 0, p.stderr
+    assert "converged after 419 iterations" in p.stdout
+
+
+def test_run_json_to_stdout_follows_the_contract():
+    p = vsdemo("run", LESSON, "--json", "-")
+    assert p.returncode == 0
+    d = json.loads(p.stdout)
+    assert d["stop_reason"] == "converged" and d["converged"] is True and d["iterations"] == 419
+    assert d["time"] == pytest.approx(16.76)
+    assert len(d["trajectory"]["cMo"]) == 420 and len(d["trajectory"]["velocity"]) == 419
+    assert len(d["final_cMo"]) == 4
+
+
+def test_run_json_to_a_file_also_prints_the_summary(tmp_path):
+    out = tmp_path / "out.json"
+    p = vsdemo("run", LESSON, "--json", out)
+    assert p.returncode == 0 and "converged" in p.stdout
+    assert json.loads(out.read_text())["iterations"] == 419
+
+
+def test_set_overrides_a_key():
+    p = vsdemo("run", LESSON, "--set", "control.gain=1.0", "--json", "-")
+    assert p.returncode == 0
+    assert json.loads(p.stdout)["iterations"] == 207  # ceil(ln(0.469 / 1e-4) / -ln(1 - 1.0 * 0.04))
+
+
+def test_a_run_that_diverges_still_exits_0():
+    p = vsdemo("run", ROOT / "lessons" / "rotation-180.toml", "--json", "-")
+    assert p.returncode == 0
+    assert json.loads(p.stdout)["stop_reason"] == "diverged"
+
+
+POSES = '[start]\ncMo = [0, 0, 1, 0, 0, 10]\n[goal]\ncdMo = [0, 0, 0.8, 0, 0, 0]\n'
+
+
+@pytest.mark.parametrize("content, expected", [
+    ('title = "x"\n' + POSES + '[control]\ngain = -1\n', "control.gain = -1: must be > 0"),
+    ('title = "x"\n' + POSES + '[control]\ngian = 1\n', "control.gian: unknown key (did you mean 'gain'?)"),
+    ('title = "x"\n[start]\ncMo = [0, 0, -1, 0, 0, 0]\n[goal]\ncdMo = [0, 0, 1, 0, 0, 0]\n', "behind the camera"),
+    ('title = "x"\n' + POSES + '[target]\nsize = 0\n', "target.size = 0: must be > 0"),
+    ("title = [\n", "not valid TOML"),
+    ('title = "x"\n[start]\ncMo = [0, 0, 1, 0, 0, 0]\n', "goal.cdMo: is required"),
+])
+def test_broken_files_exit_2_with_one_line_naming_file_and_key(tmp_path, content, expected):
+    f = tmp_path / "broken.toml"
+    f.write_text(content)
+    for command in (("run", f), ("check", f)):
+        p = vsdemo(*command)
+        assert p.returncode == 2
+        assert "Traceback" not in p.stderr
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1, p.stderr
+        assert str(f) in lines[0] and expected in lines[0]
+
+
+def test_bad_set_values_exit_2():
+    for item in ("control.gain=-3", "control.law=ibs", "control.gain", "control=3"):
+        p = vsdemo("run", LESSON, "--set", item)
+        assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1, (item, p.stderr)
+
+
+def test_missing_file_exits_2():
+    p = vsdemo("run", "no-such-file.toml")
+    assert p.returncode == 2 and "no-such-file.toml: no such file" in p.stderr
+
+
+def test_list_shows_every_lesson_default_first():
+    p = vsdemo("list")
+    assert p.returncode == 0
+    lines = p.stdout.strip().splitlines()
+    assert lines[0].startswith("ibvs-four-points") and "(default)" in lines[0]
+    names = {line.split()[0] for line in lines}
+    assert {path.stem for path in (ROOT / "lessons").glob("*.toml")} == names
+
+
+def test_check_accepts_every_lesson():
+    p = vsdemo("check", *sorted((ROOT / "lessons").glob("*.toml")))
+    assert p.returncode == 0, p.stderr
+
+
+def test_bench_quick_prints_json_with_the_measured_figures():
+    p = vsdemo("bench", "--quick")
+    assert p.returncode == 0, p.stderr
+    report = json.loads(p.stdout)
+    assert report["ibvs_step_us"] > 0 and report["run_1000_ms"] > 0
+    assert report["run_1000_iterations"] == 1000
+
+
+def test_find_local_minimum_reports_its_search(tmp_path):
+    p = vsdemo("find-local-minimum", ROOT / "lessons" / "local-minimum.toml", "--trials", "6", "--seed", "0")
+    assert p.returncode == 0, p.stderr
+    report = json.loads(p.stdout)
+    assert report["trials"] == 6 and report["seed"] == 0
+    for found in report["local_minima"]:
+        assert found["current"]["final_error_norm"] > 1e-3

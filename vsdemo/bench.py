@@ -1,0 +1,139 @@
+"""`vsdemo bench`: how fast the core runs, as JSON.
+
+Figures (the four-point case of ViSP's tutorial, ``lessons/ibvs-four-points.toml``):
+
+- ``ibvs_step_us``: one control step, the calls the loop makes: measure the
+  features at the pose, build L-hat, solve L-hat^+ e (one SVD, with the
+  condition number), integrate the twist. Target: at most 40 us.
+- ``loop_iteration_us`` and ``run_1000_ms``: a whole 1000-iteration run with
+  the stop tests and the recording, end to end (``simulate``). Target: at most
+  60 ms.
+- ``mvtb_step_us`` and ``speedup_vs_mvtb``: Peter Corke's Machine Vision
+  Toolbox (``pip install machinevision-toolbox-python``, the ``bench`` extra)
+  on the same case, measured in the same process, when it is installed:
+  absolute times drift on shared machines, the ratio much less.
+
+Each figure is the median of several repeats, each repeat the mean of many calls.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from .lessons import catalogue, find_lesson
+from .scenario import load_scenario
+from .sim import Simulation, simulate
+
+
+def _median_time(fn: Callable[[], Any], calls: int, repeats: int) -> float:
+    """Median over ``repeats`` of the mean time of one call (seconds)."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        times.append((time.perf_counter() - start) / calls)
+    return statistics.median(times)
+
+
+def ibvs_step_seconds(calls: int = 5000, repeats: int = 7) -> float:
+    """One four-point IBVS step: measure, L, solve, integrate (the loop's own calls)."""
+    sim = Simulation(load_scenario(find_lesson("ibvs-four-points")))
+    task, law, s_star, platform_ = sim.task, sim.law, sim.s_star, sim.platform
+    dt = sim.scenario.control.dt
+    cMo = sim.scenario.cMo
+
+    def step() -> None:
+        obs = sim.observe(cMo)
+        s = task.value(obs)
+        e = task.error(s, s_star)
+        L_hat = law.estimate(s, task.params(obs))
+        v, _ = law.velocity(L_hat, e, 0.0)
+        platform_.move(cMo, v, dt)
+
+    return _median_time(step, calls, repeats)
+
+
+def run_1000_seconds(repeats: int = 7) -> tuple[float, int]:
+    """A 1000-iteration four-point run with recording, end to end."""
+    scenario = load_scenario(find_lesson("ibvs-four-points"),
+                             overrides={"control.max_iterations": 1000, "control.tolerance": 1e-300})
+    iterations = simulate(scenario).iterations
+    return _median_time(lambda: simulate(scenario), 1, repeats), iterations
+
+
+def mvtb_step_seconds(calls: int = 1000, repeats: int = 5) -> dict[str, Any] | None:
+    """MVTB's ``IBVS.step`` on the same case, or None when the toolbox is not installed.
+
+    MVTB applies ``v`` as a pose increment per step (no dt), so its gain is
+    lambda dt = 0.5 x 0.04 = 0.02 to match ours; its camera is f = 8 mm with
+    10 um pixels, i.e. 800 px, principal point (320, 240), true depths.
+    """
+    try:
+        os.environ.setdefault("MPLBACKEND", "Agg")
+        from importlib.metadata import version
+
+        from machinevisiontoolbox import IBVS, CentralCamera
+        from spatialmath import SE3
+    except Exception:  # not installed, or broken: the benchmark still runs without it
+        return None
+    camera = CentralCamera(f=0.008, rho=1e-5, imagesize=(640, 480), pp=(320, 240))
+    P = np.array([[-0.1, 0.1, 0.1, -0.1], [-0.1, -0.1, 0.1, 0.1], [0.0, 0.0, 0.0, 0.0]])
+    cMo = SE3.Trans(0.15, -0.1, 1.0) * SE3.EulerVec(np.radians([10.0, -10.0, 50.0]))
+    p_d = camera.project_point(P, pose=SE3.Trans(0.0, 0.0, 0.75).inv())
+
+    def fresh() -> Any:
+        ibvs = IBVS(camera, P=P, p_d=p_d, pose_0=cMo.inv(), lmbda=0.02, depth=None, graphics=False)
+        ibvs.init()
+        return ibvs
+
+    times = []
+    for _ in range(repeats):
+        ibvs = fresh()
+        start = time.perf_counter()
+        for k in range(calls):
+            ibvs.step(k)
+        times.append((time.perf_counter() - start) / calls)
+    return {"mvtb_step_us": statistics.median(times) * 1e6,
+            "mvtb_version": version("machinevision-toolbox-python")}
+
+
+def lesson_run_ms(repeats: int = 3) -> dict[str, float]:
+    """How long each lesson takes to simulate, whole run (what the app waits for on a change)."""
+    out = {}
+    for entry in catalogue():
+        scenario = load_scenario(entry.path)
+        out[entry.name] = round(_median_time(lambda: simulate(scenario), 1, repeats) * 1e3, 2)
+    return out
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+    """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement)."""
+    scale = 10 if quick else 1
+    step = ibvs_step_seconds(calls=max(200, 5000 // scale), repeats=3 if quick else 7)
+    run_time, iterations = run_1000_seconds(repeats=1 if quick else 7)
+    report: dict[str, Any] = {
+        "ibvs_step_us": round(step * 1e6, 2),
+        "ibvs_step_target_us": 40.0,
+        "run_1000_ms": round(run_time * 1e3, 2),
+        "run_1000_target_ms": 60.0,
+        "run_1000_iterations": iterations,
+        "loop_iteration_us": round(run_time / iterations * 1e6, 2),
+        "lesson_run_ms": lesson_run_ms(repeats=1 if quick else 3),
+    }
+    mvtb = None if quick else mvtb_step_seconds()
+    if mvtb is None:
+        report["mvtb"] = "not measured: install machinevision-toolbox-python (pip install -e '.[bench]')" \
+            if not quick else "skipped with --quick"
+    else:
+        report.update({k: round(v, 2) if isinstance(v, float) else v for k, v in mvtb.items()})
+        report["speedup_vs_mvtb"] = round(mvtb["mvtb_step_us"] / (step * 1e6), 2)
+    report["machine"] = {"python": platform.python_version(), "numpy": np.__version__,
+                         "processor": platform.machine(), "cpus": os.cpu_count(), "quick": quick}
+    return report
