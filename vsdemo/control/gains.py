@@ -27,8 +27,8 @@ class AdaptiveGain:
     infinity norm of L-hat^+ e.
 
     >>> g = AdaptiveGain(4.0, 0.4, 30.0)
-    >>> round(g(0.0), 6), round(g(1.0), 6)
-    (4.0, 0.4)
+    >>> round(g(0.0), 3), round(g(0.05), 3), round(g(1.0), 3)
+    (4.0, 2.773, 0.401)
     """
 
     at_zero: float = 4.0

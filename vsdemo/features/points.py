@@ -24,7 +24,7 @@ from .base import Array, Observation
 def point_interaction(xy: Array, Z: Array) -> Array:
     """The (2N, 6) interaction matrix of N normalised image points, rows (x1, y1, x2, y2, ...).
 
-    >>> point_interaction(np.array([[0.0, 0.0]]), np.array([2.0]))
+    >>> point_interaction(np.array([[0.0, 0.0]]), np.array([2.0])) + 0.0  # (+ 0.0 turns -0. into 0.)
     array([[-0.5,  0. ,  0. ,  0. , -1. ,  0. ],
            [ 0. , -0.5,  0. ,  1. ,  0. ,  0. ]])
     """

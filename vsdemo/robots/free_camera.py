@@ -22,7 +22,7 @@ class FreeFlyingCamera:
         """The object pose in the camera frame after applying twist v (camera frame) for dt seconds.
 
         >>> cMo = np.eye(4); cMo[2, 3] = 1.0
-        >>> FreeFlyingCamera.move(cMo, np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.2)[2, 3]
+        >>> float(FreeFlyingCamera.move(cMo, np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.2)[2, 3])
         0.9
         """
         return np.array(exp_se3_rows(*(v * -dt).tolist())) @ cMo
