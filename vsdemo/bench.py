@@ -113,10 +113,13 @@ def lesson_run_ms(repeats: int = 3) -> dict[str, float]:
     return out
 
 
-def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement)."""
+    say = progress or (lambda what: None)
     scale = 10 if quick else 1
+    say("the four-point IBVS step")
     step = ibvs_step_seconds(calls=max(200, 5000 // scale), repeats=3 if quick else 7)
+    say("a 1000-iteration run")
     run_time, iterations = run_1000_seconds(repeats=1 if quick else 7)
     report: dict[str, Any] = {
         "ibvs_step_us": round(step * 1e6, 2),
@@ -125,8 +128,11 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         "run_1000_target_ms": 60.0,
         "run_1000_iterations": iterations,
         "loop_iteration_us": round(run_time / iterations * 1e6, 2),
-        "lesson_run_ms": lesson_run_ms(repeats=1 if quick else 3),
     }
+    say("every lesson")
+    report["lesson_run_ms"] = lesson_run_ms(repeats=1 if quick else 3)
+    if not quick:
+        say("Machine Vision Toolbox's IBVS step, if installed")
     mvtb = None if quick else mvtb_step_seconds()
     if mvtb is None:
         report["mvtb"] = "not measured: install machinevision-toolbox-python (pip install -e '.[bench]')" \

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -49,7 +50,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario = load_scenario(args.file, overrides=_overrides(args.set))
     except ValueError as error:  # ScenarioError, or a malformed --set
         return _fail(str(error))
-    result = simulate(scenario)
+    result = simulate(scenario, progress=_run_progress(scenario.control.max_iterations))
     if args.json == "-":
         json.dump(result.to_dict(), sys.stdout)
         sys.stdout.write("\n")
@@ -102,7 +103,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_benchmarks
 
-    report = run_benchmarks(quick=args.quick)
+    report = run_benchmarks(quick=args.quick,
+                            progress=lambda what: print(f"measuring {what}...", file=sys.stderr, flush=True))
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":
         Path(args.json).write_text(text, encoding="utf-8")
@@ -120,6 +122,19 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
     found = find_local_minima(base, trials=args.trials, seed=args.seed, progress=_progress_printer(args.trials))
     print(json.dumps(found, indent=2))
     return 0
+
+
+def _run_progress(max_iterations: int):
+    """A progress callback that stays silent for the first second, then reports once a second on stderr."""
+    start = time.monotonic()
+    last = [start]
+
+    def progress(iteration: int) -> None:
+        now = time.monotonic()
+        if now - start > 1.0 and now - last[0] > 1.0:
+            last[0] = now
+            print(f"iteration {iteration} of at most {max_iterations}...", file=sys.stderr, flush=True)
+    return progress
 
 
 def _progress_printer(total: int):

@@ -23,12 +23,11 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from .camera import PinholeCamera, transform_points
+from .control.laws import DEPTHS, INTERACTIONS
 from .geometry import pose_from_vector
 from .targets import Target, point_cloud, square
 
 LAWS = ("ibvs", "pbvs", "2.5d")
-INTERACTIONS = ("current", "desired", "mean")
-DEPTHS = ("true", "desired", "constant")
 IBVS_FEATURES = ("points", "points_pixels", "points_3d")
 TARGET_KINDS = ("square", "points")
 PBVS_TRANSLATIONS = ("cdtc", "cto")
