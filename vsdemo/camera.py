@@ -80,3 +80,15 @@ def project(points_c: ArrayLike) -> tuple[Array, Array]:
     points_c = np.asarray(points_c, dtype=float)
     Z = points_c[:, 2]
     return points_c[:, :2] / Z[:, None], Z
+
+
+def project_points(camera: PinholeCamera, cMo: ArrayLike, points_o: ArrayLike) -> tuple[Array, NDArray[np.bool_]]:
+    """Pixels of (N, 3) object-frame points seen from pose cMo, and which of them are in front (Z > 0).
+
+    Points behind the camera get NaN pixels rather than a mirrored image.
+    """
+    points_c = transform_points(cMo, points_o)
+    in_front = points_c[:, 2] > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = np.where(in_front[:, None], points_c[:, :2] / points_c[:, 2:3], np.nan)
+    return camera.normalized_to_pixel(xy), in_front

@@ -1,0 +1,305 @@
+"""The web app in-process: a real server, tabs played by websocket clients that speak viser's protocol."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import pytest
+import viser
+import websockets.sync.client
+from viser import _messages
+
+from vsdemo.app import App
+from vsdemo.app.server import PortBusy, serve
+from vsdemo.lessons import find_lesson, load_lesson
+
+ROOT = Path(__file__).resolve().parent.parent
+# a tab that closes while a frame is on its way: viser warns, and nothing is wrong
+pytestmark = pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
+ROTATION_TITLE = load_lesson("rotation-180").title
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(condition, timeout: float = 10.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class Tab:
+    """A browser tab as the server sees it: a websocket with viser's subprotocol that reports a viewer camera.
+
+    viser counts a client as connected at its first camera message; the tab
+    keeps reading what the server sends so that the server never blocks.
+    """
+
+    def __init__(self, port: int):
+        self.ws = websockets.sync.client.connect(f"ws://127.0.0.1:{port}", max_size=None,
+                                                 subprotocols=[f"viser-v{viser.__version__}"])
+        self.frames = 0
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self.send(_messages.ViewerCameraMessage(
+            wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, -2.0), fov=1.0, near=0.01, far=100.0,
+            image_height=720, image_width=1280, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, -1.0, 0.0)))
+
+    def send(self, message: _messages.Message) -> None:
+        self.ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+
+    def set_value(self, handle, value) -> None:
+        """What the browser sends when the user changes a GUI input."""
+        self.send(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": value}))
+
+    def _read(self) -> None:
+        try:
+            while True:
+                self.ws.recv()
+                self.frames += 1
+        except Exception:
+            pass
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+@pytest.fixture
+def app():
+    app = App(find_lesson(None), port=free_port())
+    yield app
+    app.stop()
+
+
+def open_tab(app: App) -> tuple[Tab, object]:
+    before = set(app.sessions)
+    tab = Tab(app.port)
+    new = wait_for(lambda: set(app.sessions) - before, what="a session for the new tab")
+    session = app.sessions[new.pop()]
+    wait_for(lambda: session.runs, what="the first run")
+    return tab, session
+
+
+def test_server_starts_on_the_requested_free_port_and_serves_the_page(app):
+    assert app.host == "127.0.0.1"
+    assert app.url == f"http://127.0.0.1:{app.port}"
+    with urllib.request.urlopen(app.url, timeout=10) as response:
+        page = response.read().decode("utf-8", "replace")
+    assert response.status == 200 and "<html" in page.lower()
+
+
+def test_a_busy_port_is_refused_with_one_line(capsys):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(PortBusy, match=f"port {port} on 127.0.0.1 is busy"):
+            App(find_lesson(None), port=port)
+        assert serve(find_lesson(None), port=port) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"vsdemo: port {port} on 127.0.0.1 is busy") and err.count("\n") == 1
+
+
+def test_a_connected_tab_gets_its_own_session_with_the_default_lesson(app):
+    tab, session = open_tab(app)
+    try:
+        assert session.base.title == "IBVS with four points"
+        result = session.runs[0].result
+        assert (result.stop_reason, result.iterations) == ("converged", 419)
+        assert session.panel.timeline.max == 419
+        assert "converging" in session.panel.status.content
+        assert len(session.scene.predicted_paths) == 1
+        wait_for(lambda: tab.frames > 0, what="messages to the tab")
+    finally:
+        tab.close()
+
+
+def test_changing_the_gain_through_the_gui_resimulates_and_changes_the_predicted_path(app):
+    tab, session = open_tab(app)
+    try:
+        path_before = np.array(session.scene.predicted_paths[0].points)
+        simulations = session.simulations
+        session.panel.gain.value = 1.0  # as the widget's handle would be changed by code
+        result = session.runs[0].result
+        assert result.scenario.control.gain == 1.0
+        assert result.iterations == pytest.approx(419 / 2, abs=6)  # double the gain, half the iterations
+        assert session.simulations == simulations + 1
+        path_after = np.array(session.scene.predicted_paths[0].points)
+        assert path_after.shape != path_before.shape or not np.allclose(path_after, path_before)
+
+        tab.set_value(session.panel.gain, 2.0)  # as the browser sends it when the slider moves
+        wait_for(lambda: session.runs[0].scenario.control.gain == 2.0, what="the gain from the websocket")
+        with session.lock:  # the redraw is done once the lock is free
+            assert session.runs[0].result.iterations < result.iterations
+            assert session.panel.timeline.max == session.runs[0].result.iterations
+    finally:
+        tab.close()
+
+
+def test_an_invalid_setting_shows_its_message_and_keeps_the_last_run(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.depth.value = "one constant depth"
+        session.panel.depth_value.value = 2.5
+        assert session.runs[0].scenario.control.depth_value == 2.5
+        session.panel.gain_type.value = "adaptive λ(||e||)"
+        adaptive = session.runs[0].scenario.control.adaptive_gain
+        assert adaptive is not None and session.runs[0].scenario.control.adaptive_gain.at_infinity == 0.4
+        session.panel.at_infinity.value = 9.0  # above at_zero = 4: the core refuses
+        assert "must be greater than at_infinity" in session.error
+        assert "must be greater than at_infinity" in session.panel.status.content
+        assert session.runs[0].scenario.control.adaptive_gain == adaptive  # the last valid run stays
+        session.panel.at_infinity.value = 0.5
+        assert session.error is None and session.runs[0].scenario.control.adaptive_gain.at_infinity == 0.5
+    finally:
+        tab.close()
+
+
+def test_switching_lessons_rebuilds_the_scene_and_the_settings(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.gain.value = 1.5
+        old_paths = session.scene.predicted_paths[0]
+        session.panel.lesson.value = ROTATION_TITLE
+        assert session.base.title == ROTATION_TITLE
+        assert session.panel.gain.value == 0.5  # the lesson's own gain, not the old tab's
+        assert session.scene.predicted_paths[0] is not old_paths  # new scene nodes
+        assert session.scene.start is not None
+        np.testing.assert_allclose(session.scene.start.position, session.runs[0].result.camera_path[0], atol=1e-9)
+        result = session.runs[0].result
+        assert result.stop_reason == "diverged"
+        assert "retreating along the optical axis" in session.panel.status.content
+        assert "The goal is the start pose turned by 180" in session.panel.text.content
+        assert "What to observe" in session.panel.text.content
+    finally:
+        tab.close()
+
+
+def test_compare_runs_a_second_law_from_the_same_start(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = ROTATION_TITLE
+        session.panel.compare.value = True
+        assert [run.label for run in session.runs] == ["IBVS, L-hat current", "PBVS"]
+        assert [run.result.stop_reason for run in session.runs] == ["diverged", "converged"]
+        np.testing.assert_allclose(session.runs[0].result.cMo[0], session.runs[1].result.cMo[0])
+        assert len(session.scene.predicted_paths) == len(session.scene.cameras) == 2
+        assert session.panel.timeline.max == session.runs[1].result.iterations  # the longer run
+        assert "PBVS: converging" in session.panel.status.content
+        session.panel.compare_with.value = "L-hat: desired L(s*)"
+        assert session.runs[1].result.stop_reason == "behind_camera"
+        session.panel.compare.value = False
+        assert len(session.runs) == 1 and len(session.scene.cameras) == 1
+    finally:
+        tab.close()
+
+
+def test_dragging_the_start_camera_resimulates_from_the_new_start(app):
+    tab, session = open_tab(app)
+    try:
+        gizmo = session.scene.start
+        before = session.runs[0].result
+        position = np.array(gizmo.position) + (0.05, 0.0, -0.1)
+        session._start_moved(np.array(gizmo.wxyz), position, "update")  # what the gizmo's callback receives
+        after = session.runs[0].result
+        np.testing.assert_allclose(after.camera_path[0], position, atol=1e-9)
+        assert after.iterations != before.iterations or not np.allclose(after.camera_path, before.camera_path[:len(
+            after.camera_path)])
+        session.reset_start()
+        assert session.runs[0].result.iterations == 419
+    finally:
+        tab.close()
+
+
+def test_playback_advances_at_the_frame_rate_and_stops_at_the_end(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = ROTATION_TITLE  # 38 iterations: 0.76 s at 2x
+        session.play()
+        wait_for(lambda: not session.playing, timeout=5, what="the end of the playback")
+        assert session.k == 38
+        assert session.panel.timeline.value == 38
+        assert "diverged after 38 iterations" in session.panel.status.content
+        session.seek(10)
+        assert session.k == 10 and session.panel.timeline.value == 10
+        session.step()
+        assert session.k == 11
+        session.rewind()
+        assert session.k == 0
+    finally:
+        tab.close()
+
+
+def test_ten_tabs_play_at_once_each_in_its_own_session(app):
+    tabs = [Tab(app.port) for _ in range(10)]
+    try:
+        wait_for(lambda: len(app.sessions) == 10 and all(s.runs for s in app.sessions.values()), timeout=30,
+                 what="ten sessions")
+        sessions = list(app.sessions.values())
+        sessions[0].panel.gain.value = 2.0
+        assert [s.runs[0].result.iterations for s in sessions[1:]] == [419] * 9  # the others keep theirs
+        start = time.monotonic()
+        frames = [s.frames_shown for s in sessions]
+        for s in sessions:
+            s.play()
+        time.sleep(1.0)
+        elapsed = time.monotonic() - start
+        rates = [(s.frames_shown - f) / elapsed for s, f in zip(sessions, frames)]
+        assert min(rates) > 5, rates  # each tab keeps moving (25 Hz alone; this machine has 2 cores)
+    finally:
+        for tab in tabs:
+            tab.close()
+
+
+def test_a_closed_tab_releases_its_session(app):
+    tab, session = open_tab(app)
+    session.play()
+    tab.close()
+    wait_for(lambda: not app.sessions, what="the session to be released")
+    assert session.closed.is_set()
+    session._player.join(timeout=3)
+    assert not session._player.is_alive()
+
+
+def test_vsdemo_serve_stops_cleanly_on_sigint_and_refuses_a_busy_port():
+    port = free_port()
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    command = [sys.executable, "-m", "vsdemo", "serve", "--port", str(port)]
+    server = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True)
+    try:
+        line = ""
+        deadline = time.monotonic() + 30
+        while "serving" not in line and time.monotonic() < deadline:
+            line = server.stdout.readline()
+        assert f"at http://127.0.0.1:{port}" in line
+        busy = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
+        assert busy.returncode == 1
+        assert busy.stderr.strip() == (f"vsdemo: port {port} on 127.0.0.1 is busy (another vsdemo or another "
+                                       f"program uses it); choose another with --port")
+        assert "Traceback" not in busy.stdout + busy.stderr
+        server.send_signal(signal.SIGINT)
+        out, _ = server.communicate(timeout=15)
+        assert server.returncode == 0
+        assert "vsdemo: stopped" in out and "Traceback" not in out
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait()

@@ -1,0 +1,242 @@
+"""The web app in a real browser: Debian chromium, headless, driven by Python playwright.
+
+``vsdemo serve`` runs as a subprocess on a free port; the test opens the page,
+waits for the GUI and the first rendered frame, checks that the 3D canvas is
+not blank, presses Play, watches the timeline and the status advance, picks
+the rotation-180 lesson and reads the retreat in its status, and requires that
+every request stayed on this machine. Screenshots go to the test's tmp_path.
+
+Run on demand as a benchmark (same browser, JSON on stdout)::
+
+    python tests/test_browser.py        # page open -> first frame, gain change -> new path, playback rates
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+LOCAL_PREFIXES = ("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:")
+VIEWPORT = {"width": 1400, "height": 850}
+ROTATION_TITLE = "A 180-degree rotation about the optical axis"
+
+# the value of the <input> in the same GUI row as the <label> with this text (viser renders label | input)
+INPUT_VALUE_JS = """(label) => {
+    const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
+    if (!l) return null;
+    const visible = (row) => [...row.querySelectorAll('input')].find(i => i.type === 'text');
+    let row = l.parentElement;
+    while (row && !visible(row)) row = row.parentElement;
+    return row ? visible(row).value : null;
+}"""
+FRAME_JS = "() => window.__viserTestpoints?.rendererInfo?.render?.frame ?? 0"
+STATUS_JS = "() => document.querySelector('#vs-status')?.innerText ?? ''"
+
+
+def _require_chromium() -> None:
+    if CHROMIUM.exists():
+        return
+    message = f"{CHROMIUM} is missing (apt-get install -y chromium)"
+    if os.environ.get("CI") == "true":
+        pytest.fail(message + ": the browser test must run in CI")
+    pytest.skip(message)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def vsdemo_server(port: int) -> Iterator[subprocess.Popen]:
+    """``python -m vsdemo serve --port PORT`` until the block ends (then SIGINT, as Ctrl-C would)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    server = subprocess.Popen([sys.executable, "-m", "vsdemo", "serve", "--port", str(port)], cwd=ROOT, env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        line = ""
+        while "serving" not in line:
+            if time.monotonic() > deadline or server.poll() is not None:
+                raise RuntimeError(f"vsdemo serve did not start: {line!r}")
+            line = server.stdout.readline()
+        yield server
+    finally:
+        server.send_signal(2)
+        try:
+            server.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.communicate()
+
+
+@contextmanager
+def chromium_page(user_data_dir: Path):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        context = playwright.chromium.launch_persistent_context(
+            str(user_data_dir), executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_FLAGS,
+            viewport=VIEWPORT)
+        try:
+            page = context.pages[0] if context.pages else context.new_page()
+            page.urls = []  # every request and websocket the page opens
+            context.on("request", lambda request: page.urls.append(request.url))
+            page.on("websocket", lambda socket_: page.urls.append(socket_.url))
+            yield page
+        finally:
+            context.close()
+
+
+def open_app(page, port: int) -> tuple[float, float]:
+    """Open the page, wait for the GUI and a rendered frame, close the software-WebGL notice.
+
+    Returns (seconds from opening to the first rendered frame, time.monotonic() of that frame).
+    """
+    started = time.monotonic()
+    page.goto(f"http://127.0.0.1:{port}/?fixedDpr=1")
+    page.get_by_text("Playback").first.wait_for(timeout=30_000)
+    page.wait_for_function(f"() => ({FRAME_JS[6:]}) > 0", timeout=30_000)
+    first_frame = time.monotonic()
+    page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration')", timeout=30_000)
+    close = page.locator(".mantine-Notification-closeButton")
+    for i in range(close.count()):
+        close.nth(i).click()
+    return first_frame - started, first_frame
+
+
+def input_value(page, label: str) -> str | None:
+    return page.evaluate(INPUT_VALUE_JS, label)
+
+
+def canvas_variety(page, path: Path) -> float:
+    """Fraction of the 3D canvas's pixels that differ from its most common colour (the background)."""
+    import cv2
+
+    page.locator("canvas").first.screenshot(path=str(path))
+    image = cv2.imread(str(path))
+    colours, counts = np.unique(image.reshape(-1, 3), axis=0, return_counts=True)
+    background = colours[np.argmax(counts)]
+    return float(np.mean(np.any(np.abs(image.astype(int) - background) > 12, axis=2)))
+
+
+def pick_lesson(page, title: str) -> None:
+    current = input_value(page, "Lesson")
+    page.locator(f"input[value='{current}']:not([type=hidden])").first.click()
+    page.get_by_role("option", name=title).click()
+
+
+def test_the_app_in_chromium(tmp_path):
+    _require_chromium()
+    port = free_port()
+    with vsdemo_server(port), chromium_page(tmp_path / "profile") as page:
+        open_app(page, port)
+        page.wait_for_timeout(500)  # let the scene and the camera image arrive
+        page.screenshot(path=str(tmp_path / "1-opened.png"))
+
+        variety = canvas_variety(page, tmp_path / "canvas.png")
+        assert variety > 0.02, f"the 3D canvas looks blank ({variety:.1%} of pixels differ from the background)"
+        assert input_value(page, "Lesson") == "IBVS with four points"
+        assert input_value(page, "Iteration") == "0"
+        status_before = page.evaluate(STATUS_JS)
+        assert "converging" in status_before and "iteration 0 of 419" in status_before
+
+        page.get_by_role("button", name="Play", exact=True).click()
+        page.wait_for_function(f"() => Number(({INPUT_VALUE_JS})('Iteration')) >= 40", timeout=20_000)
+        status_playing = page.evaluate(STATUS_JS)
+        assert status_playing != status_before and "iteration 0 of" not in status_playing
+        page.get_by_role("button", name="Pause", exact=True).click()
+        page.screenshot(path=str(tmp_path / "2-playing.png"))
+
+        pick_lesson(page, ROTATION_TITLE)
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('retreating along the optical axis')",
+                               timeout=20_000)
+        assert input_value(page, "Lesson") == ROTATION_TITLE
+        page.get_by_role("button", name="Play", exact=True).click()
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('diverged after 38 iterations')", timeout=20_000)
+        status = page.evaluate(STATUS_JS)
+        assert "retreating along the optical axis" in status
+        assert input_value(page, "Iteration") == "38"
+        page.wait_for_timeout(300)
+        page.screenshot(path=str(tmp_path / "3-rotation-180.png"))
+
+        outside = [url for url in page.urls if not url.startswith(LOCAL_PREFIXES)]
+        assert not outside, f"the page reached outside this machine: {outside}"
+        assert any(url.startswith("ws://127.0.0.1") for url in page.urls)
+
+
+# ---------------------------------------------------------------------------------------------- benchmark
+
+
+def benchmark(viewport: dict | None = None) -> dict:
+    """Server start -> first rendered frame; gain change -> new run on the page; playback rates."""
+    report: dict = {"viewport": viewport or VIEWPORT}
+    port = free_port()
+    profile = Path(tempfile.mkdtemp(prefix="vsdemo-bench-"))
+    try:
+        with chromium_page(profile) as page:  # the browser is up before the clock starts
+            page.set_viewport_size(report["viewport"])
+            started = time.monotonic()
+            with vsdemo_server(port):
+                report["server_start_to_listening_s"] = round(time.monotonic() - started, 3)
+                page_to_frame, first_frame = open_app(page, port)
+                report["page_open_to_first_frame_s"] = round(page_to_frame, 3)
+                report["server_start_to_first_frame_s"] = round(first_frame - started, 3)
+
+                # a gain change typed into the slider's box, until the new run's length shows on the timeline
+                latencies = []
+                for gain in ("1", "2", "0.5", "1.5", "0.8"):
+                    box = page.locator("label", has_text="Gain λ (1/s)").locator(
+                        "xpath=ancestor::*[.//input[not(@type='hidden')]][1]").locator(
+                        "input:not([type=hidden])").first
+                    before = page.evaluate(STATUS_JS)
+                    t0 = time.monotonic()
+                    box.fill(gain)
+                    box.press("Enter")
+                    page.wait_for_function(f"(before) => ({STATUS_JS[6:]}) !== before", arg=before,
+                                           timeout=10_000)
+                    latencies.append(time.monotonic() - t0)
+                report["gain_change_to_new_status_on_page_ms"] = {
+                    "median": round(1000 * float(np.median(latencies)), 1), "max": round(1000 * max(latencies), 1)}
+
+                # playback: browser frames per second and distinct iterations shown per second
+                page.get_by_role("button", name="Reset", exact=True).click()
+                page.get_by_role("button", name="Play", exact=True).click()
+                page.wait_for_timeout(500)
+                sample = page.evaluate(f"""async () => {{
+                    const value = () => ({INPUT_VALUE_JS})('Iteration');
+                    const f0 = ({FRAME_JS})(), t0 = performance.now();
+                    const seen = new Set();
+                    while (performance.now() - t0 < 4000) {{
+                        seen.add(value());
+                        await new Promise(r => requestAnimationFrame(r));
+                    }}
+                    const seconds = (performance.now() - t0) / 1000;
+                    return {{fps: (({FRAME_JS})() - f0) / seconds, updates: seen.size / seconds}};
+                }}""")
+                report["playback_browser_frames_per_s"] = round(sample["fps"], 1)
+                report["playback_timeline_updates_per_s"] = round(sample["updates"], 1)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    return report
+
+
+if __name__ == "__main__":
+    print(json.dumps([benchmark({"width": 1280, "height": 720}), benchmark()], indent=2))

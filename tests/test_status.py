@@ -1,0 +1,115 @@
+"""The status words of the web app, on real runs of the lessons."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import vsdemo
+from vsdemo.lessons import load_lesson
+from vsdemo.status import (NEAR_SINGULAR_CONDITION, describe, format_condition, motion_along_optical_axis,
+                           stalled, summary)
+
+
+@pytest.fixture(scope="module")
+def four_points():
+    return vsdemo.simulate(load_lesson("ibvs-four-points"))
+
+
+@pytest.fixture(scope="module")
+def rotation():
+    scenario = load_lesson("rotation-180")
+    return {choice: vsdemo.simulate(scenario.with_overrides({"control.interaction": choice}))
+            for choice in ("current", "desired", "mean")}
+
+
+def test_converged_run_says_converged_after_419_iterations(four_points):
+    status = summary(four_points)
+    assert status.kind == "converged"
+    assert status.severity == "ok"
+    assert status.headline == "converged after 419 iterations (t = 16.76 s)"
+    assert status.warnings == ()
+
+
+def test_a_converging_run_says_converging_with_its_error(four_points):
+    status = describe(four_points, 100)
+    assert status.kind == "converging"
+    assert status.headline == f"converging: ||e|| = {four_points.error_norm[100]:.3g}"
+    assert not any("retreat" in w for w in status.warnings)  # it rotates and translates in all directions
+
+
+def test_rotation_180_with_current_interaction_retreats_along_the_optical_axis(rotation):
+    result = rotation["current"]
+    for k in (0, result.iterations // 2, result.iterations):
+        status = describe(result, k)
+        assert any(w.startswith("retreating along the optical axis") for w in status.warnings), status.text
+        assert "vz = -" in status.text
+    final = summary(result)
+    assert final.kind == "diverged" and final.severity == "failure"
+    assert final.headline.startswith("diverged after 38 iterations")
+
+
+def test_rotation_180_retreat_becomes_near_singular_as_the_camera_goes_away(rotation):
+    result = rotation["current"]
+    late = describe(result, result.iterations - 1)
+    assert any(w.startswith("interaction matrix near-singular (condition number") for w in late.warnings)
+    assert result.condition[result.iterations - 1] > NEAR_SINGULAR_CONDITION
+    assert not any("near-singular" in w for w in describe(result, 0).warnings)  # cond 119 at the start
+
+
+def test_rotation_180_with_desired_interaction_advances_and_stops_behind_the_camera(rotation):
+    result = rotation["desired"]
+    assert any(w.startswith("advancing along the optical axis") for w in describe(result, 0).warnings)
+    final = summary(result)
+    assert final.kind == "behind_camera"
+    assert final.headline == "stopped because the target went behind the camera after 17 iterations (t = 0.68 s)"
+
+
+def test_rotation_180_with_mean_interaction_is_singular_with_its_condition_number(rotation):
+    result = rotation["mean"]
+    assert math.isinf(result.condition[0])
+    final = summary(result)
+    assert final.kind == "singular"
+    assert "interaction matrix singular (condition number inf)" in final.headline
+    assert "after 0 iterations" in final.headline
+
+
+def test_features_outside_the_image_are_counted(rotation):
+    result = rotation["desired"]
+    k = int(np.flatnonzero(result.in_view < result.n_points)[0])
+    outside = result.n_points - int(result.in_view[k])
+    assert any(w == f"{outside} of 4 feature{'s' if outside > 1 else ''} outside the image"
+               for w in describe(result, k).warnings)
+    assert not any("outside the image" in w for w in describe(result, 0).warnings)
+
+
+def test_pbvs_rotates_in_place_without_retreating():
+    result = vsdemo.simulate(load_lesson("rotation-180").with_overrides({"control.law": "pbvs"}))
+    assert summary(result).kind == "converged"
+    assert motion_along_optical_axis(result.velocity[0]) is None
+
+
+def test_a_camera_that_stops_with_the_error_left_is_a_local_minimum(four_points):
+    # the run of the lesson, with its camera made to stop dead at iteration 200 while the error stays
+    k = 200
+    velocity = four_points.velocity.copy()
+    velocity[k:] *= 1e-6
+    error_norm = four_points.error_norm.copy()
+    error_norm[k:] = error_norm[k]
+    stuck = dataclasses.replace(four_points, velocity=velocity, error_norm=error_norm, stop_reason="max_iterations")
+    assert not stalled(stuck, k - 1)
+    assert stalled(stuck, k + 10)
+    assert describe(stuck, k + 10).headline == f"local minimum: velocity ~ 0 while ||e|| = {error_norm[k]:.3g}"
+    assert summary(stuck).kind == "local_minimum"
+    # and the converging original never is one: its velocity vanishes with its error
+    assert not any(stalled(four_points, j) for j in range(0, four_points.iterations, 7))
+
+
+def test_condition_numbers_read_well():
+    assert format_condition(118.70574) == "119"
+    assert format_condition(4.35e5) == "4.35e+05"
+    assert format_condition(math.inf) == "inf"
+    assert format_condition(math.nan) == "inf"

@@ -1,0 +1,191 @@
+"""The camera image, drawn with OpenCV from pixel coordinates the core computed.
+
+Two pictures come from here:
+
+- ``camera_view``: what the virtual camera sees (the target plate and its
+  points), shown on the current camera's frustum in the 3D view;
+- ``image_view``: the same picture annotated for the lesson, shown in the
+  panel: image border, desired features as crosses, each feature's image
+  trajectory, current features as filled dots, a marker at the border for a
+  feature outside the image, the iteration / time / error readout, and the
+  legend (two colours when two runs are compared).
+
+Nothing is projected here: every coordinate arrives in pixels of the camera
+image (``Result.image_points``, ``Result.desired_image_points``); this module
+only scales them to the canvas and draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from . import palette
+
+#: width of the panel image in pixels (the camera image is scaled to it)
+VIEW_WIDTH = 480
+#: width of the texture on the 3D frustum
+FRUSTUM_WIDTH = 320
+#: coordinates farther than this outside the canvas are clamped before drawing (keeps OpenCV's ints sane)
+FAR = 20_000.0
+
+FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+@dataclass(frozen=True)
+class Trace:
+    """One run's image data up to the frame shown.
+
+    ``points`` (n, N, 2) pixels of the N target points at frames 0..k (n = k+1),
+    ``in_front`` (N,) whether each point is in front of the camera at frame k.
+    ``color`` is None for per-point colours (a single run), or one colour for all
+    points of this run (a comparison).
+    """
+
+    label: str
+    points: np.ndarray
+    in_front: np.ndarray
+    color: palette.RGB | None = None
+
+
+@dataclass(frozen=True)
+class ViewFrame:
+    """Everything the panel image shows at one instant."""
+
+    width: int  # camera image size, pixels
+    height: int
+    traces: tuple[Trace, ...]
+    desired: np.ndarray  # (N, 2) pixels
+    plate: np.ndarray | None = None  # (4, 2) pixels of the plate corners at the shown frame, or None
+    readout: tuple[str, ...] = ()
+    legend: tuple[tuple[str, palette.RGB], ...] = field(default_factory=tuple)
+
+
+def _canvas(width: int, height: int, out_width: int) -> tuple[np.ndarray, float]:
+    scale = out_width / width
+    canvas = np.empty((int(round(height * scale)), out_width, 3), np.uint8)
+    canvas[:] = palette.IMAGE_BACKGROUND
+    return canvas, scale
+
+
+def _px(points: np.ndarray, scale: float) -> np.ndarray:
+    """Pixels of the camera image -> integer canvas coordinates (non-finite rows dropped by the caller)."""
+    return np.round(np.clip(points * scale, -FAR, FAR)).astype(np.int32)
+
+
+def _draw_plate(canvas: np.ndarray, plate: np.ndarray | None, scale: float) -> None:
+    if plate is None or not np.all(np.isfinite(plate)):
+        return
+    corners = _px(plate, scale).reshape(-1, 1, 2)
+    cv2.fillPoly(canvas, [corners], palette.PLATE, lineType=cv2.LINE_AA)
+    cv2.polylines(canvas, [corners], True, (150, 150, 140), 1, cv2.LINE_AA)
+
+
+def _inside(point: np.ndarray, width: int, height: int) -> bool:
+    return bool(0.0 <= point[0] <= width and 0.0 <= point[1] <= height)
+
+
+def camera_view(width: int, height: int, plate: np.ndarray | None, points: np.ndarray, in_front: np.ndarray,
+                out_width: int = FRUSTUM_WIDTH) -> np.ndarray:
+    """The virtual camera image: plate and feature points, as the camera sees them. RGB uint8."""
+    canvas, scale = _canvas(width, height, out_width)
+    _draw_plate(canvas, plate, scale)
+    radius = max(3, int(round(9 * scale)))
+    for i, (point, front) in enumerate(zip(points, in_front)):
+        if front and np.all(np.isfinite(point)):
+            cv2.circle(canvas, tuple(_px(point, scale)), radius, palette.point_color(i), -1, cv2.LINE_AA)
+    return canvas
+
+
+def _cross(canvas: np.ndarray, centre: tuple[int, int], size: int, color: palette.RGB, thickness: int) -> None:
+    x, y = centre
+    cv2.line(canvas, (x - size, y - size), (x + size, y + size), color, thickness, cv2.LINE_AA)
+    cv2.line(canvas, (x - size, y + size), (x + size, y - size), color, thickness, cv2.LINE_AA)
+
+
+def _outside_marker(canvas: np.ndarray, point: np.ndarray, color: palette.RGB) -> None:
+    """A triangle at the image border pointing towards a feature outside the image."""
+    h, w = canvas.shape[:2]
+    margin = 16
+    centre = np.array([w / 2.0, h / 2.0])
+    direction = point - centre
+    if not np.all(np.isfinite(direction)) or not np.any(direction):
+        return
+    # walk from the centre towards the point until the inset border
+    limits = np.array([w / 2.0 - margin, h / 2.0 - margin])
+    t = float(np.min(limits / np.maximum(np.abs(direction), 1e-9)))
+    tip = centre + direction * t
+    unit = direction / np.linalg.norm(direction)
+    normal = np.array([-unit[1], unit[0]])
+    base = tip - 18 * unit
+    triangle = np.array([tip + 4 * unit, base + 9 * normal, base - 9 * normal])
+    cv2.fillPoly(canvas, [np.round(triangle).astype(np.int32).reshape(-1, 1, 2)], color, cv2.LINE_AA)
+    cv2.polylines(canvas, [np.round(triangle).astype(np.int32).reshape(-1, 1, 2)], True, (255, 255, 255), 1,
+                  cv2.LINE_AA)
+
+
+def _text(canvas: np.ndarray, text: str, origin: tuple[int, int], scale: float = 0.5,
+          color: tuple[int, int, int] = (255, 255, 255)) -> None:
+    """Text on a dark box, readable on the plate and on the background alike."""
+    (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
+    x, y = origin
+    box = canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]
+    box[:] = (box * 0.35).astype(np.uint8)
+    cv2.putText(canvas, text, origin, FONT, scale, color, 1, cv2.LINE_AA)
+
+
+def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
+    """The annotated camera image of the panel. RGB uint8, ``out_width`` pixels wide."""
+    canvas, scale = _canvas(frame.width, frame.height, out_width)
+    h, w = canvas.shape[:2]
+    _draw_plate(canvas, frame.plate, scale)
+    comparing = len(frame.traces) > 1
+
+    for i, point in enumerate(frame.desired):
+        if np.all(np.isfinite(point)):
+            _cross(canvas, tuple(_px(point, scale)), 8, palette.point_color(i), 2)
+
+    for trace in frame.traces:
+        for i in range(trace.points.shape[1]):
+            color = trace.color or palette.point_color(i)
+            path = trace.points[:, i]
+            path = path[np.all(np.isfinite(path), axis=1)]
+            if len(path) > 1:
+                cv2.polylines(canvas, [_px(path, scale).reshape(-1, 1, 2)], False, color, 2, cv2.LINE_AA)
+
+    for trace in frame.traces:
+        current = trace.points[-1]
+        for i, (point, front) in enumerate(zip(current, trace.in_front)):
+            if not front or not np.all(np.isfinite(point)):
+                continue
+            color = palette.point_color(i)
+            if _inside(point, frame.width, frame.height):
+                centre = tuple(_px(point, scale))
+                cv2.circle(canvas, centre, 7, color, -1, cv2.LINE_AA)
+                ring = trace.color if comparing and trace.color else (255, 255, 255)
+                cv2.circle(canvas, centre, 8, ring, 2, cv2.LINE_AA)
+            else:
+                _outside_marker(canvas, point * scale, trace.color or color)
+
+    cv2.rectangle(canvas, (1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 2)
+
+    y = 22
+    for line in frame.readout:
+        _text(canvas, line, (8, y))
+        y += 20
+    legend = frame.legend or (("o current   x desired   - image trajectory", (255, 255, 255)),)
+    y = h - 10 - 19 * (len(legend) - 1)
+    for text, color in legend:
+        if comparing:
+            cv2.line(canvas, (10, y - 5), (34, y - 5), color, 3, cv2.LINE_AA)
+            _text(canvas, text, (40, y), 0.45)
+        else:
+            _text(canvas, text, (10, y), 0.45)
+        y += 19
+    behind = [i + 1 for t in frame.traces for i, f in enumerate(t.in_front) if not f]
+    if behind:
+        _text(canvas, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),
+              (8, h // 2), 0.5, (255, 120, 120))
+    return canvas

@@ -1,0 +1,38 @@
+"""The colours of the page, shared by the 3D view, the camera image and the plots.
+
+A feature point keeps one colour everywhere: its sphere on the target, its dot,
+cross and trajectory in the image. The two runs of a comparison are told apart
+by the colours of ``RUN_COLORS``; velocity components by ``VELOCITY_COLORS``.
+"""
+
+from __future__ import annotations
+
+RGB = tuple[int, int, int]
+
+#: one colour per target point (cycled for more points): red, blue, green, purple, orange, teal, brown, pink
+POINT_COLORS: tuple[RGB, ...] = (
+    (228, 26, 28), (55, 126, 184), (77, 175, 74), (152, 78, 163),
+    (255, 127, 0), (0, 150, 150), (166, 86, 40), (247, 129, 191),
+)
+#: the run being shown, and the second run of a comparison
+RUN_COLORS: tuple[RGB, RGB] = ((30, 90, 200), (235, 120, 0))
+CURRENT_CAMERA: RGB = (30, 90, 200)
+GOAL_CAMERA: RGB = (40, 170, 70)
+START_CAMERA: RGB = (120, 120, 120)
+PLATE: RGB = (235, 235, 225)
+IMAGE_BACKGROUND: RGB = (60, 60, 66)
+IMAGE_BORDER: RGB = (250, 250, 250)
+#: vx vy vz (m/s) solid, wx wy wz (rad/s) in the same hues
+VELOCITY_COLORS: tuple[RGB, ...] = ((228, 26, 28), (77, 175, 74), (55, 126, 184),
+                                    (255, 127, 0), (152, 78, 163), (0, 150, 150))
+SEVERITY_COLORS = {"ok": "#1e7d32", "warning": "#b26a00", "failure": "#c62828", "error": "#c62828"}
+
+
+def point_color(i: int) -> RGB:
+    return POINT_COLORS[i % len(POINT_COLORS)]
+
+
+def css(rgb: RGB) -> str:
+    """``(228, 26, 28)`` -> ``"rgb(228, 26, 28)"`` for uPlot and HTML."""
+    return "rgb({}, {}, {})".format(*rgb)
+

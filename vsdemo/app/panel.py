@@ -1,0 +1,279 @@
+"""The control panel of one tab: lesson picker, status line, playback, compare, setup, lesson text.
+
+Widgets only: each callback hands the new value to the session, which
+re-simulates and redraws. ``Setup`` is the Setup folder as data, read from and
+written to the widgets; when the session writes widgets (a new lesson, the
+timeline during playback) ``syncing_widgets`` keeps the callbacks quiet.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import html
+import threading
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Iterator
+
+import viser
+
+from ..lessons import LessonEntry
+from ..scenario import Scenario
+from ..status import Status
+from . import palette
+
+if TYPE_CHECKING:
+    from .session import Session
+
+FEATURES = {"points": "points x, y (normalised)", "points_pixels": "points u, v (pixels)",
+            "points_3d": "3D points X, Y, Z (m)"}
+LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
+INTERACTIONS = {"current": "current L(s)", "desired": "desired L(s*)", "mean": "mean (L(s) + L(s*)) / 2"}
+DEPTHS = {"true": "true depths Z", "desired": "desired depths Z*", "constant": "one constant depth"}
+GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
+SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
+DEFAULT_SPEED = "2x"
+#: the second run of a comparison: one setting changed
+COMPARISONS = {
+    "law: PBVS": ("control.law", "pbvs"),
+    "law: IBVS": ("control.law", "ibvs"),
+    "law: 2.5D": ("control.law", "2.5d"),
+    "L-hat: current L(s)": ("control.interaction", "current"),
+    "L-hat: desired L(s*)": ("control.interaction", "desired"),
+    "L-hat: mean": ("control.interaction", "mean"),
+}
+
+
+def _key(choices: dict[str, str], label: str) -> str:
+    return next(k for k, v in choices.items() if v == label)
+
+
+@dataclass(frozen=True)
+class Setup:
+    """The Setup folder's values (the scenario keys they set are named in ``Session.scenario_for``)."""
+
+    features: str
+    law: str
+    interaction: str
+    depth: str
+    depth_value: float
+    adaptive: bool
+    gain: float
+    at_zero: float
+    at_infinity: float
+    slope_at_zero: float
+    dt: float
+    pixel_sigma: float
+    fx_scale: float
+    fy_scale: float
+    cx_offset: float
+    cy_offset: float
+
+    @classmethod
+    def from_scenario(cls, s: Scenario) -> "Setup":
+        c, a = s.control, s.control.adaptive_gain
+        ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get("type", "points")
+        return cls(features=ibvs_features,
+                   law=c.law, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
+                   adaptive=a is not None, gain=c.gain,
+                   at_zero=a.at_zero if a else 4.0, at_infinity=a.at_infinity if a else 0.4,
+                   slope_at_zero=a.slope_at_zero if a else 30.0, dt=c.dt, pixel_sigma=s.noise.pixel_sigma,
+                   fx_scale=s.calibration.fx_scale, fy_scale=s.calibration.fy_scale,
+                   cx_offset=s.calibration.cx_offset, cy_offset=s.calibration.cy_offset)
+
+
+def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | None = None,
+                notes: tuple[str, ...] = ()) -> str:
+    """The status box: one coloured headline per run, its warnings, the readout, then errors and notes."""
+    rows = []
+    for label, status in statuses:
+        color = palette.SEVERITY_COLORS[status.severity]
+        prefix = f"{html.escape(label)}: " if label else ""
+        rows.append(f'<div class="vs-status-headline" style="font-weight:600;color:{color}">'
+                    f"{prefix}{html.escape(status.headline)}</div>")
+        for warning in status.warnings:
+            rows.append(f'<div style="color:{palette.SEVERITY_COLORS["warning"]}">⚠ {html.escape(warning)}</div>')
+    rows.append(f'<div style="color:#555;margin-top:2px">{html.escape(readout)}</div>')
+    if error:
+        rows.append(f'<div style="color:{palette.SEVERITY_COLORS["error"]};font-weight:600">✖ {html.escape(error)}</div>')
+    for note in notes:
+        rows.append(f'<div style="color:#666;font-size:0.92em">note: {html.escape(note)}</div>')
+    return ('<div id="vs-status" style="font-size:0.95em;line-height:1.4;padding:6px 8px;margin:0 12px;'
+            'border:1px solid #ddd;border-radius:6px;background:#fafafa">' + "".join(rows) + "</div>")
+
+
+def lesson_markdown(scenario: Scenario) -> str:
+    text = scenario.lesson.text.strip() or scenario.lesson.summary or "(this scenario has no lesson text)"
+    observe = "".join(f"\n- {item}" for item in scenario.lesson.observe)
+    return text + (f"\n\n**What to observe**\n{observe}" if observe else "")
+
+
+class Panel:
+    """The widgets of the main panel, wired to a session."""
+
+    def __init__(self, gui: viser.GuiApi, session: "Session", lessons: list[LessonEntry], lesson_title: str):
+        self.gui = gui
+        self.session = session
+        self._local = threading.local()  # programmatic writes fire callbacks in the writing thread
+        self.titles = [entry.title for entry in lessons]
+        if lesson_title not in self.titles:
+            self.titles.append(lesson_title)
+
+        self.lesson = gui.add_dropdown("Lesson", tuple(self.titles), initial_value=lesson_title,
+                                       hint="Every lesson of the lessons/ folder, by title")
+        self.status = gui.add_html(status_html([], "loading..."))
+
+        self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Step", "Reset"))
+        self.timeline = gui.add_slider("Iteration", min=0, max=1, step=1, initial_value=0,
+                                       hint="Scrub to any iteration of the run")
+        self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED,
+                                      hint="1x: one control period dt of simulated time per second of real time")
+        self.compare = gui.add_checkbox("Compare", False, hint="Run the same start a second time with one "
+                                        "setting changed; both runs in two colours")
+        self.compare_with = gui.add_dropdown("Second run", tuple(COMPARISONS), initial_value="law: PBVS",
+                                             disabled=True)
+
+        with gui.add_folder("Setup"):
+            self.features = gui.add_dropdown("Features", tuple(FEATURES.values()),
+                                             hint="What IBVS regulates (PBVS and 2.5D use their own features)")
+            self.law = gui.add_dropdown("Law", tuple(LAWS.values()))
+            self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
+                                                hint="Which interaction matrix the law uses")
+            self.depth = gui.add_dropdown("Depth Z-hat", tuple(DEPTHS.values()),
+                                          hint="The depths that go into L-hat (IBVS)")
+            self.depth_value = gui.add_number("Depth value (m)", 1.0, min=0.01, max=1000.0, step=0.05)
+            self.gain_type = gui.add_dropdown("Gain type", tuple(GAINS.values()))
+            self.gain = gui.add_slider("Gain λ (1/s)", min=0.05, max=5.0, step=0.05, initial_value=0.5)
+            self.at_zero = gui.add_number("λ(0) (1/s)", 4.0, min=0.01, max=100.0, step=0.1)
+            self.at_infinity = gui.add_number("λ(∞) (1/s)", 0.4, min=0.01, max=100.0, step=0.1)
+            self.slope = gui.add_number("Slope λ'(0)", 30.0, min=0.01, max=1e4, step=1.0)
+            self.dt = gui.add_number("dt (s)", 0.04, min=0.001, max=1.0, step=0.005)
+            self.noise = gui.add_number("Pixel noise σ (px)", 0.0, min=0.0, max=100.0, step=0.1)
+            with gui.add_folder("Calibration error", expand_by_default=False):
+                self.fx_scale = gui.add_number("fx scale", 1.0, min=0.1, max=10.0, step=0.05)
+                self.fy_scale = gui.add_number("fy scale", 1.0, min=0.1, max=10.0, step=0.05)
+                self.cx_offset = gui.add_number("cx offset (px)", 0.0, step=1.0)
+                self.cy_offset = gui.add_number("cy offset (px)", 0.0, step=1.0)
+            self.reset_start = gui.add_button("Reset start pose", hint="Back to the lesson's start pose")
+
+        with gui.add_folder("Lesson"):
+            self.text = gui.add_markdown("")
+
+        self._wire()
+
+    # ------------------------------------------------------------------ callbacks
+
+    def _quiet(self) -> bool:
+        return getattr(self._local, "depth", 0) > 0
+
+    def _wire(self) -> None:
+        session = self.session
+
+        @self.lesson.on_update
+        def _(_: viser.GuiEvent) -> None:
+            if not self._quiet():
+                session.open_lesson_by_title(self.lesson.value)
+
+        @self.playback.on_click
+        def _(event: viser.GuiEvent) -> None:
+            {"Play": session.play, "Pause": session.pause, "Step": session.step,
+             "Reset": session.rewind}[event.target.value]()
+
+        @self.timeline.on_update
+        def _(_: viser.GuiEvent) -> None:
+            if not self._quiet():
+                session.seek(int(self.timeline.value))
+
+        @self.speed.on_update
+        def _(_: viser.GuiEvent) -> None:
+            session.set_speed(SPEEDS[self.speed.value])
+
+        @self.compare.on_update
+        def _(_: viser.GuiEvent) -> None:
+            self.compare_with.disabled = not self.compare.value
+            if not self._quiet():
+                session.setup_changed()
+
+        setup_widgets = (self.compare_with, self.features, self.law, self.interaction, self.depth, self.depth_value,
+                         self.gain_type, self.gain, self.at_zero, self.at_infinity, self.slope, self.dt, self.noise,
+                         self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset)
+        for widget in setup_widgets:
+            @widget.on_update
+            def _(_: viser.GuiEvent) -> None:
+                self._enable_relevant()
+                if not self._quiet():
+                    session.setup_changed()
+
+        @self.reset_start.on_click
+        def _(_: viser.GuiEvent) -> None:
+            session.reset_start()
+
+    def _enable_relevant(self) -> None:
+        """Grey out what the chosen settings do not use."""
+        adaptive = self.gain_type.value == GAINS["adaptive"]
+        self.gain.visible = not adaptive
+        for widget in (self.at_zero, self.at_infinity, self.slope):
+            widget.visible = adaptive
+        ibvs = self.law.value == LAWS["ibvs"]
+        self.features.disabled = not ibvs
+        self.depth.disabled = not ibvs
+        self.depth_value.disabled = not (ibvs and self.depth.value == DEPTHS["constant"])
+
+    # ------------------------------------------------------------------ reading and writing
+
+    @contextlib.contextmanager
+    def syncing_widgets(self) -> Iterator[None]:
+        """Write widgets from the session without their callbacks acting."""
+        self._local.depth = getattr(self._local, "depth", 0) + 1
+        try:
+            yield
+        finally:
+            self._local.depth -= 1
+
+    def read_setup(self) -> Setup:
+        return Setup(
+            features=_key(FEATURES, self.features.value), law=_key(LAWS, self.law.value),
+            interaction=_key(INTERACTIONS, self.interaction.value), depth=_key(DEPTHS, self.depth.value),
+            depth_value=float(self.depth_value.value), adaptive=self.gain_type.value == GAINS["adaptive"],
+            gain=float(self.gain.value), at_zero=float(self.at_zero.value),
+            at_infinity=float(self.at_infinity.value), slope_at_zero=float(self.slope.value),
+            dt=float(self.dt.value), pixel_sigma=float(self.noise.value),
+            fx_scale=float(self.fx_scale.value), fy_scale=float(self.fy_scale.value),
+            cx_offset=float(self.cx_offset.value), cy_offset=float(self.cy_offset.value))
+
+    def write_setup(self, setup: Setup) -> None:
+        with self.syncing_widgets():
+            self.features.value = FEATURES[setup.features]
+            self.law.value = LAWS[setup.law]
+            self.interaction.value = INTERACTIONS[setup.interaction]
+            self.depth.value = DEPTHS[setup.depth]
+            self.depth_value.value = setup.depth_value
+            self.gain_type.value = GAINS["adaptive" if setup.adaptive else "constant"]
+            self.gain.max = max(5.0, setup.gain)
+            self.gain.value = setup.gain
+            self.at_zero.value, self.at_infinity.value = setup.at_zero, setup.at_infinity
+            self.slope.value = setup.slope_at_zero
+            self.dt.value = setup.dt
+            self.noise.value = setup.pixel_sigma
+            self.fx_scale.value, self.fy_scale.value = setup.fx_scale, setup.fy_scale
+            self.cx_offset.value, self.cy_offset.value = setup.cx_offset, setup.cy_offset
+            default = "law: PBVS" if setup.law != "pbvs" else "law: IBVS"
+            self.compare_with.value = default
+            self._enable_relevant()
+
+    def comparison(self) -> tuple[str, str, str] | None:
+        """(label, key, value) of the second run, or None when not comparing."""
+        if not self.compare.value:
+            return None
+        key, value = COMPARISONS[self.compare_with.value]
+        return self.compare_with.value, key, value
+
+    def show_lesson(self, title: str, scenario: Scenario) -> None:
+        with self.syncing_widgets():
+            self.lesson.value = title
+            self.text.content = lesson_markdown(scenario)
+
+    def show_timeline(self, k: int, last: int) -> None:
+        with self.syncing_widgets():
+            if self.timeline.max != max(last, 1):
+                self.timeline.max = max(last, 1)
+            self.timeline.value = min(k, last)

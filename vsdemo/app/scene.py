@@ -1,0 +1,178 @@
+"""The 3D view: the target, the world frame, the cameras and their paths.
+
+What the student sees, and the scene names it uses:
+
+- ``/world``: the world (= object) frame, axes 10 cm, and a floor grid;
+- ``/target``: the plate and one sphere per feature point (point colours);
+- ``/goal``: the goal camera, a green ghost frustum;
+- ``/start``: transform controls on the start camera; dragging them asks the
+  session to re-simulate (``on_start_moved``);
+- ``/camera/0`` (``/camera/1`` in a comparison): the current camera, a
+  frustum showing its virtual image, with its optical axis;
+- ``/path/0/predicted`` faded, ``/path/0/done`` bright: the camera path.
+
+Poses arrive as 4x4 ``wMc`` matrices from the core; viser wants a quaternion
+and a position, which ``viser.transforms`` gives (presentation, not math).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+
+from ..targets import Target
+from . import palette
+
+FRUSTUM_SCALE = 0.1  # m, size of the drawn frustums
+PATH_POINTS = 400  # a path is drawn with at most this many points
+START_MOVED = Callable[[np.ndarray, np.ndarray, str], None]
+
+
+def wxyz_position(wMc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A 4x4 pose -> (quaternion wxyz, position) for viser."""
+    return vtf.SO3.from_matrix(np.asarray(wMc[:3, :3], dtype=float)).wxyz, np.asarray(wMc[:3, 3], dtype=float)
+
+
+def matrix_from_wxyz_position(wxyz: np.ndarray, position: np.ndarray) -> np.ndarray:
+    """viser's (quaternion wxyz, position) -> a 4x4 pose."""
+    T = np.eye(4)
+    T[:3, :3] = vtf.SO3(np.asarray(wxyz, dtype=float)).as_matrix()
+    T[:3, 3] = np.asarray(position, dtype=float)
+    return T
+
+
+def plate_corners(target: Target) -> np.ndarray | None:
+    """(4, 3) corners of the drawn plate in the object frame: the points' x-y extent plus a margin, behind them.
+
+    None when the points are not all in one z = const plane (no plate is drawn then).
+    """
+    points = target.points
+    if np.ptp(points[:, 2]) > 1e-9:
+        return None
+    low, high = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
+    margin = 0.25 * float(max(high - low)) if np.any(high > low) else 0.05
+    (x0, y0), (x1, y1) = low - margin, high + margin
+    z = float(points[0, 2])
+    return np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+
+
+def _segments(path: np.ndarray) -> np.ndarray:
+    """(n, 3) polyline -> (n-1, 2, 3) segments, at most PATH_POINTS points kept (the last one always)."""
+    path = path[np.all(np.isfinite(path), axis=1)]
+    if len(path) > PATH_POINTS:
+        keep = np.unique(np.append(np.linspace(0, len(path) - 1, PATH_POINTS).astype(int), len(path) - 1))
+        path = path[keep]
+    if len(path) < 2:
+        path = np.repeat(path[:1] if len(path) else np.zeros((1, 3)), 2, axis=0)
+    return np.stack([path[:-1], path[1:]], axis=1)
+
+
+def _faded(rgb: palette.RGB, amount: float = 0.6) -> palette.RGB:
+    return tuple(int(c + (255 - c) * amount) for c in rgb)  # type: ignore[return-value]
+
+
+class SceneView:
+    """The 3D scene of one browser tab."""
+
+    def __init__(self, scene: viser.SceneApi, on_start_moved: START_MOVED):
+        self.scene = scene
+        self.on_start_moved = on_start_moved
+        self.cameras: list[viser.CameraFrustumHandle] = []
+        self.axes: list[viser.LineSegmentsHandle] = []
+        self.done_paths: list[viser.LineSegmentsHandle] = []
+        self.predicted_paths: list[viser.LineSegmentsHandle] = []
+        self.start: viser.TransformControlsHandle | None = None
+        self._paths: list[np.ndarray] = []
+
+    # ------------------------------------------------------------------ static parts
+
+    def build(self, target: Target, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
+              wMc_start: np.ndarray) -> None:
+        """The lesson's scene from scratch: world, target, goal and start cameras."""
+        scene = self.scene
+        scene.reset()
+        self.fov, self.aspect = camera_fov, camera_aspect
+        scene.add_frame("/world", axes_length=0.1, axes_radius=0.004, origin_radius=0.008)
+        scene.add_label("/world/label", "world = target frame", position=(0.0, 0.02, 0.0), anchor="top-left",
+                        font_screen_scale=0.8)
+        scene.add_grid("/world/floor", width=2.0, height=2.0, plane="xz", position=(0.0, 0.3, -0.5),
+                       cell_size=0.1, section_size=0.5, cell_color=(225, 225, 225), section_color=(180, 180, 180))
+
+        plate = plate_corners(target)
+        if plate is not None:
+            low, high = plate.min(axis=0), plate.max(axis=0)
+            centre = 0.5 * (low + high)
+            size = high - low
+            # 4 mm thick, behind the points as the camera sees them (the camera looks along +z)
+            scene.add_box("/target/plate", color=palette.PLATE, dimensions=(size[0], size[1], 0.004),
+                          position=(centre[0], centre[1], centre[2] + 0.0025))
+        radius = 0.012 if target.size is None else max(0.004, 0.06 * target.size)
+        for i, point in enumerate(target.points):
+            scene.add_icosphere(f"/target/point_{i + 1}", radius=radius, color=palette.point_color(i),
+                                position=tuple(point))
+
+        wxyz, position = wxyz_position(wMc_goal)
+        scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=FRUSTUM_SCALE,
+                                 color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
+        scene.add_label("/goal/label", "goal", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+
+        wxyz, position = wxyz_position(wMc_start)
+        self.start = scene.add_transform_controls("/start", scale=0.15, line_width=2.0, wxyz=wxyz,
+                                                  position=position, depth_test=False)
+        scene.add_camera_frustum("/start/frustum", fov=camera_fov, aspect=camera_aspect, scale=FRUSTUM_SCALE,
+                                 color=palette.START_CAMERA, thickness=0.002)
+        scene.add_label("/start/label", "start (drag me)", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+
+        @self.start.on_update
+        def _(event: viser.TransformControlsEvent) -> None:
+            self.on_start_moved(np.array(event.target.wxyz), np.array(event.target.position), event.phase)
+
+        self.cameras, self.axes, self.done_paths, self.predicted_paths, self._paths = [], [], [], [], []
+
+    def move_start(self, wMc_start: np.ndarray) -> None:
+        if self.start is not None:
+            self.start.wxyz, self.start.position = wxyz_position(wMc_start)
+
+    # ------------------------------------------------------------------ runs
+
+    def show_runs(self, paths: list[np.ndarray]) -> None:
+        """One predicted camera path per run ((K+1, 3), m); a camera and a path so far for each."""
+        scene = self.scene
+        for handles in (self.axes, self.cameras, self.done_paths, self.predicted_paths):  # children first
+            for handle in handles[len(paths):]:
+                handle.remove()
+            del handles[len(paths):]
+        for r, path in enumerate(paths):
+            color = palette.RUN_COLORS[r]
+            segments = _segments(path)
+            if r < len(self.predicted_paths):
+                self.predicted_paths[r].points = segments
+            else:
+                self.predicted_paths.append(scene.add_line_segments(
+                    f"/path/{r}/predicted", segments, _faded(color), thickness=2.0, thickness_units="screen"))
+                self.done_paths.append(scene.add_line_segments(
+                    f"/path/{r}/done", _segments(path[:1]), color, thickness=4.0, thickness_units="screen"))
+                self.cameras.append(scene.add_camera_frustum(
+                    f"/camera/{r}", fov=self.fov, aspect=self.aspect, scale=FRUSTUM_SCALE * 1.2, color=color,
+                    thickness=0.004 if r == 0 else 0.003))
+                self.axes.append(scene.add_line_segments(
+                    f"/camera/{r}/optical_axis", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.1]]]), color,
+                    thickness=1.5, thickness_units="screen"))
+        self._paths = [np.asarray(p) for p in paths]
+
+    def show_frame(self, frames: list[int], wMc: list[np.ndarray], depths: list[float],
+                   images: list[np.ndarray | None]) -> None:
+        """Each run's camera at its frame: pose, image on the frustum, optical axis to the target, path so far."""
+        for r, (k, pose, depth, image) in enumerate(zip(frames, wMc, depths, images)):
+            if r >= len(self.cameras):
+                break
+            camera = self.cameras[r]
+            camera.wxyz, camera.position = wxyz_position(pose)
+            if image is not None:
+                camera.image = image
+            length = float(np.clip(depth, 0.02, 10.0)) if np.isfinite(depth) else 0.1
+            self.axes[r].points = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, length]]])
+            self.done_paths[r].points = _segments(self._paths[r][:k + 1])

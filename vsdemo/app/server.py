@@ -1,0 +1,119 @@
+"""``vsdemo serve``: one viser server, one session per browser tab.
+
+The server binds to 127.0.0.1 unless told otherwise, shows no share button and
+makes no share link: the page and its websocket never leave the machine. A
+busy port is refused with a one-line message (viser alone would move to the
+next free port without saying so). Ctrl-C or SIGTERM stop it cleanly.
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import sys
+import threading
+import warnings
+from pathlib import Path
+
+import viser
+
+from ..scenario import ScenarioError, load_scenario
+from .session import Session
+
+
+class PortBusy(RuntimeError):
+    """The requested port is taken: ``str(error)`` is the message for the user."""
+
+
+def port_is_free(host: str, port: int) -> bool:
+    """True when (host, port) can be bound for listening right now."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server will: TIME_WAIT is not busy
+        try:
+            probe.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+class App:
+    """A running vsdemo server: ``App(lesson)`` starts it, ``sessions`` holds one Session per tab, ``stop()``."""
+
+    def __init__(self, lesson_path: Path, host: str = "127.0.0.1", port: int = 8080):
+        self.lesson_path = Path(lesson_path)
+        load_scenario(self.lesson_path)  # a bad lesson fails here, with its one-line ScenarioError
+        if port != 0 and not port_is_free(host, port):
+            raise PortBusy(f"port {port} on {host} is busy (another vsdemo or another program uses it); "
+                           f"choose another with --port")
+        self.server = viser.ViserServer(host=host, port=port, label="vsdemo", verbose=False)
+        if port != 0 and self.server.get_port() != port:  # lost a race for the port: viser moved on
+            self.server.stop()
+            raise PortBusy(f"port {port} on {host} is busy; choose another with --port")
+        self.host, self.port = host, self.server.get_port()
+        self.server.gui.configure_theme(show_share_button=False, control_width="large")
+        self.server.scene.world_axes.visible = False
+        # the 3D view from behind and above the cameras, -y up as in the camera images
+        self.server.scene.set_up_direction("-y")
+        self.server.initial_camera.up = (0.0, -1.0, 0.0)
+        self.server.initial_camera.position = (0.8, -0.5, -1.3)
+        self.server.initial_camera.look_at = (0.1, 0.0, -0.35)
+        self.sessions: dict[int, Session] = {}
+        self._lock = threading.Lock()
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    @property
+    def url(self) -> str:
+        host = "localhost" if self.host in ("0.0.0.0", "::") else self.host
+        return f"http://{host}:{self.port}"
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        session = Session(client, self.lesson_path)
+        with self._lock:
+            self.sessions[client.client_id] = session
+        if client.client_id not in self.server.get_clients():  # closed while it was being built
+            self._disconnect(client)
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self.sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    def stop(self) -> None:
+        with self._lock:
+            sessions, self.sessions = list(self.sessions.values()), {}
+        for session in sessions:
+            session.close()
+        self.server.stop()
+
+
+def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
+    """Run the web app until Ctrl-C / SIGTERM. Returns the exit code (0, or 1 when the port is busy)."""
+    try:
+        app = App(lesson_path, host=host, port=port)
+    except PortBusy as error:
+        print(f"vsdemo: {error}", file=sys.stderr)
+        return 1
+    except ScenarioError as error:
+        print(f"vsdemo: {error}", file=sys.stderr)
+        return 2
+    # a tab closing while its frame is on the way: viser warns, nothing is wrong
+    warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: object) -> None:
+        stop.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    print(f"vsdemo: serving {app.lesson_path.stem} at {app.url}  (Ctrl-C to stop)", flush=True)
+    try:
+        while not stop.wait(0.5):
+            pass
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        app.stop()
+    print("vsdemo: stopped", flush=True)
+    return 0

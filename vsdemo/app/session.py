@@ -1,0 +1,384 @@
+"""One browser tab: its lesson, its settings, its runs and its playback.
+
+A session simulates a whole run up front (the core takes milliseconds) and
+plays it back on the timeline at ``FRAME_RATE`` updates per second from its own
+thread; scrubbing just shows another recorded frame. Every change of a
+setting, of the start pose or of the comparison re-simulates at once.
+
+Threads: viser runs GUI callbacks in a pool, the player runs in its own
+thread; ``lock`` (re-entrant) guards the session's state and its drawing.
+Bursts of changes (a dragged gizmo, a gain slider) are coalesced: while one
+re-simulation runs, later requests only leave the newest value behind.
+"""
+
+from __future__ import annotations
+
+import copy
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import viser
+
+from ..camera import project_points
+from ..geometry import inverse, pose_to_vector
+from ..lessons import LessonEntry, catalogue
+from ..scenario import Scenario, ScenarioError, load_scenario
+from ..sim import Result, simulate
+from ..status import describe
+from . import image_view, palette
+from .panel import SPEEDS, DEFAULT_SPEED, Panel, Setup, status_html
+from .plots import Plots
+from .scene import SceneView, matrix_from_wxyz_position, plate_corners
+
+#: scene and image updates per second during playback
+FRAME_RATE = 25.0
+#: the plots are redrawn every this many frames during playback
+PLOT_EVERY = 3
+
+
+@dataclass
+class Run:
+    """A simulated run and what the drawing needs of it."""
+
+    label: str
+    scenario: Scenario
+    result: Result
+    wMc: np.ndarray = field(init=False)
+    image_points: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.wMc = self.result.wMc
+        self.image_points = self.result.image_points
+
+    def frame(self, k: int) -> int:
+        return int(min(k, self.result.iterations))
+
+
+def run_label(scenario: Scenario) -> str:
+    c = scenario.control
+    law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
+    return f"{law}, L-hat {c.interaction}" if c.law == "ibvs" else law
+
+
+class Session:
+    """The state and the behaviour of one tab."""
+
+    def __init__(self, client: viser.ClientHandle, lesson_path: Path):
+        self.client = client
+        self.lock = threading.RLock()
+        self.closed = threading.Event()
+        self._wake = threading.Event()
+        self.lessons: list[LessonEntry] = catalogue()
+        self.base: Scenario = load_scenario(lesson_path)
+        self.lesson_path = Path(lesson_path)
+        self.start: tuple[float, ...] | None = None  # a dragged start pose, or None for the lesson's
+        self.runs: list[Run] = []
+        self.error: str | None = None
+        self.k = 0
+        self.position = 0.0  # playback position in iterations (fractional)
+        self.playing = False
+        self.speed = SPEEDS[DEFAULT_SPEED]
+        self.frames_shown = 0
+        self.simulations = 0
+        self.last_frame_seconds = 0.0  # server time to draw one frame
+        self.last_simulate_seconds = 0.0  # server time from a change to its redrawn run
+        self._pending: dict[str, Any] = {}
+        self._busy = False
+        self._pending_lock = threading.Lock()
+
+        with self.lock, client.atomic():
+            client.gui.configure_theme(show_share_button=False, control_width="large",
+                                       brand_color=palette.RUN_COLORS[0])
+            client.gui.set_panel_label("vsdemo: visual servoing")
+            self.panel = Panel(client.gui, self, self.lessons, self.base.title)
+            self.image_panel = client.gui.add_panel()
+            with self.image_panel.add_tab("Camera view", viser.Icon.CAMERA):
+                self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
+                                                  jpeg_quality=85)
+                self.plots = Plots(client.gui)
+            self.scene = SceneView(client.scene, self._start_moved)
+            self._open(self.base, self.lesson_path)
+        client.gui.main_panel.dock_left()
+        client.gui.main_panel.set_width(400)
+        self.image_panel.dock_right()
+        self.image_panel.set_width(440)
+        self._player = threading.Thread(target=self._play_loop, name=f"vsdemo-player-{client.client_id}",
+                                        daemon=True)
+        self._player.start()
+
+    # ------------------------------------------------------------------ lessons and settings
+
+    def open_lesson_by_title(self, title: str) -> None:
+        entry = next((e for e in self.lessons if e.title == title), None)
+        path = entry.path if entry is not None else self.lesson_path
+        try:
+            scenario = load_scenario(path)
+        except ScenarioError as error:
+            with self.lock:
+                self.error = str(error)
+                self._show_status()
+            return
+        with self.lock:
+            self._open(scenario, path)
+
+    def _open(self, scenario: Scenario, path: Path) -> None:
+        """A new lesson: its scene, its settings in the widgets, its text, a fresh run."""
+        self.playing = False
+        self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
+        camera = scenario.camera
+        with self.client.atomic():
+            self.scene.build(scenario.target.build(), camera.vertical_fov, camera.aspect,
+                             inverse(scenario.cdMo), inverse(scenario.cMo))
+            self.panel.write_setup(Setup.from_scenario(scenario))
+            self.panel.show_lesson(scenario.title, scenario)
+            self._simulate()
+
+    def scenario_for(self, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
+        """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
+        raw = copy.deepcopy(dict(self.base.raw))
+        control = dict(raw.get("control", {}))
+        control.pop("gain", None)
+        control.pop("adaptive_gain", None)
+        control.update(law=setup.law, interaction=setup.interaction, depth=setup.depth,
+                       depth_value=setup.depth_value, dt=setup.dt)
+        if setup.adaptive:
+            control["adaptive_gain"] = {"at_zero": setup.at_zero, "at_infinity": setup.at_infinity,
+                                        "slope_at_zero": setup.slope_at_zero}
+        else:
+            control["gain"] = setup.gain
+        raw["control"] = control
+        raw["features"] = {**raw.get("features", {}), "type": setup.features}
+        raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
+        raw["calibration"] = {**raw.get("calibration", {}), "fx_scale": setup.fx_scale,
+                              "fy_scale": setup.fy_scale, "cx_offset": setup.cx_offset,
+                              "cy_offset": setup.cy_offset}
+        if start is not None:
+            raw["start"] = {"cMo": [float(v) for v in start]}
+        return load_scenario(raw, source=self.base.source)
+
+    def setup_changed(self) -> None:
+        """A Setup widget or the comparison changed: re-simulate (coalesced)."""
+        self._request(setup=True)
+
+    def reset_start(self) -> None:
+        with self.lock:
+            self.start = None
+            self.scene.move_start(inverse(self.base.cMo))
+        self._request(setup=True)
+
+    def _start_moved(self, wxyz: np.ndarray, position: np.ndarray, phase: str) -> None:
+        """The start gizmo moved: its pose is wMc; the scenario wants cMo as [t (m), theta-u (deg)]."""
+        if phase == "start":
+            self.pause()
+        wMc = matrix_from_wxyz_position(wxyz, position)
+        self._request(start=tuple(float(v) for v in pose_to_vector(inverse(wMc))))
+
+    def _request(self, **change: Any) -> None:
+        """Apply a change and re-simulate; while a re-simulation runs, later changes wait and merge."""
+        with self._pending_lock:
+            self._pending.update(change)
+            if self._busy:
+                return
+            self._busy = True
+        try:
+            while True:
+                with self._pending_lock:
+                    change, self._pending = self._pending, {}
+                    if not change:
+                        self._busy = False
+                        return
+                with self.lock:
+                    if self.closed.is_set():
+                        continue
+                    if "start" in change:
+                        self.start = change["start"]
+                    self._simulate()
+        except BaseException:
+            with self._pending_lock:
+                self._busy = False
+            raise
+
+    def _simulate(self) -> None:
+        """Run the scenario (and the comparison) from the current widgets, then redraw the runs."""
+        started = time.perf_counter()
+        try:
+            scenario = self.scenario_for(self.panel.read_setup(), self.start)
+            runs = [Run(run_label(scenario), scenario, simulate(scenario))]
+            comparison = self.panel.comparison()
+            if comparison is not None:
+                label, key, value = comparison
+                second = scenario.with_overrides({key: value})
+                runs.append(Run(run_label(second), second, simulate(second)))
+        except ScenarioError as error:
+            self.error = str(error)
+            self._show_status()
+            return
+        self.simulations += 1
+        self.error = None
+        self.runs = runs
+        if len(runs) == 2 and runs[0].label == runs[1].label:
+            runs[1].label += " (same settings)"
+        with self.client.atomic():
+            self.scene.show_runs([run.result.camera_path for run in runs])
+            self.plots.show_runs([run.result for run in runs], [run.label for run in runs])
+            self.position = 0.0
+            self._show(0)
+        self.last_simulate_seconds = time.perf_counter() - started
+
+    # ------------------------------------------------------------------ playback
+
+    @property
+    def last(self) -> int:
+        """The last frame of the playback (the longest run's last iteration)."""
+        return max((run.result.iterations for run in self.runs), default=0)
+
+    def play(self) -> None:
+        with self.lock:
+            if self.k >= self.last:
+                self.position = 0.0
+                self._show(0)
+            self.playing = True
+        self._wake.set()
+
+    def pause(self) -> None:
+        with self.lock:
+            self.playing = False
+            self._show(self.k)
+
+    def step(self) -> None:
+        with self.lock:
+            self.playing = False
+            self.position = float(min(self.k + 1, self.last))
+            self._show(int(self.position))
+
+    def rewind(self) -> None:
+        with self.lock:
+            self.playing = False
+            self.position = 0.0
+            self._show(0)
+
+    def seek(self, k: int) -> None:
+        with self.lock:
+            self.playing = False
+            self.position = float(min(max(k, 0), self.last))
+            self._show(int(self.position))
+
+    def set_speed(self, speed: float) -> None:
+        with self.lock:
+            self.speed = speed
+
+    def _play_loop(self) -> None:
+        period = 1.0 / FRAME_RATE
+        deadline = time.perf_counter()
+        frame = 0
+        while not self.closed.is_set():
+            if not self.playing:
+                self._wake.wait(0.25)
+                self._wake.clear()
+                deadline = time.perf_counter()
+                continue
+            with self.lock:
+                if self.playing and not self.closed.is_set() and self.runs:
+                    dt = self.runs[0].result.dt
+                    self.position = min(self.position + self.speed * period / dt, float(self.last))
+                    frame += 1
+                    done = self.position >= self.last
+                    if done:
+                        self.playing = False
+                    self._show(int(self.position), plots=done or frame % PLOT_EVERY == 0)
+            deadline += period
+            delay = deadline - time.perf_counter()
+            if delay < -period:  # fell behind (a busy machine): drop the backlog, keep the pace
+                deadline, delay = time.perf_counter(), 0.0
+            self.closed.wait(max(delay, 0.0))
+
+    # ------------------------------------------------------------------ drawing
+
+    def _show(self, k: int, plots: bool = True) -> None:
+        """Show frame k of every run: cameras, images, timeline, status (and plots)."""
+        if self.closed.is_set():
+            return
+        if not self.runs:
+            self._show_status()
+            return
+        started = time.perf_counter()
+        k = int(min(max(k, 0), self.last))
+        self.k = k
+        frames = [run.frame(k) for run in self.runs]
+        with self.client.atomic():
+            views = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
+            self.scene.show_frame(frames, [run.wMc[f] for run, f in zip(self.runs, frames)],
+                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)],
+                                  [views[0]] + [None] * (len(self.runs) - 1))
+            self.image.image = image_view.image_view(self._view_frame(k, frames))
+            self.panel.show_timeline(k, self.last)
+            self._show_status()
+            if plots:
+                self.plots.show_until(k)
+        self.frames_shown += 1
+        self.last_frame_seconds = time.perf_counter() - started
+
+    def _projection(self, run: Run, f: int) -> tuple[np.ndarray | None, np.ndarray]:
+        """(plate corners in pixels or None, which target points are in front) at frame f, from the core."""
+        scenario = run.scenario
+        cMo = run.result.cMo[f]
+        _, in_front = project_points(scenario.camera, cMo, scenario.target.build().points)
+        corners = plate_corners(scenario.target.build())
+        plate = None
+        if corners is not None:
+            pixels, corners_in_front = project_points(scenario.camera, cMo, corners)
+            if corners_in_front.all():
+                plate = pixels
+        return plate, in_front
+
+    def _camera_image(self, run: Run, f: int) -> np.ndarray:
+        plate, in_front = self._projection(run, f)
+        camera = run.scenario.camera
+        return image_view.camera_view(camera.width, camera.height, plate, run.image_points[f], in_front)
+
+    def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
+        first = self.runs[0]
+        camera = first.scenario.camera
+        plate, _ = self._projection(first, frames[0])
+        comparing = len(self.runs) > 1
+        traces = []
+        for r, (run, f) in enumerate(zip(self.runs, frames)):
+            _, in_front = self._projection(run, f)
+            traces.append(image_view.Trace(run.label, run.image_points[:f + 1], in_front,
+                                           palette.RUN_COLORS[r] if comparing else None))
+        result = first.result
+        readout = [f"iteration {k} / {self.last}    t = {k * result.dt:.2f} s",
+                   "||e|| = " + "   ".join(f"{run.result.error_norm[f]:.3g}" for run, f in zip(self.runs, frames))]
+        legend = tuple((run.label, palette.RUN_COLORS[r]) for r, run in enumerate(self.runs)) if comparing else ()
+        return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.result.desired_image_points,
+                                    plate, tuple(readout), legend)
+
+    def _show_status(self) -> None:
+        statuses = []
+        if self.runs:
+            comparing = len(self.runs) > 1
+            for run in self.runs:
+                statuses.append((run.label if comparing else "", describe(run.result, run.frame(self.k))))
+            first = self.runs[0].result
+            readout = (f"iteration {self.k} of {self.last} · t = {self.k * first.dt:.2f} s · "
+                       f"||e|| = {first.error_norm[self.runs[0].frame(self.k)]:.3g}")
+            notes = self.runs[0].scenario.notes
+        else:
+            readout, notes = "no run", ()
+        self.panel.status.content = status_html(statuses, readout, self.error, notes)
+
+    # ------------------------------------------------------------------ end
+
+    def close(self) -> None:
+        """The tab closed: stop the player; the client's handles die with the connection."""
+        self.closed.set()
+        self._wake.set()
+        with self.lock:
+            self.playing = False
+            self.runs = []
+        if threading.current_thread() is not self._player:
+            self._player.join(timeout=2.0)

@@ -1,0 +1,186 @@
+"""What a run is doing, in words: the status line of the web app.
+
+Pure functions of a recorded ``Result`` and an iteration index ``k``; the app
+shows ``describe(result, k).text`` under its timeline, and ``vsdemo`` scripts
+can print the same words. Nothing here draws, nothing here simulates.
+
+At iteration k the run has measured s_k and (unless it stopped there) is about
+to apply v_k; so the motion words ("retreating along the optical axis") read
+v_k, and on the last frame the last applied velocity v_(K-1).
+
+>>> import vsdemo
+>>> from vsdemo.lessons import load_lesson
+>>> result = vsdemo.simulate(load_lesson("ibvs-four-points"))
+>>> describe(result, result.iterations).headline
+'converged after 419 iterations (t = 16.76 s)'
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sim import Result
+
+#: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
+NEAR_SINGULAR_CONDITION = 1e3
+#: a motion is "along the optical axis" when |vz| is this many times larger than the rest of the twist
+AXIAL_DOMINANCE = 10.0
+#: speeds below this (m/s, rad/s) count as no motion at all
+STILL_SPEED = 1e-9
+
+
+@dataclass(frozen=True)
+class Status:
+    """The words for one iteration of a run.
+
+    ``kind`` is one machine word (converging, diverging, converged, diverged,
+    behind_camera, singular, out_of_view, max_iterations, local_minimum,
+    start); ``headline`` says it for a person; ``warnings`` add what else is
+    happening (retreat, near-singular matrix, features outside the image);
+    ``severity`` is ok | warning | failure, for colouring.
+    """
+
+    kind: str
+    headline: str
+    warnings: tuple[str, ...] = ()
+    severity: str = "ok"
+
+    @property
+    def text(self) -> str:
+        """Headline and warnings as one line."""
+        return "; ".join((self.headline, *self.warnings))
+
+
+def format_condition(cond: float) -> str:
+    """A condition number for people: ``118.7``, ``4.35e+05``, ``inf`` when singular.
+
+    >>> format_condition(118.70574), format_condition(4.3e5), format_condition(float("inf"))
+    ('119', '4.3e+05', 'inf')
+    """
+    if not math.isfinite(cond):
+        return "inf"
+    return f"{cond:.3g}"
+
+
+def motion_along_optical_axis(v: np.ndarray) -> str | None:
+    """``"retreating"`` (vz < 0) or ``"advancing"`` (vz > 0) when the twist is a pure optical-axis translation.
+
+    Pure means |vz| is at least ``AXIAL_DOMINANCE`` times ||(vx, vy)|| and
+    ||omega|| (1 m/s against 1 rad/s: at the one-metre scale of these scenes
+    that compares displacements of the image points); None otherwise.
+
+    >>> motion_along_optical_axis(np.array([0.0, 0.0, -0.75, 0.0, 0.0, 1e-16]))
+    'retreating'
+    >>> motion_along_optical_axis(np.array([0.01, -0.04, -0.06, 0.07, 0.0, 0.5])) is None
+    True
+    """
+    vz = float(v[2])
+    if abs(vz) <= STILL_SPEED:
+        return None
+    rest = max(math.hypot(float(v[0]), float(v[1])), float(np.linalg.norm(v[3:])))
+    if abs(vz) < AXIAL_DOMINANCE * rest:
+        return None
+    return "retreating" if vz < 0 else "advancing"
+
+
+def velocity_index(result: Result, k: int) -> int | None:
+    """The velocity that goes with frame k: v_k while the run goes on, the last applied one at the end."""
+    n = len(result.velocity)
+    if n == 0:
+        return None
+    return min(k, n - 1)
+
+
+def stalled(result: Result, k: int) -> bool:
+    """True when the camera has (nearly) stopped at iteration k while the error has not vanished.
+
+    The rule of ``Result.local_minimum`` applied at one iteration, against the
+    fastest speed so far (a run that later speeds up does not make its early
+    motion look still): ||v_k|| / max_(j<=k) ||v_j|| < 0.01 ||e_k|| / ||e_0||,
+    and ||e_k|| > 10 x tolerance.
+    """
+    i = velocity_index(result, k)
+    if i is None or result.error_norm[0] == 0.0:
+        return False
+    speeds = np.linalg.norm(result.velocity[:i + 1], axis=1)
+    top = float(speeds.max())
+    if top == 0.0:
+        return False
+    error_ratio = float(result.error_norm[k] / result.error_norm[0])
+    return bool(speeds[i] / top < 0.01 * error_ratio
+                and result.error_norm[k] > 10 * result.scenario.control.tolerance)
+
+
+def warnings_at(result: Result, k: int) -> tuple[str, ...]:
+    """What else is happening at iteration k: motion along the optical axis, a near-singular L-hat, lost features."""
+    out = []
+    i = velocity_index(result, k)
+    if i is not None:
+        v = result.velocity[i]
+        motion = motion_along_optical_axis(v)
+        if motion == "retreating":
+            out.append(f"retreating along the optical axis (vz = {v[2]:+.3g} m/s, no rotation)")
+        elif motion == "advancing":
+            out.append(f"advancing along the optical axis into the target (vz = {v[2]:+.3g} m/s, no rotation)")
+    cond = float(result.condition[k])
+    if math.isfinite(cond) and cond > NEAR_SINGULAR_CONDITION:
+        out.append(f"interaction matrix near-singular (condition number {format_condition(cond)})")
+    outside = result.n_points - int(result.in_view[k])
+    if outside > 0:
+        noun = "feature" if outside == 1 else "features"
+        out.append(f"{outside} of {result.n_points} {noun} outside the image")
+    return tuple(out)
+
+
+def _final(result: Result) -> tuple[str, str, str]:
+    """(kind, headline, severity) of the last frame, from the stop reason."""
+    n, t = result.iterations, result.time
+    after = f"after {n} iteration{'s' if n != 1 else ''} (t = {t:.2f} s)"
+    reason = result.stop_reason
+    if reason == "converged":
+        return "converged", f"converged {after}", "ok"
+    if reason == "diverged":
+        return "diverged", f"diverged {after}: the camera ran away from the target", "failure"
+    if reason == "behind_camera":
+        return "behind_camera", f"stopped because the target went behind the camera {after}", "failure"
+    if reason == "singular":
+        cond = format_condition(float(result.condition[-1]))
+        return ("singular", f"stopped: interaction matrix singular (condition number {cond}) {after}", "failure")
+    if reason == "out_of_view":
+        return "out_of_view", f"stopped: features left the image {after}", "failure"
+    if result.local_minimum:
+        return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
+                f"{after}", "failure")
+    return "max_iterations", f"not converged at max_iterations {after}: ||e|| = {result.final_error_norm:.3g}", \
+        "warning"
+
+
+def describe(result: Result, k: int) -> Status:
+    """The status of a run at iteration k (0 <= k <= result.iterations).
+
+    >>> import vsdemo
+    >>> from vsdemo.lessons import load_lesson
+    >>> result = vsdemo.simulate(load_lesson("rotation-180"))
+    >>> describe(result, 0).text
+    'converging: ||e|| = 0.754; retreating along the optical axis (vz = -0.75 m/s, no rotation)'
+    """
+    k = int(min(max(k, 0), result.iterations))
+    warnings = warnings_at(result, k)
+    if k == result.iterations:
+        kind, headline, severity = _final(result)
+        return Status(kind, headline, warnings, severity)
+    norm = float(result.error_norm[k])
+    if stalled(result, k):
+        return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")
+    growing = k > 0 and norm > float(result.error_norm[k - 1])
+    kind, verb = ("diverging", "error growing") if growing else ("converging", "converging")
+    severity = "warning" if (growing or warnings) else "ok"
+    return Status(kind, f"{verb}: ||e|| = {norm:.3g}", warnings, severity)
+
+
+def summary(result: Result) -> Status:
+    """The status of a whole run: its last frame."""
+    return describe(result, result.iterations)
