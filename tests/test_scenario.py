@@ -50,7 +50,7 @@ def test_principal_point_defaults_to_the_image_centre():
     ({"control.tolerance": float("nan")}, "control.tolerance", "finite number"),
     ({"target.size": 0.0}, "target.size = 0.0", "> 0"),
     ({"target.kind": "cube"}, "target.kind", '"square", "points"'),
-    ({"features.type": "lines"}, "features.type", '"points", "points_pixels", "points_3d"'),
+    ({"features.type": "edges"}, "features.type", '"points", "points_pixels", "points_3d", "points_polar"'),
     ({"noise.pixel_sigma": -1.0}, "noise.pixel_sigma", ">= 0"),
     ({"calibration.fx_scale": 0.0}, "calibration.fx_scale", "from 0.1 to 10"),
     ({"camera.fx": -800.0}, "camera.fx", "> 0"),
@@ -85,7 +85,7 @@ def test_goal_pose_behind_the_camera_is_refused():
 
 def test_point_target_needs_three_distinct_points():
     base = {**BASE, "target": {"kind": "points", "points": [[0, 0, 0], [0.1, 0, 0]]}}
-    assert "at least 3 points" in error_for(base=base)
+    assert "at least 3 are needed" in error_for(base=base)
     base = {**BASE, "target": {"kind": "points", "points": [[0, 0, 0], [0.1, 0, 0], [0, 0, 0]]}}
     assert "coincide" in error_for(base=base)
     base = {**BASE, "target": {"kind": "points", "points": [[0, 0, float("nan")], [0.1, 0, 0], [0, 1, 0]]}}

@@ -44,7 +44,12 @@ def _median_time(fn: Callable[[], Any], calls: int, repeats: int) -> float:
 
 def ibvs_step_seconds(calls: int = 5000, repeats: int = 7) -> float:
     """One four-point IBVS step: measure, L, solve, integrate (the loop's own calls)."""
-    sim = Simulation(load_scenario(find_lesson("ibvs-four-points")))
+    return step_seconds(load_scenario(find_lesson("ibvs-four-points")), calls, repeats)
+
+
+def step_seconds(scenario: Any, calls: int = 2000, repeats: int = 5) -> float:
+    """One control step of any scenario at its start pose: measure, L-hat, solve, integrate."""
+    sim = Simulation(scenario)
     task, law, s_star, platform_ = sim.task, sim.law, sim.s_star, sim.platform
     dt = sim.scenario.control.dt
     cMo = sim.scenario.cMo
@@ -104,6 +109,35 @@ def mvtb_step_seconds(calls: int = 1000, repeats: int = 5) -> dict[str, Any] | N
             "mvtb_version": version("machinevision-toolbox-python")}
 
 
+#: one lesson per feature family, for the per-family step cost
+FAMILY_LESSONS = {
+    "points": "ibvs-four-points", "points_polar": "polar-points", "points_spherical": "spherical-points",
+    "segments_normalized": "segments", "lines": "lines", "ellipse (circle)": "ellipse-circle",
+    "ellipse (sphere)": "ellipse-sphere", "cylinder": "cylinder", "moments": "moments",
+    "broyden": "broyden",
+}
+
+
+def family_steps(calls: int = 1000, repeats: int = 5) -> dict[str, dict[str, float]]:
+    """Per feature family: its step cost, its number of rows, and the point step with as many rows (ratio)."""
+    out = {}
+    rng = np.random.default_rng(0)
+    for family, lesson in FAMILY_LESSONS.items():
+        scenario = load_scenario(find_lesson(lesson))
+        rows = Simulation(scenario).task.dim
+        n_points = max(3, (rows + 1) // 2)
+        cloud = np.column_stack([rng.uniform(-0.1, 0.1, (n_points, 2)), rng.uniform(-0.05, 0.05, n_points)])
+        points = scenario.with_overrides({"features.type": "points",
+                                          "target": {"kind": "points", "points": cloud.tolist()}, "start.cMo": [0.0, 0.0, 1.0, 5.0, 5.0, 30.0],
+                                          "goal.cdMo": [0.0, 0.0, 0.8, 0.0, 0.0, 0.0],
+                                          "control.interaction": "current", "control.depth": "true"})
+        family_us = step_seconds(scenario, calls, repeats) * 1e6
+        points_us = step_seconds(points, calls, repeats) * 1e6
+        out[family] = {"rows": rows, "step_us": round(family_us, 2), "points_step_us_same_rows": round(points_us, 2),
+                       "ratio": round(family_us / points_us, 2)}
+    return out
+
+
 def lesson_run_ms(repeats: int = 3) -> dict[str, float]:
     """How long each lesson takes to simulate, whole run (what the app waits for on a change)."""
     out = {}
@@ -129,6 +163,9 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
         "run_1000_iterations": iterations,
         "loop_iteration_us": round(run_time / iterations * 1e6, 2),
     }
+    say("the step of each feature family")
+    report["family_steps"] = family_steps(calls=200 if quick else 1000, repeats=1 if quick else 5)
+    report["family_step_target_ratio"] = 3.0
     say("every lesson")
     report["lesson_run_ms"] = lesson_run_ms(repeats=1 if quick else 3)
     if not quick:

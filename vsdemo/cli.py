@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
 from .scenario import ScenarioError, load_scenario, parse_override
-from .sim import simulate
+from .sim import Simulation, simulate
 
 
 def _fail(message: str, code: int = 2) -> int:
@@ -50,7 +50,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario = load_scenario(args.file, overrides=_overrides(args.set))
     except ValueError as error:  # ScenarioError, or a malformed --set
         return _fail(str(error))
-    result = simulate(scenario, progress=_run_progress(scenario.control.max_iterations))
+    try:
+        result = simulate(scenario, progress=_run_progress(scenario.control.max_iterations))
+    except ScenarioError as error:  # features undefined at the goal, found when the run is built
+        return _fail(str(error))
     if args.json == "-":
         json.dump(result.to_dict(), sys.stdout)
         sys.stdout.write("\n")
@@ -78,6 +81,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     for name in args.files:
         try:
             scenario = load_scenario(name)
+            Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
         except ScenarioError as error:
             print(f"vsdemo: {error}", file=sys.stderr)
             bad += 1

@@ -25,11 +25,36 @@ import numpy as np
 from .camera import PinholeCamera, transform_points
 from .control.laws import DEPTHS, INTERACTIONS
 from .geometry import pose_from_vector
-from .targets import Target, point_cloud, square
+from . import targets
+from .targets import Target
 
 LAWS = ("ibvs", "pbvs", "2.5d")
-IBVS_FEATURES = ("points", "points_pixels", "points_3d")
-TARGET_KINDS = ("square", "points")
+TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines")
+_POINT_TARGETS = ("square", "points", "polygon")
+#: the IBVS feature types and the target kinds each one can be computed from
+FEATURE_TARGETS = {
+    "points": _POINT_TARGETS,
+    "points_pixels": _POINT_TARGETS,
+    "points_3d": _POINT_TARGETS,
+    "points_polar": _POINT_TARGETS,
+    "points_spherical": _POINT_TARGETS,
+    "segments": ("square", "polygon"),
+    "segments_normalized": ("square", "polygon"),
+    "lines": ("lines", "square", "polygon"),
+    "ellipse": ("circle", "sphere"),
+    "cylinder": ("cylinder",),
+    "moments": ("polygon", "square"),
+    "moments_cog_area_alpha": ("polygon", "square"),
+}
+IBVS_FEATURES = tuple(FEATURE_TARGETS)
+#: the default feature type of each target kind
+DEFAULT_FEATURES = {"square": "points", "points": "points", "polygon": "points", "circle": "ellipse",
+                    "sphere": "ellipse", "cylinder": "cylinder", "lines": "lines"}
+BROYDEN_STARTS = ("desired", "learned")
+#: feature types measured from the target's image points (pixel noise and calibration error act on them)
+IMAGE_MEASURED = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized",
+                  "moments", "moments_cog_area_alpha")
+LEARNED_MATRICES = ("L", "pseudo_inverse")
 PBVS_TRANSLATIONS = ("cdtc", "cto")
 PBVS_ROTATIONS = ("cdRc", "cRcd")
 STOP_REASONS = ("converged", "max_iterations", "diverged", "out_of_view", "behind_camera", "singular")
@@ -48,14 +73,35 @@ class ScenarioError(ValueError):
 # --------------------------------------------------------------------------- configuration
 
 
+Vector3 = tuple[float, float, float]
+
+
 @dataclass(frozen=True)
 class TargetConfig:
     kind: str = "square"
     size: float = 0.2
-    points: tuple[tuple[float, float, float], ...] | None = None
+    points: tuple[Vector3, ...] | None = None
+    radius: float | None = None
+    center: Vector3 = (0.0, 0.0, 0.0)
+    normal: Vector3 = (0.0, 0.0, 1.0)
+    direction: Vector3 = (0.0, 1.0, 0.0)
+    length: float = 0.5
+    lines: tuple[tuple[float, ...], ...] | None = None
 
     def build(self) -> Target:
-        return square(self.size) if self.kind == "square" else point_cloud(self.points)
+        if self.kind == "square":
+            return targets.square(self.size)
+        if self.kind == "points":
+            return targets.point_cloud(self.points)
+        if self.kind == "polygon":
+            return targets.polygon(self.points)
+        if self.kind == "circle":
+            return targets.circle(self.radius, self.center, self.normal)
+        if self.kind == "sphere":
+            return targets.sphere(self.radius, self.center)
+        if self.kind == "cylinder":
+            return targets.cylinder(self.radius, self.center, self.direction, self.length)
+        return targets.line_set(self.lines)
 
 
 @dataclass(frozen=True)
@@ -84,6 +130,12 @@ class ControlConfig:
     max_angular_speed_deg: float | None = None
     stop_out_of_view: bool = False
     max_condition: float = 1e8
+    learned_samples: int = 30
+    learned_step: float = 0.01
+    learned_matrix: str = "pseudo_inverse"
+    learned_seed: int = 0
+    broyden_alpha: float = 0.1
+    broyden_start: str = "desired"
 
 
 @dataclass(frozen=True)
@@ -281,30 +333,88 @@ def _camera(t: _Table) -> PinholeCamera:
     return camera
 
 
+def _point_list(t: _Table, key: str, width: int, what: str) -> list[list[float]]:
+    if not t.has(key):
+        raise ScenarioError(t.source, t.key(key), f"is required with kind = \"{t.data.get('kind')}\": {what}")
+    value = t.raw(key, None)
+    ok = isinstance(value, list) and all(
+        isinstance(p, list) and len(p) == width and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)
+        for p in value)
+    if not ok:
+        raise t.fail(key, f"must be a list of {what} with finite numbers")
+    return value
+
+
+def _distinct(t: _Table, key: str, pts: np.ndarray) -> None:
+    for i in range(len(pts)):
+        for j in range(i):
+            if np.linalg.norm(pts[i] - pts[j]) < 1e-9:
+                raise t.fail(key, f"points {j + 1} and {i + 1} coincide; all points must be distinct")
+
+
+def _nonzero(t: _Table, key: str, default: Vector3) -> Vector3:
+    v = t.vector(key, list(default), 3, "[x, y, z]")
+    if np.linalg.norm(v) < 1e-12:
+        raise t.fail(key, "must be a non-zero vector")
+    return v
+
+
 def _target(t: _Table) -> TargetConfig:
     kind = t.choice("kind", "square", TARGET_KINDS)
     if kind == "square":
         size = t.positive("size", 0.2, "m", upper=100.0)
         t.finish()
         return TargetConfig(kind=kind, size=size)
-    if not t.has("points"):
-        raise ScenarioError(t.source, t.key("points"), 'is required with kind = "points": [[x, y, z], ...] in metres')
-    value = t.raw("points", None)
-    ok = isinstance(value, list) and all(
-        isinstance(p, list) and len(p) == 3 and all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p)
-        for p in value)
-    if not ok:
-        raise t.fail("points", "must be a list of [x, y, z] points with finite coordinates (m)")
-    if len(value) < 3:
-        raise t.fail("points", f"has {len(value)} point(s); point features need at least 3 points")
-    pts = np.array(value, dtype=float)
-    for i in range(len(pts)):
-        for j in range(i):
-            if np.linalg.norm(pts[i] - pts[j]) < 1e-9:
-                raise t.fail("points", f"points {j + 1} and {i + 1} coincide; all points must be distinct")
+    if kind in ("points", "polygon"):
+        value = _point_list(t, "points", 3, "[x, y, z] points in metres")
+        if len(value) < 3:
+            raise t.fail("points", f"has {len(value)} point(s); at least 3 are needed")
+        pts = np.array(value, dtype=float)
+        _distinct(t, "points", pts)
+        if kind == "polygon":
+            normal = targets.plane_normal(pts)
+            off_plane = float(np.abs((pts - pts.mean(axis=0)) @ normal).max())
+            if off_plane > 1e-6:
+                raise t.fail("points", f"must be coplanar (a vertex is {off_plane * 1000:.3g} mm off their plane)")
+            if targets.polygon(pts).points.shape[0] and _polygon_area(pts, normal) < 1e-9:
+                raise t.fail("points", "enclose no area (the vertices are aligned)")
+        t.finish()
+        return TargetConfig(kind=kind, points=tuple(tuple(float(c) for c in p) for p in value))
+    if kind == "lines":
+        value = _point_list(t, "lines", 6, "[px, py, pz, dx, dy, dz] lines (point in m, direction)")
+        if not value:
+            raise t.fail("lines", "must hold at least one line")
+        for i, row in enumerate(value):
+            if np.linalg.norm(row[3:]) < 1e-12:
+                raise t.fail("lines", f"line {i + 1} has a zero direction")
+        t.finish()
+        return TargetConfig(kind=kind, lines=tuple(tuple(float(c) for c in row) for row in value))
+    if not t.has("radius"):
+        raise ScenarioError(t.source, t.key("radius"), f'is required with kind = "{kind}" (m)')
+    radius = t.positive("radius", None, "m", upper=100.0)
+    if kind == "circle":
+        config = TargetConfig(kind=kind, radius=radius, center=t.vector("center", [0.0, 0.0, 0.0], 3, "[x, y, z] m"),
+                              normal=_nonzero(t, "normal", (0.0, 0.0, 1.0)))
+    elif kind == "sphere":
+        config = TargetConfig(kind=kind, radius=radius, center=t.vector("center", [0.0, 0.0, 0.0], 3, "[x, y, z] m"))
+    else:
+        for key in ("point", "direction"):
+            if not t.has(key):
+                raise ScenarioError(t.source, t.key(key), 'is required with kind = "cylinder": [x, y, z]')
+        config = TargetConfig(kind=kind, radius=radius, center=t.vector("point", None, 3, "[x, y, z] m"),
+                              direction=_nonzero(t, "direction", (0.0, 1.0, 0.0)),
+                              length=t.positive("length", 0.5, "m", upper=100.0))
     t.finish()
-    return TargetConfig(kind=kind, points=tuple(tuple(float(c) for c in p) for p in value))
+    return config
+
+
+def _polygon_area(pts: np.ndarray, normal: np.ndarray) -> float:
+    """Area of a planar polygon (shoelace formula on the vectors' cross products)."""
+    total = np.zeros(3)
+    for a, b in zip(pts, np.roll(pts, -1, axis=0)):
+        total += np.cross(a, b)
+    return 0.5 * abs(float(total @ normal))
 
 
 def _control(t: _Table) -> ControlConfig:
@@ -349,6 +459,13 @@ def _control(t: _Table) -> ControlConfig:
         max_angular_speed_deg=t.positive("max_angular_speed_deg", None, "deg/s"),
         stop_out_of_view=t.boolean("stop_out_of_view", c.stop_out_of_view),
         max_condition=t.number("max_condition", c.max_condition, check=lambda v: v > 1, allowed="> 1"),
+        learned_samples=t.integer("learned_samples", c.learned_samples, low=6, high=10000),
+        learned_step=t.positive("learned_step", c.learned_step, "m and rad", upper=0.5),
+        learned_matrix=t.choice("learned_matrix", c.learned_matrix, LEARNED_MATRICES),
+        learned_seed=t.integer("learned_seed", c.learned_seed, low=0, high=2**32 - 1),
+        broyden_alpha=t.number("broyden_alpha", c.broyden_alpha, check=lambda v: 0 < v <= 1,
+                               allowed="> 0 and <= 1"),
+        broyden_start=t.choice("broyden_start", c.broyden_start, BROYDEN_STARTS),
     )
     t.finish()
     return config
@@ -380,11 +497,12 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
             notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
     if law != "pbvs" and (control.pbvs_translation, control.pbvs_rotation) != ("cdtc", "cdRc"):
         notes.append(f'control.pbvs_translation / pbvs_rotation act on law "pbvs" only; law is "{law}"')
-    image_based = (law == "ibvs" and ibvs_features != "points_3d") or law == "2.5d"
+    image_based = (law == "ibvs" and ibvs_features in IMAGE_MEASURED) or law == "2.5d"
     if not image_based and (noise.pixel_sigma > 0 or not calibration.is_exact):
-        what = f'law "{law}"' if law != "ibvs" else 'features "points_3d"'
-        notes.append(f"pixel noise and calibration error act on image measurements; {what} uses the true 3D "
-                     "geometry here (pose estimation is not built yet)")
+        what = f'law "{law}" uses the true pose' if law != "ibvs" else \
+            f'features "{ibvs_features}" are computed from the true 3D geometry'
+        notes.append(f"pixel noise and calibration error act on image measurements; {what} here "
+                     "(image measurement of these features is not built yet)")
     if law == "2.5d" and (noise.pixel_sigma > 0 or not calibration.is_exact):
         notes.append("with law \"2.5d\", pixel noise and calibration error act on the image point (x, y) only; "
                      "log Z and theta-u use the true 3D geometry")
@@ -488,8 +606,17 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     control = _control(root.table("control") or _Table({}, "control", source))
 
     features_table = root.table("features") or _Table({}, "features", source)
-    ibvs_features = features_table.choice("type", "points", IBVS_FEATURES)
+    ibvs_features = features_table.choice("type", DEFAULT_FEATURES[target_config.kind], IBVS_FEATURES)
+    if target_config.kind not in FEATURE_TARGETS[ibvs_features]:
+        allowed = ", ".join(f'"{k}"' for k in FEATURE_TARGETS[ibvs_features])
+        raise ScenarioError(source, f'features.type = "{ibvs_features}"',
+                            f'cannot be computed from a target of kind "{target_config.kind}"; it needs target.kind '
+                            f"{allowed}")
     features = ibvs_features if control.law == "ibvs" else control.law
+    if control.law != "ibvs" and target_config.kind not in _POINT_TARGETS + ("circle", "sphere"):
+        raise ScenarioError(source, f'control.law = "{control.law}"',
+                            f'needs a target whose pose is defined (kind "square", "points", "polygon"); got '
+                            f'"{target_config.kind}"')
     features_table.finish()
 
     noise_table = root.table("noise") or _Table({}, "noise", source)

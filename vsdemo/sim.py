@@ -28,38 +28,84 @@ import numpy as np
 
 from .camera import PinholeCamera, transform_points
 from .control.gains import AdaptiveGain, ConstantGain
+from .control.estimation import learn_interaction, relative_error
 from .control.laws import ServoLaw
 from .features import (ImagePoints, LogDepth, Observation, OriginPoint, PixelPoints, Points3D, Task, ThetaU,
                        Translation, observe)
+from .features.lines import CylinderLimbs, Lines
+from .features.moments import EllipseMoments, PolygonMoments, plane_parameters, polygon_moments
+from .features.points import PolarPoints, SphericalPoints
+from .features.segments import Segments
 from .geometry import inverse, thetau_from_rotation
 from .robots import FreeFlyingCamera
-from .scenario import MIN_DEPTH, Scenario
+from .scenario import MIN_DEPTH, Scenario, ScenarioError
+from .targets import Target
 
 Array = np.ndarray
+
+#: why a feature type can be undefined at the goal, for the message
+UNDEFINED_AT_GOAL = {
+    "points_polar": "(a point at the principal point has no angle theta)",
+    "moments": "(a centrally symmetric target, such as a square, has no invariants r1, r2 nor orientation: "
+               "use a polygon without symmetry)",
+    "moments_cog_area_alpha": "(a target with no principal axis, such as a square seen head-on, has no "
+                              "orientation alpha: use a polygon)",
+}
 
 #: a run is "diverged" when the camera is this many times farther from the target than at the start
 DIVERGENCE_FACTOR = 100.0
 
 
-def build_task(scenario: Scenario, n_points: int) -> Task:
+def build_task(scenario: Scenario, target: Target) -> Task:
     """The features a scenario's law regulates (README, "Laws and their features")."""
     control = scenario.control
-    if control.law == "ibvs":
-        feature = {
-            "points": lambda: ImagePoints(n_points),
-            "points_pixels": lambda: PixelPoints(n_points, scenario.believed_camera),
-            "points_3d": lambda: Points3D(n_points),
-        }[scenario.features]()
-        return Task([feature])
+    n = target.n_points
     if control.law == "pbvs":
         return Task([Translation(control.pbvs_translation), ThetaU(control.pbvs_rotation)])
     if control.law == "2.5d":
         return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
-    raise ValueError(f"unknown law {control.law!r}")
+    kind = scenario.features
+    if kind == "points":
+        return Task([ImagePoints(n)])
+    if kind == "points_pixels":
+        return Task([PixelPoints(n, scenario.believed_camera)])
+    if kind == "points_3d":
+        return Task([Points3D(n)])
+    if kind == "points_polar":
+        return Task([PolarPoints(n)])
+    if kind == "points_spherical":
+        return Task([SphericalPoints(n)])
+    if kind in ("segments", "segments_normalized"):
+        return Task([Segments(target.edges, normalized=kind == "segments_normalized")])
+    if kind == "lines":
+        if target.lines is not None:
+            return Task([Lines(target.lines[:, :3], target.lines[:, 3:])])
+        ends = np.array(target.edges)
+        return Task([Lines(target.points[ends[:, 0]], target.points[ends[:, 1]] - target.points[ends[:, 0]])])
+    if kind == "ellipse":
+        return Task([EllipseMoments(target.kind, target.center, target.radius,
+                                    target.normal if target.normal is not None else np.array([0.0, 0.0, 1.0]))])
+    if kind == "cylinder":
+        return Task([CylinderLimbs(target.center, target.direction, target.radius)])
+    if kind in ("moments", "moments_cog_area_alpha"):
+        # the normalised area an = Z* sqrt(a* / a) needs the goal's depth and image area
+        cdMo = scenario.cdMo
+        goal = observe(cdMo, cdMo, target.points, scenario.camera, None if scenario.calibration.is_exact
+                       else scenario.believed_camera)
+        area = float(polygon_moments(goal.xy, 0)[0, 0])
+        depth = 1.0 / plane_parameters(cdMo, target.normal, target.points[0])[2]
+        family = "moments" if kind == "moments" else "cog_area_alpha"
+        return Task([PolygonMoments(target.points, target.normal, family, desired_depth=depth, desired_area=area)])
+    raise ValueError(f"unknown feature type {kind!r}")
 
 
-def build_law(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array]) -> ServoLaw:
+def build_law(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array],
+              simulation: "Simulation") -> ServoLaw:
     c = scenario.control
+    learned = None
+    if c.interaction == "learned" or (c.interaction == "broyden" and c.broyden_start == "learned"):
+        learned = learn_interaction(lambda cMo: task.value(simulation.observe(cMo, noisy=True)), task.error,
+                                    scenario.cdMo, c.learned_samples, c.learned_step, c.learned_seed)
     if c.adaptive_gain is not None:
         a = c.adaptive_gain
         gain = AdaptiveGain(a.at_zero, a.at_infinity, a.slope_at_zero)
@@ -68,7 +114,8 @@ def build_law(scenario: Scenario, task: Task, s_star: Array, params_star: list[A
     max_angular = None if c.max_angular_speed_deg is None else math.radians(c.max_angular_speed_deg)
     return ServoLaw(task, s_star, params_star, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
                     gain=gain, continuous=c.continuous, mu=c.mu, max_linear_speed=c.max_linear_speed,
-                    max_angular_speed=max_angular)
+                    max_angular_speed=max_angular, learned=learned, learned_matrix=c.learned_matrix,
+                    broyden_alpha=c.broyden_alpha, broyden_start=c.broyden_start, dt=c.dt)
 
 
 @dataclass(eq=False)
@@ -91,6 +138,8 @@ class Result:
     condition: Array  # (K+1,) condition number of L-hat
     in_view: Array  # (K+1,) how many target points project inside the image
     n_points: int
+    #: (K+1,) ||L-hat - L||_F / ||L||_F at each iteration, for learned and Broyden estimates (else None)
+    estimate_error: Array | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -198,6 +247,8 @@ class Result:
                 "condition": self.condition.tolist(),
                 "in_view": self.in_view.tolist(),
             }
+            if self.estimate_error is not None:
+                out["trajectory"]["estimate_error"] = self.estimate_error.tolist()
         return _finite_or_none(out)
 
 
@@ -221,24 +272,29 @@ class Simulation:
         self.camera: PinholeCamera = scenario.camera
         believed = scenario.believed_camera
         self.believed = None if scenario.calibration.is_exact else believed
-        self.task = build_task(scenario, self.target.n_points)
+        self.task = build_task(scenario, self.target)
         self.cdMo = scenario.cdMo
         goal = observe(self.cdMo, self.cdMo, self.points_o, self.camera, self.believed)
         self.s_star = self.task.value(goal).copy()
         self.params_star = [p.copy() for p in self.task.params(goal)]
-        self.law = build_law(scenario, self.task, self.s_star, self.params_star)
+        L_star = self.task.interaction(self.s_star, self.params_star)
+        if not (np.isfinite(self.s_star).all() and np.isfinite(L_star).all()):
+            raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
+                                "the features or their interaction matrix are undefined at the goal pose "
+                                + UNDEFINED_AT_GOAL.get(scenario.features, ""))
         self._rng = np.random.default_rng(scenario.noise.seed)
         self._sigma = scenario.noise.pixel_sigma if self.task.uses_image else 0.0
+        self.law = build_law(scenario, self.task, self.s_star, self.params_star, self)
         c = self.camera
         self._view_low = np.array([-c.cx / c.fx, -c.cy / c.fy])
         self._view_high = np.array([(c.width - c.cx) / c.fx, (c.height - c.cy) / c.fy])
         self._centroid_o = self.points_o.mean(axis=0)
         self.platform = FreeFlyingCamera()
 
-    def observe(self, cMo: Array) -> Observation:
+    def observe(self, cMo: Array, noisy: bool = True) -> Observation:
         """What the controller measures at pose cMo (noise drawn from the run's seeded generator)."""
         noise = None
-        if self._sigma > 0.0:
+        if noisy and self._sigma > 0.0:
             noise = self._rng.normal(0.0, self._sigma, (self.points_o.shape[0] + 1, 2))
         return observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
 
@@ -264,7 +320,8 @@ class Simulation:
         centroid_h = np.append(self._centroid_o, 1.0)
         start_distance = float(np.linalg.norm((cMo @ centroid_h)[:3]))
         max_distance = DIVERGENCE_FACTOR * start_distance
-        poses, values, errors, norms, speeds, conds = [], [], [], [], [], []
+        poses, values, errors, norms, speeds, conds, estimate_errors = [], [], [], [], [], [], []
+        track_estimate = law.interaction in ("learned", "broyden")
         stop_reason = "max_iterations"
         k = 0
         while True:
@@ -278,17 +335,24 @@ class Simulation:
             norms.append(norm)
             if obs.points_c[:, 2].min() <= MIN_DEPTH:
                 conds.append(math.nan)
+                if track_estimate:
+                    estimate_errors.append(math.nan)
                 stop_reason = "behind_camera"
                 break
             centroid_c = cMo @ centroid_h
             distance = math.sqrt(centroid_c[0] ** 2 + centroid_c[1] ** 2 + centroid_c[2] ** 2)
             if not (distance <= max_distance and math.isfinite(norm)):
                 conds.append(math.nan)
+                if track_estimate:
+                    estimate_errors.append(math.nan)
                 stop_reason = "diverged"
                 break
-            L_hat = law.estimate(s, task.params(obs))
+            params = task.params(obs)
+            L_hat = law.estimate(s, params)
             v, cond = law.velocity(L_hat, e, k * dt)
             conds.append(cond)
+            if track_estimate:
+                estimate_errors.append(relative_error(L_hat, task.interaction(s, params)))
             if norm < tolerance:
                 stop_reason = "converged"
                 break
@@ -314,6 +378,7 @@ class Simulation:
             t=np.arange(k + 1) * dt, cMo=cMo_all, features=np.array(values), error=np.array(errors),
             error_norm=np.array(norms), velocity=np.array(speeds).reshape(-1, 6), condition=np.array(conds),
             in_view=self.count_in_view(cMo_all), n_points=n_points,
+            estimate_error=np.array(estimate_errors) if track_estimate else None,
         )
 
 

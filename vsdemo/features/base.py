@@ -88,6 +88,9 @@ class Task:
         self.dim = len(self.labels)
         self.uses_image = any(f.uses_image for f in self.features)
         self.has_depths = any(f.params_are_depths for f in self.features)
+        #: the rank of L by design when a feature declares it (a sphere's ellipse: 3), else None (full rank)
+        declared = [getattr(f, "rank", None) for f in self.features]
+        self.rank = declared[0] if len(self.features) == 1 else None
         sizes = [len(f.labels) for f in self.features]
         self._slices = [slice(a, a + n) for a, n in zip(np.cumsum([0] + sizes[:-1]), sizes)]
         self._single = self.features[0] if len(self.features) == 1 else None

@@ -126,3 +126,97 @@ class OriginPoint:
 
     def error(self, s: Array, s_star: Array) -> Array:
         return s - s_star
+
+
+def wrap_angle(angle: Array) -> Array:
+    """Angles brought to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+@dataclass(frozen=True, eq=False)
+class PolarPoints:
+    """s = (rho1, theta1, ...): image points in polar coordinates (course 001, "cylindrical coordinates").
+
+        L_rho   = [-c/Z   -s/Z    rho/Z  (1+rho^2) s  -(1+rho^2) c   0]
+        L_theta = [s/(rho Z)  -c/(rho Z)  0   c/rho   s/rho   -1]
+
+    with c = cos(theta), s = sin(theta): vz acts on rho only and wz on theta
+    only, a better decoupling than (x, y). At the principal point (rho = 0)
+    theta is undefined: the theta row is then NaN and the run stops as
+    ``singular`` rather than dividing by zero. Theta errors are wrapped to (-pi, pi].
+    """
+
+    n_points: int
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "labels", _point_labels(self.n_points, "rho", "theta"))
+
+    def value(self, obs: Observation) -> Array:
+        x, y = obs.xy[:, 0], obs.xy[:, 1]
+        return np.column_stack([np.hypot(x, y), np.arctan2(y, x)]).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        return obs.points_c[:, 2]
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        rho, theta = s[0::2], s[1::2]
+        c, sn = np.cos(theta), np.sin(theta)
+        inv_z = 1.0 / params
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_rho = np.where(rho > 1e-12, 1.0 / rho, np.nan)
+        r2 = 1.0 + rho * rho
+        L = np.zeros((self.n_points, 2, 6))
+        L[:, 0, 0], L[:, 0, 1], L[:, 0, 2] = -c * inv_z, -sn * inv_z, rho * inv_z
+        L[:, 0, 3], L[:, 0, 4] = r2 * sn, -r2 * c
+        L[:, 1, 0], L[:, 1, 1] = sn * inv_rho * inv_z, -c * inv_rho * inv_z
+        L[:, 1, 3], L[:, 1, 4], L[:, 1, 5] = c * inv_rho, sn * inv_rho, -1.0
+        return L.reshape(-1, 6)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        e = s - s_star
+        e[1::2] = wrap_angle(e[1::2])
+        return e
+
+
+@dataclass(frozen=True, eq=False)
+class SphericalPoints:
+    """s = (xs1, ys1, zs1, ...): points projected on the unit sphere, x_s = X / ||X|| (course 001, spherical projection).
+
+        L_xs = [-(I - x_s x_s^T) / rho    [x_s]x],   rho = ||X||
+
+    The rotation block does not change the norm of x_s ("passivity"). The
+    measurement comes from the normalised image point: x_s = (x, y, 1) / ||(x, y, 1)||.
+    """
+
+    n_points: int
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        labels = tuple(f"{c}{i}" for i in range(1, self.n_points + 1) for c in ("xs", "ys", "zs"))
+        object.__setattr__(self, "labels", labels)
+
+    def value(self, obs: Observation) -> Array:
+        rays = np.column_stack([obs.xy, np.ones(obs.xy.shape[0])])
+        return (rays / np.linalg.norm(rays, axis=1, keepdims=True)).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        return np.linalg.norm(obs.points_c, axis=1)
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        xs = s.reshape(-1, 3)
+        n = xs.shape[0]
+        L = np.zeros((n, 3, 6))
+        L[:, :, :3] = -(np.eye(3)[None] - xs[:, :, None] * xs[:, None, :]) / params[:, None, None]
+        x, y, z = xs[:, 0], xs[:, 1], xs[:, 2]
+        L[:, 0, 4], L[:, 0, 5] = -z, y
+        L[:, 1, 3], L[:, 1, 5] = z, -x
+        L[:, 2, 3], L[:, 2, 4] = -y, x
+        return L.reshape(-1, 6)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        return s - s_star

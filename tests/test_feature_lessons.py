@@ -1,0 +1,155 @@
+"""The lessons of the feature families (issue 4): each text's claims, run headless."""
+
+import numpy as np
+import pytest
+
+import vsdemo
+from vsdemo.lessons import load_lesson
+
+
+def run(name, overrides=None):
+    return vsdemo.simulate(load_lesson(name).with_overrides(overrides or {}))
+
+
+def path_length(result):
+    return float(np.linalg.norm(np.diff(result.camera_path, axis=0), axis=1).sum())
+
+
+def only_wz(result):
+    """True when every applied twist is a pure rotation about the optical axis."""
+    v = result.velocity
+    return bool((np.abs(v[:, :5]).max(axis=1) < 1e-9 * np.abs(v[:, 5])).all())
+
+
+def test_polar_points_turn_the_half_turn_in_place():
+    polar = run("polar-points")
+    assert polar.converged and polar.iterations == 547
+    assert only_wz(polar) and path_length(polar) < 1e-9
+    assert polar.velocity[0, 5] == pytest.approx(-np.pi * 0.5, abs=1e-6) or \
+        polar.velocity[0, 5] == pytest.approx(np.pi * 0.5, abs=1e-6)
+    cartesian = run("polar-points", {"features.type": "points"})
+    assert cartesian.stop_reason == "diverged"
+    visp = run("polar-points", {"start.cMo": [0.15, -0.1, 1.0, 10.0, -10.0, 50.0]})
+    assert visp.converged
+    assert path_length(visp) == pytest.approx(1.40, abs=0.01)
+    assert np.linalg.norm(visp.velocity, axis=1).max() == pytest.approx(4.9, abs=0.05)
+
+
+def test_polar_points_refuse_a_goal_at_the_principal_point():
+    with pytest.raises(vsdemo.ScenarioError, match="principal point"):
+        vsdemo.Simulation(load_lesson("polar-points").with_overrides({
+            "target.kind": "points", "target.size": None,
+            "target.points": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]}))
+
+
+def test_spherical_points_text_numbers():
+    r = run("spherical-points")
+    assert r.iterations == 418 and path_length(r) == pytest.approx(0.375, abs=0.001)
+    assert r.condition.min() == pytest.approx(102, abs=1) and r.condition.max() == pytest.approx(132, abs=1)
+    planar = run("spherical-points", {"features.type": "points"})
+    assert path_length(planar) == pytest.approx(0.380, abs=0.001)
+    half_turn = run("spherical-points", {"start.cMo": [0.0, 0.0, 0.75, 0.0, 0.0, 180.0]})
+    assert half_turn.stop_reason == "diverged" and half_turn.iterations == 39
+
+
+def test_segments_text_numbers():
+    r = run("segments")
+    assert r.condition[0] == pytest.approx(27.8, abs=0.1) and r.condition[-1] == pytest.approx(21.4, abs=0.1)
+    plain = run("segments", {"features.type": "segments"})
+    assert plain.converged and plain.iterations == 487
+    assert plain.condition[0] == pytest.approx(25.6, abs=0.1) and plain.condition[-1] == pytest.approx(21.7, abs=0.1)
+    points = run("segments", {"features.type": "points"})
+    assert points.condition.min() == pytest.approx(102, abs=1) and points.condition.max() == pytest.approx(128, abs=1)
+    half_turn = run("segments", {"start.cMo": [0.0, 0.0, 0.75, 0.0, 0.0, 180.0]})
+    assert half_turn.converged and path_length(half_turn) < 1e-9
+
+
+def test_lines_text_numbers():
+    r = run("lines")
+    assert path_length(r) == pytest.approx(0.353, abs=0.001)
+    assert r.condition[0] == pytest.approx(19.9, abs=0.1) and r.condition[-1] == pytest.approx(15.9, abs=0.1)
+
+
+def test_rotation_180_with_lines_converges_without_retreat():
+    r = run("rotation-180-lines")
+    assert r.converged and r.iterations == 547
+    assert only_wz(r)
+    assert np.abs(r.camera_path - r.camera_path[0]).max() < 1e-9
+    assert abs(r.velocity[0, 5]) == pytest.approx(np.pi * 0.5, abs=1e-6)
+
+
+def test_circle_converges_up_to_the_free_rotation_about_its_axis():
+    r = run("ellipse-circle")
+    goal = load_lesson("ellipse-circle").cdMo
+    # the disc's centre and normal are where the goal sees them
+    assert np.allclose(r.final_cMo[:3, 3], goal[:3, 3], atol=1e-3)
+    assert np.allclose(r.final_cMo[:3, 2], goal[:3, 2], atol=1e-3)
+    translation, rotation = r.final_pose_error
+    assert translation == pytest.approx(0.041, abs=0.001) and rotation == pytest.approx(7.4, abs=0.05)
+    assert r.condition[-1] == pytest.approx(1.07e3, rel=0.01)
+    centred = run("ellipse-circle", {"goal.cdMo": [0.0, 0.0, 0.75, 0.0, 0.0, 0.0]})
+    assert centred.condition[-1] == pytest.approx(4.2e4, rel=0.02)
+
+
+def test_sphere_fixes_its_centre_only():
+    r = run("ellipse-sphere")
+    assert np.allclose(r.final_cMo[:3, 3], [0.0, 0.0, 0.75], atol=2e-4)
+    translation, rotation = r.final_pose_error
+    assert translation == pytest.approx(0.063, abs=0.001) and rotation == pytest.approx(4.8, abs=0.05)
+    assert r.condition[0] == pytest.approx(325, abs=1) and r.condition[-1] == pytest.approx(98, abs=1)
+
+
+def test_cylinder_text_numbers():
+    r = run("cylinder")
+    translation, rotation = r.final_pose_error
+    assert translation == pytest.approx(0.189, abs=0.001) and rotation == pytest.approx(12.3, abs=0.05)
+    assert r.condition[0] == pytest.approx(28.7, abs=0.1) and r.condition[-1] == pytest.approx(25.1, abs=0.1)
+    # the camera moved only along and about the axis (y of the object): its distance to the axis is the goal's
+    wMc_final = np.linalg.inv(r.final_cMo)
+    wMc_goal = np.linalg.inv(load_lesson("cylinder").cdMo)
+    assert np.hypot(*wMc_final[[0, 2], 3]) == pytest.approx(np.hypot(*wMc_goal[[0, 2], 3]), abs=1e-3)
+
+
+def test_moments_text_numbers():
+    r = run("moments")
+    assert r.condition[0] == pytest.approx(33.1, abs=0.1) and r.condition[-1] == pytest.approx(2.54, abs=0.01)
+    assert r.final_pose_error[0] < 1e-3
+    twin = run("moments", {"start.cMo": [0.1, -0.05, 1.0, 10.0, -10.0, 50.0]})
+    assert twin.converged
+    translation, rotation = twin.final_pose_error
+    assert translation == pytest.approx(0.254, abs=0.001) and rotation == pytest.approx(19.5, abs=0.05)
+
+
+def test_points_against_moments_condition_numbers():
+    points = run("points-vs-moments")
+    assert points.condition[0] == pytest.approx(325, abs=1) and points.condition[-1] == pytest.approx(193, abs=1)
+    moments = run("points-vs-moments", {"features.type": "moments"})
+    assert moments.converged and moments.iterations == 460
+    assert moments.condition[0] == pytest.approx(33, abs=0.5) and np.median(moments.condition) == pytest.approx(2.5, abs=0.1)
+    assert np.median(points.condition) > 50 * np.median(moments.condition)
+
+
+def test_broyden_corrects_a_wrong_matrix_along_the_motion():
+    r = run("broyden")
+    assert r.estimate_error is not None and len(r.estimate_error) == r.iterations + 1
+    assert r.estimate_error[0] == pytest.approx(2.79, abs=0.01)
+    assert r.estimate_error[-1] == pytest.approx(2.16, abs=0.01)
+    uncorrected = run("broyden", {"control.interaction": "desired"})
+    assert uncorrected.converged and uncorrected.iterations == 1683
+
+
+def test_learned_interaction_text_numbers():
+    from vsdemo.control.estimation import learn_interaction
+    base = load_lesson("ibvs-four-points")
+    sim = vsdemo.Simulation(base)
+    _, pinv = learn_interaction(lambda cMo: sim.task.value(sim.observe(cMo)), sim.task.error, base.cdMo, 30, 0.01, 0)
+    reference = np.linalg.pinv(sim.law.L_star)
+    assert np.linalg.norm(pinv - reference) / np.linalg.norm(reference) < 0.02
+    learned = vsdemo.simulate(base.with_overrides({"control.interaction": "learned"}))
+    assert learned.converged and learned.iterations == 440
+
+
+def test_broyden_with_noise_blows_up_as_the_text_warns():
+    r = run("broyden", {"noise.pixel_sigma": 0.5})
+    assert r.stop_reason == "max_iterations"
+    assert np.nanmax(r.estimate_error) > 1e3

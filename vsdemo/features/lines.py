@@ -1,0 +1,141 @@
+"""Straight lines (rho, theta) and the two limb lines of a cylinder (course 001, "case of straight lines").
+
+An image line is x cos(theta) + y sin(theta) = rho. (rho, theta) are read
+from the normal n = P x d of the line's interpretation plane (the plane
+through the camera centre and the 3D line, oriented by the line's direction):
+theta = atan2(n_y, n_x), rho = -n_z / ||(n_x, n_y)||. This oriented normal
+moves continuously with the camera (rho may be negative), and a rotation
+about the optical axis turns theta alone: at 180 degrees, theta changes by
+pi and rho not at all, so a half turn is commanded as a pure rotation.
+If the 3D line lies in a plane 1/Z = A x + B y + C not through the camera:
+
+    L_rho   = [l_r c   l_r s   -l_r rho   (1 + rho^2) s   -(1 + rho^2) c    0]
+    L_theta = [l_t c   l_t s   -l_t rho   -rho c          -rho s           -1]
+
+with c = cos(theta), s = sin(theta), l_r = -(A rho c + B rho s + C) and
+l_t = B c - A s. Any plane through the line gives the same matrix.
+
+The limb lines of a cylinder lie in one such plane, its limb plane
+m . X = |m|^2 - R^2 with m the foot of the perpendicular from the camera to
+the axis, so they use the same formula.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .base import Array, Observation
+from .points import wrap_angle
+
+
+def line_interaction(rho: Array, theta: Array, A: Array, B: Array, C: Array) -> Array:
+    """The (2N, 6) interaction matrix of N image lines (rows rho1, theta1, ...) with their plane parameters."""
+    c, s = np.cos(theta), np.sin(theta)
+    l_r = -(A * rho * c + B * rho * s + C)
+    l_t = B * c - A * s
+    r2 = 1.0 + rho * rho
+    L = np.zeros((np.size(rho), 2, 6))
+    L[:, 0, 0], L[:, 0, 1], L[:, 0, 2] = l_r * c, l_r * s, -l_r * rho
+    L[:, 0, 3], L[:, 0, 4] = r2 * s, -r2 * c
+    L[:, 1, 0], L[:, 1, 1], L[:, 1, 2] = l_t * c, l_t * s, -l_t * rho
+    L[:, 1, 3], L[:, 1, 4], L[:, 1, 5] = -rho * c, -rho * s, -1.0
+    return L.reshape(-1, 6)
+
+
+def image_lines(normals: Array) -> Array:
+    """(rho, theta) of the image lines n . (x, y, 1) = 0 for (N, 3) oriented plane normals."""
+    a, b, c = normals[:, 0], normals[:, 1], normals[:, 2]
+    return np.column_stack([-c / np.hypot(a, b), np.arctan2(b, a)])
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """Row-wise cross products of (N, 3) arrays (np.cross costs ten times more on small arrays)."""
+    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
+
+
+def _labels(n: int) -> tuple[str, ...]:
+    return tuple(f"{name}{k + 1}" for k in range(n) for name in ("rho", "theta"))
+
+
+@dataclass(frozen=True, eq=False)
+class Lines:
+    """s = (rho1, theta1, ...) of 3D lines given by a point and a direction each, in the object frame."""
+
+    points_o: Array  # (N, 3)
+    directions_o: Array  # (N, 3)
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = False
+    params_are_depths = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "labels", _labels(len(self.points_o)))
+
+    def _camera_frame(self, cMo: Array) -> tuple[Array, Array]:
+        R, t = cMo[:3, :3], cMo[:3, 3]
+        return self.points_o @ R.T + t, self.directions_o @ R.T
+
+    def value(self, obs: Observation) -> Array:
+        P, d = self._camera_frame(obs.cMo)
+        return image_lines(_cross(P, d)).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        """(A, B, C) per line: the plane through the line perpendicular to its interpretation plane."""
+        P, d = self._camera_frame(obs.cMo)
+        m = _cross(_cross(P, d), d)
+        k = (m * P).sum(axis=1)
+        return (m / k[:, None]).reshape(-1)
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        p = params.reshape(-1, 3)
+        return line_interaction(s[0::2], s[1::2], p[:, 0], p[:, 1], p[:, 2])
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        e = s - s_star
+        e[1::2] = wrap_angle(e[1::2])
+        return e
+
+
+@dataclass(frozen=True, eq=False)
+class CylinderLimbs:
+    """s = (rho1, theta1, rho2, theta2): the two image lines bounding a cylinder (axis point, direction, radius)."""
+
+    point_o: Array
+    direction_o: Array
+    radius: float
+    labels: tuple[str, ...] = ("rho1", "theta1", "rho2", "theta2")
+    uses_image = False
+    params_are_depths = False
+
+    def _axis(self, cMo: Array) -> tuple[Array, Array]:
+        """The foot m of the perpendicular from the camera centre to the axis, and the axis direction."""
+        d = cMo[:3, :3] @ self.direction_o
+        d = d / np.linalg.norm(d)
+        P = cMo[:3, :3] @ self.point_o + cMo[:3, 3]
+        return P - (P @ d) * d, d
+
+    def value(self, obs: Observation) -> Array:
+        m, d = self._axis(obs.cMo)
+        distance = np.linalg.norm(m)
+        e1 = m / distance
+        e2 = np.cross(d, e1)
+        cos_phi = self.radius / distance
+        sin_phi = np.sqrt(max(1.0 - cos_phi * cos_phi, 0.0))
+        normals = np.array([cos_phi * e1 + sin_phi * e2, cos_phi * e1 - sin_phi * e2])
+        return image_lines(normals).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        m, _ = self._axis(obs.cMo)
+        k = float(m @ m - self.radius ** 2)
+        return m / k
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        A, B, C = params
+        return line_interaction(s[0::2], s[1::2], np.full(2, A), np.full(2, B), np.full(2, C))
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        e = s - s_star
+        e[1::2] = wrap_angle(e[1::2])
+        return e

@@ -1,0 +1,94 @@
+"""Image segments between two target points (course 001, "case of a segment").
+
+s = (xm, ym, l, alpha) per segment: middle point, length, and orientation
+alpha = atan2(y1 - y2, x1 - x2), or the better-decoupled normalised set
+(xm / l, ym / l, 1 / l, alpha) the course proposes as an exercise. The
+interaction matrix is the chain rule on the two end points:
+
+    L_s = (d s / d(x1, y1, x2, y2)) [L_x1; L_y1; L_x2; L_y2]
+
+so it needs the two end depths Z1, Z2; for a segment parallel to the image
+(Z1 = Z2) it takes the course's "nice triangular form".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .base import Array, Observation
+from .points import point_interaction, wrap_angle
+
+
+@dataclass(frozen=True, eq=False)
+class Segments:
+    """The segments joining the target points ``edges[k] = (i, j)`` (point 1 = i, point 2 = j)."""
+
+    edges: tuple[tuple[int, int], ...]
+    normalized: bool = False
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        names = ("xm/l", "ym/l", "1/l", "alpha") if self.normalized else ("xm", "ym", "l", "alpha")
+        labels = tuple(f"{name}{k + 1}" for k in range(len(self.edges)) for name in names)
+        object.__setattr__(self, "labels", labels)
+
+    @property
+    def _ends(self) -> tuple[Array, Array]:
+        e = np.array(self.edges)
+        return e[:, 0], e[:, 1]
+
+    def value(self, obs: Observation) -> Array:
+        i, j = self._ends
+        return self._from_ends(obs.xy[i], obs.xy[j])
+
+    def _from_ends(self, p1: Array, p2: Array) -> Array:
+        middle = 0.5 * (p1 + p2)
+        delta = p1 - p2
+        length = np.hypot(delta[:, 0], delta[:, 1])
+        alpha = np.arctan2(delta[:, 1], delta[:, 0])
+        if self.normalized:
+            return np.column_stack([middle / length[:, None], 1.0 / length, alpha]).reshape(-1)
+        return np.column_stack([middle, length, alpha]).reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        """The end points as measured and their depths: (x1, y1, x2, y2, Z1, Z2) per segment."""
+        i, j = self._ends
+        return np.column_stack([obs.xy[i], obs.xy[j], obs.points_c[i, 2], obs.points_c[j, 2]]).reshape(-1)
+
+    def params_for_depth(self, params: Array, depth: float) -> Array:
+        p = params.reshape(-1, 6).copy()
+        p[:, 4:] = depth
+        return p.reshape(-1)
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        p = params.reshape(-1, 6)
+        p1, p2, Z1, Z2 = p[:, 0:2], p[:, 2:4], p[:, 4], p[:, 5]
+        n = p.shape[0]
+        L1 = point_interaction(p1, Z1).reshape(n, 2, 6)
+        L2 = point_interaction(p2, Z2).reshape(n, 2, 6)
+        dx, dy = p1[:, 0] - p2[:, 0], p1[:, 1] - p2[:, 1]
+        l2 = dx * dx + dy * dy
+        length = np.sqrt(l2)
+        ends = np.concatenate([L1, L2], axis=1)  # (n, 4, 6): rows x1, y1, x2, y2
+        J = np.zeros((n, 4, 4))
+        J[:, 0, [0, 2]] = 0.5
+        J[:, 1, [1, 3]] = 0.5
+        J[:, 2] = np.column_stack([dx, dy, -dx, -dy]) / length[:, None]
+        J[:, 3] = np.column_stack([-dy, dx, dy, -dx]) / l2[:, None]
+        L = J @ ends  # rows xm, ym, l, alpha
+        if self.normalized:
+            xm, ym = 0.5 * (p1[:, 0] + p2[:, 0]), 0.5 * (p1[:, 1] + p2[:, 1])
+            Lxm, Lym, Ll = L[:, 0], L[:, 1], L[:, 2]
+            L = np.stack([Lxm / length[:, None] - (xm / l2)[:, None] * Ll,
+                          Lym / length[:, None] - (ym / l2)[:, None] * Ll,
+                          -Ll / l2[:, None], L[:, 3]], axis=1)
+        return L.reshape(-1, 6)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        e = s - s_star
+        e[3::4] = wrap_angle(e[3::4])
+        return e
