@@ -303,3 +303,117 @@ def test_vsdemo_serve_stops_cleanly_on_sigint_and_refuses_a_busy_port():
         if server.poll() is None:
             server.kill()
             server.wait()
+
+
+# ---------------------------------------------------------------------------------------------- shapes and estimates
+
+from vsdemo.app import plots as app_plots  # noqa: E402
+from vsdemo.app.panel import FEATURES  # noqa: E402
+from vsdemo.lessons import catalogue  # noqa: E402
+from vsdemo.scenario import FEATURE_TARGETS, load_scenario  # noqa: E402
+
+
+def lessons_by_kind() -> dict[str, str]:
+    found: dict[str, str] = {}
+    for entry in catalogue():
+        found.setdefault(load_scenario(entry.path).target.kind, entry.title)
+    return found
+
+
+def test_every_lesson_target_kind_opens_draws_and_plays_without_error(app):
+    tab, session = open_tab(app)
+    try:
+        for kind, title in lessons_by_kind().items():
+            session.panel.lesson.value = title
+            assert session.error is None, (kind, session.error)
+            run = session.runs[0]
+            assert run.target.kind == kind
+            allowed = set(session.panel.features.options)
+            assert allowed == {label for f, label in FEATURES.items() if kind in FEATURE_TARGETS[f]}, kind
+            session.seek(run.result.iterations // 2)
+            assert "iteration" in session.panel.status.content and "✖" not in session.panel.status.content
+    finally:
+        tab.close()
+
+
+def test_playback_never_rebuilds_the_target(app, monkeypatch):
+    from vsdemo.scenario import TargetConfig
+
+    tab, session = open_tab(app)
+    try:
+        calls = []
+        original = TargetConfig.build
+        monkeypatch.setattr(TargetConfig, "build", lambda self: calls.append(1) or original(self))
+        for k in range(0, 60, 3):
+            session.seek(k)
+        assert calls == []
+    finally:
+        tab.close()
+
+
+def test_features_undefined_at_the_goal_are_a_status_message_not_a_crash(app):
+    tab, session = open_tab(app)
+    try:
+        square_moments = load_scenario({"title": "moments of a square", "target": {"kind": "square", "size": 0.2},
+                                        "features": {"type": "moments"},
+                                        "start": {"cMo": [0.05, -0.04, 0.9, 8.0, -6.0, 25.0]},
+                                        "goal": {"cdMo": [0.0, 0.0, 0.75, 0.0, 0.0, 0.0]}})
+        with session.lock:
+            session._open(square_moments, session.lesson_path)
+        assert "undefined at the goal" in session.error
+        assert "undefined at the goal" in session.panel.status.content
+        assert session.runs == []
+        session.panel.features.value = "points x, y (normalised)"  # the learner picks another feature
+        assert session.error is None and session.runs[0].result.converged
+    finally:
+        tab.close()
+
+
+def test_learned_and_broyden_estimates_show_their_error(app):
+    tab, session = open_tab(app)
+    try:
+        assert "Broyden on-line update" in session.panel.interaction.options
+        session.panel.interaction.value = "Broyden on-line update"
+        assert session.panel.broyden_alpha.visible and session.panel.broyden_start.visible
+        result = session.runs[0].result
+        assert result.scenario.control.interaction == "broyden" and result.estimate_error is not None
+        assert "L-hat error = " in session.panel.status.content
+        assert session.plots.estimate.visible
+        session.panel.broyden_alpha.value = 0.3
+        assert session.runs[0].scenario.control.broyden_alpha == 0.3
+        session.panel.interaction.value = "learned off-line (N test motions)"
+        assert session.panel.learned_samples.visible and not session.panel.broyden_alpha.visible
+        session.panel.learned_samples.value = 12
+        assert session.runs[0].scenario.control.learned_samples == 12
+        assert session.runs[0].result.estimate_error is not None
+        session.panel.interaction.value = "current L(s)"
+        assert not session.plots.estimate.visible and "L-hat error" not in session.panel.status.content
+    finally:
+        tab.close()
+
+
+def test_compare_shows_both_images_both_velocities_and_ends_the_shorter_run(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = ROTATION_TITLE
+        session.panel.compare.value = True  # IBVS diverges after 38 iterations, PBVS goes on
+        short, long_ = (run.result for run in session.runs)
+        assert short.iterations < long_.iterations
+        session.seek(session.last)
+        assert all(camera.image is not None for camera in session.scene.cameras)  # both frustums show an image
+        assert len(session.plots.velocity.series) == 1 + 12
+        t, first, second = session.plots.error.data
+        after = t > short.time + 1e-9
+        assert after.any() and np.all(np.isinf(first[after])) and np.all(np.isfinite(second))
+        velocity = session.plots.velocity.data
+        assert np.isinf(velocity[1][-1]) and np.isfinite(velocity[7][-1])
+        assert session.plots.features.series[1]["label"] == short.feature_labels[0]
+    finally:
+        tab.close()
+
+
+def test_feature_plot_is_labelled_by_the_core():
+    assert [s["label"] for s in app_plots.feature_series("lines", ("rho1", "theta1", "rho2", "theta2"))] == [
+        "rho1", "theta1", "rho2", "theta2"]
+    strokes = [s["stroke"] for s in app_plots.feature_series("points", ("x1", "y1", "x2", "y2"))]
+    assert strokes[0] == strokes[1] != strokes[2] == strokes[3]  # one colour per point, as in the image

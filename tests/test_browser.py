@@ -35,6 +35,21 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 LOCAL_PREFIXES = ("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:")
 VIEWPORT = {"width": 1400, "height": 850}
 ROTATION_TITLE = "A 180-degree rotation about the optical axis"
+#: target kinds that are not a set of points, in the order the test prefers them
+SHAPE_KINDS = ("cylinder", "circle", "sphere", "lines", "polygon")
+
+
+def shape_lesson() -> tuple[str, str] | None:
+    """(title, target kind) of a lesson whose target is a shape (cylinder, circle, ...), or None."""
+    sys.path.insert(0, str(ROOT))
+    from vsdemo.lessons import catalogue
+    from vsdemo.scenario import load_scenario
+
+    found = {}
+    for entry in catalogue():
+        kind = load_scenario(entry.path).target.kind
+        found.setdefault(kind, entry.title)
+    return next(((found[k], k) for k in SHAPE_KINDS if k in found), None)
 
 # the value of the <input> in the same GUI row as the <label> with this text (viser renders label | input)
 INPUT_VALUE_JS = """(label) => {
@@ -176,6 +191,22 @@ def test_the_app_in_chromium(tmp_path):
         assert input_value(page, "Iteration") == "38"
         page.wait_for_timeout(300)
         page.screenshot(path=str(tmp_path / "3-rotation-180.png"))
+
+        shape = shape_lesson()
+        if shape is not None:  # a lesson whose target is a shape: the page draws it and runs it without error
+            title, kind = shape
+            pick_lesson(page, title)
+            page.wait_for_function(f"(t) => ({INPUT_VALUE_JS})('Lesson') === t && "
+                                   f"({STATUS_JS[6:]}).includes('iteration 0 of')", arg=title, timeout=20_000)
+            page.get_by_role("button", name="Play", exact=True).click()
+            page.wait_for_function(f"() => Number(({INPUT_VALUE_JS})('Iteration')) >= 20", timeout=20_000)
+            page.get_by_role("button", name="Pause", exact=True).click()
+            status = page.evaluate(STATUS_JS)
+            assert "✖" not in status and "cannot" not in status, status
+            page.wait_for_timeout(300)
+            variety = canvas_variety(page, tmp_path / f"canvas-{kind}.png")
+            assert variety > 0.02, f"the 3D canvas looks blank with the {kind} target ({variety:.1%})"
+            page.screenshot(path=str(tmp_path / f"4-{kind}.png"))
 
         outside = [url for url in page.urls if not url.startswith(LOCAL_PREFIXES)]
         assert not outside, f"the page reached outside this machine: {outside}"

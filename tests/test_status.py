@@ -113,3 +113,19 @@ def test_condition_numbers_read_well():
     assert format_condition(4.35e5) == "4.35e+05"
     assert format_condition(math.inf) == "inf"
     assert format_condition(math.nan) == "inf"
+
+
+def test_a_shape_partly_outside_the_image_is_not_counted_as_lost_features():
+    from vsdemo.lessons import find_lesson
+    from vsdemo.scenario import load_scenario
+
+    try:
+        scenario = load_scenario(find_lesson("cylinder"))
+    except Exception:
+        pytest.skip("no cylinder lesson")
+    result = vsdemo.simulate(scenario)
+    partly = np.flatnonzero(result.in_view < result.n_points)
+    if not len(partly):
+        pytest.skip("the cylinder stays wholly in view")
+    text = describe(result, int(partly[0])).text
+    assert "part of the cylinder outside the image" in text and "features outside" not in text

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable
 
 import numpy as np
@@ -171,7 +172,7 @@ class Result:
         out[:, 3, 3] = 1.0
         return out
 
-    @property
+    @cached_property
     def image_points(self) -> Array:
         """(K+1, N, 2) pixel coordinates of the target points in the true image (what the camera sees)."""
         points_c = np.einsum("kij,nj->kni", self.cMo[:, :3, :3], self.scenario.target.build().points)
@@ -180,7 +181,7 @@ class Result:
             xy = points_c[..., :2] / points_c[..., 2:3]
         return self.scenario.camera.normalized_to_pixel(xy)
 
-    @property
+    @cached_property
     def desired_image_points(self) -> Array:
         """(N, 2) pixel coordinates of the target points seen from the goal pose."""
         points_c = transform_points(self.scenario.cdMo, self.scenario.target.build().points)

@@ -28,6 +28,8 @@ from .sim import Result
 NEAR_SINGULAR_CONDITION = 1e3
 #: a motion is "along the optical axis" when |vz| is this many times larger than the rest of the twist
 AXIAL_DOMINANCE = 10.0
+#: target kinds whose points are the features themselves (others have sample points on their outline)
+POINT_TARGETS = ("square", "points", "polygon")
 #: speeds below this (m/s, rad/s) count as no motion at all
 STILL_SPEED = 1e-9
 
@@ -130,8 +132,12 @@ def warnings_at(result: Result, k: int) -> tuple[str, ...]:
         out.append(f"interaction matrix near-singular (condition number {format_condition(cond)})")
     outside = result.n_points - int(result.in_view[k])
     if outside > 0:
-        noun = "feature" if outside == 1 else "features"
-        out.append(f"{outside} of {result.n_points} {noun} outside the image")
+        if result.scenario.target.kind in POINT_TARGETS:
+            noun = "feature" if outside == 1 else "features"
+            out.append(f"{outside} of {result.n_points} {noun} outside the image")
+        else:  # the points of a circle, sphere, cylinder or line set are samples of its outline, not features
+            out.append(f"part of the {result.scenario.target.kind} outside the image "
+                       f"({outside} of {result.n_points} sample points)")
     return tuple(out)
 
 

@@ -2,8 +2,8 @@
 
 Two pictures come from here:
 
-- ``camera_view``: what the virtual camera sees (the target plate and its
-  points), shown on the current camera's frustum in the 3D view;
+- ``camera_view``: what the virtual camera sees (the target: plate, body,
+  outline, lines, and its points), shown on a camera's frustum in the 3D view;
 - ``image_view``: the same picture annotated for the lesson, shown in the
   panel: image border, desired features as crosses, each feature's image
   trajectory, current features as filled dots, a marker at the border for a
@@ -11,8 +11,8 @@ Two pictures come from here:
   legend (two colours when two runs are compared).
 
 Nothing is projected here: every coordinate arrives in pixels of the camera
-image (``Result.image_points``, ``Result.desired_image_points``); this module
-only scales them to the canvas and draws.
+image, from ``vsdemo.views`` (outlines, overlays, tracked points); this
+module only scales them to the canvas and draws.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from ..views import ImageOutline, Overlay
 from . import palette
 
 #: width of the panel image in pixels (the camera image is scaled to it)
@@ -32,6 +33,8 @@ FRUSTUM_WIDTH = 320
 FAR = 20_000.0
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
+#: dash length of desired features, canvas pixels
+DASH = 7.0
 
 
 @dataclass(frozen=True)
@@ -52,22 +55,41 @@ class Trace:
 
 @dataclass(frozen=True)
 class ViewFrame:
-    """Everything the panel image shows at one instant."""
+    """Everything the panel image shows at one instant.
+
+    ``outline`` is the target as the first run's camera sees it
+    (``vsdemo.views.image_outline``); ``desired`` the desired pixels of the
+    tracked points; ``overlays`` each run's current feature overlay (with the
+    run colour in a comparison), ``desired_overlay`` the desired one (dashed).
+    """
 
     width: int  # camera image size, pixels
     height: int
     traces: tuple[Trace, ...]
     desired: np.ndarray  # (N, 2) pixels
-    plate: np.ndarray | None = None  # (4, 2) pixels of the plate corners at the shown frame, or None
+    outline: ImageOutline | None = None
     readout: tuple[str, ...] = ()
     legend: tuple[tuple[str, palette.RGB], ...] = field(default_factory=tuple)
+    overlays: tuple[tuple[Overlay, palette.RGB | None], ...] = ()
+    desired_overlay: Overlay | None = None
+    #: whether the tracked points are the target's own feature points (dots, crosses) or centres (small marks)
+    point_target: bool = True
+    fill: palette.RGB = palette.PLATE
+
+
+_BACKGROUNDS: dict[tuple[int, int], np.ndarray] = {}
 
 
 def _canvas(width: int, height: int, out_width: int) -> tuple[np.ndarray, float]:
+    """A fresh canvas (a copy of a cached background: filling with a colour tuple costs a millisecond)."""
     scale = out_width / width
-    canvas = np.empty((int(round(height * scale)), out_width, 3), np.uint8)
-    canvas[:] = palette.IMAGE_BACKGROUND
-    return canvas, scale
+    shape = (int(round(height * scale)), out_width)
+    background = _BACKGROUNDS.get(shape)
+    if background is None:
+        background = np.empty((*shape, 3), np.uint8)
+        background[:] = palette.IMAGE_BACKGROUND
+        _BACKGROUNDS[shape] = background
+    return background.copy(), scale
 
 
 def _px(points: np.ndarray, scale: float) -> np.ndarray:
@@ -75,27 +97,60 @@ def _px(points: np.ndarray, scale: float) -> np.ndarray:
     return np.round(np.clip(points * scale, -FAR, FAR)).astype(np.int32)
 
 
-def _draw_plate(canvas: np.ndarray, plate: np.ndarray | None, scale: float) -> None:
-    if plate is None or not np.all(np.isfinite(plate)):
+def _polyline(canvas: np.ndarray, points: np.ndarray, scale: float, color: palette.RGB, thickness: int,
+              closed: bool = False, dashed: bool = False) -> None:
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2 or not np.all(np.isfinite(points)):
         return
-    corners = _px(plate, scale).reshape(-1, 1, 2)
-    cv2.fillPoly(canvas, [corners], palette.PLATE, lineType=cv2.LINE_AA)
-    cv2.polylines(canvas, [corners], True, (150, 150, 140), 1, cv2.LINE_AA)
+    if not dashed:
+        cv2.polylines(canvas, [_px(points, scale).reshape(-1, 1, 2)], closed, color, thickness, cv2.LINE_AA)
+        return
+    if closed:
+        points = np.vstack([points, points[:1]])
+    # dashes of DASH canvas pixels along the polyline, all drawn by one OpenCV call
+    scaled = np.clip(points * scale, -FAR, FAR)
+    s_along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(scaled, axis=0), axis=1))])
+    total = float(s_along[-1])
+    if total <= 0:
+        return
+    starts = np.arange(0.0, total, 2 * DASH)
+    ts = np.minimum(starts[:, None] + np.linspace(0.0, DASH, 3)[None, :], total).reshape(-1)
+    pieces = np.column_stack([np.interp(ts, s_along, scaled[:, 0]), np.interp(ts, s_along, scaled[:, 1])])
+    pieces = np.round(pieces).astype(np.int32).reshape(len(starts), 3, 1, 2)
+    cv2.polylines(canvas, list(pieces), False, color, thickness, cv2.LINE_AA)
+
+
+def _draw_outline(canvas: np.ndarray, outline: ImageOutline | None, scale: float, lines: bool = True,
+                  fill: palette.RGB = palette.PLATE) -> None:
+    """The target as the camera sees it: filled plate or body, outlines, line pieces (point colours)."""
+    if outline is None:
+        return
+    if outline.plate is not None and np.all(np.isfinite(outline.plate)):
+        cv2.fillPoly(canvas, [_px(outline.plate, scale).reshape(-1, 1, 2)], fill, lineType=cv2.LINE_AA)
+    for points in outline.outlines:
+        _polyline(canvas, points, scale, (150, 150, 140), 1, closed=True)
+    if lines:
+        for segment in outline.lines:
+            _polyline(canvas, segment, scale, (120, 120, 120), 1)
+    for i, segment in enumerate(outline.segments):
+        _polyline(canvas, segment, scale, palette.point_color(i), max(2, int(round(6 * scale))))
 
 
 def _inside(point: np.ndarray, width: int, height: int) -> bool:
     return bool(0.0 <= point[0] <= width and 0.0 <= point[1] <= height)
 
 
-def camera_view(width: int, height: int, plate: np.ndarray | None, points: np.ndarray, in_front: np.ndarray,
-                out_width: int = FRUSTUM_WIDTH) -> np.ndarray:
-    """The virtual camera image: plate and feature points, as the camera sees them. RGB uint8."""
+def camera_view(width: int, height: int, outline: ImageOutline | None, points: np.ndarray, in_front: np.ndarray,
+                out_width: int = FRUSTUM_WIDTH, point_target: bool = True,
+                fill: palette.RGB = palette.PLATE) -> np.ndarray:
+    """The virtual camera image: the target and its feature points, as the camera sees them. RGB uint8."""
     canvas, scale = _canvas(width, height, out_width)
-    _draw_plate(canvas, plate, scale)
-    radius = max(3, int(round(9 * scale)))
-    for i, (point, front) in enumerate(zip(points, in_front)):
-        if front and np.all(np.isfinite(point)):
-            cv2.circle(canvas, tuple(_px(point, scale)), radius, palette.point_color(i), -1, cv2.LINE_AA)
+    _draw_outline(canvas, outline, scale, lines=False, fill=fill)
+    if point_target:
+        radius = max(3, int(round(9 * scale)))
+        for i, (point, front) in enumerate(zip(points, in_front)):
+            if front and np.all(np.isfinite(point)):
+                cv2.circle(canvas, tuple(_px(point, scale)), radius, palette.point_color(i), -1, cv2.LINE_AA)
     return canvas
 
 
@@ -132,20 +187,45 @@ def _text(canvas: np.ndarray, text: str, origin: tuple[int, int], scale: float =
     (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
     x, y = origin
     box = canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]
-    box[:] = (box * 0.35).astype(np.uint8)
+    np.right_shift(box, 2, out=box)  # darken to a quarter, in place
     cv2.putText(canvas, text, origin, FONT, scale, color, 1, cv2.LINE_AA)
+
+
+def _draw_overlay(canvas: np.ndarray, overlay: Overlay, scale: float, color: palette.RGB | None,
+                  dashed: bool) -> None:
+    """A feature vector's picture: primitive i in point colour i (or the run's colour), desired ones dashed."""
+    def pick(i: int) -> palette.RGB:
+        return color or palette.point_color(i)
+
+    width = 2
+    for i, segment in enumerate(overlay.lines):
+        _polyline(canvas, segment, scale, pick(i), width, dashed=dashed)
+    for i, curve in enumerate(overlay.curves):
+        _polyline(canvas, curve, scale, pick(i), width, closed=True, dashed=dashed)
+    for i, segment in enumerate(overlay.segments):
+        _polyline(canvas, segment, scale, pick(i), width + (0 if dashed else 1), dashed=dashed)
+    for i, axis in enumerate(overlay.axes):
+        _polyline(canvas, axis, scale, pick(i), width, dashed=dashed)
+    if overlay.axes.size:  # the centre of gravity of a region: a ring
+        for i, centre in enumerate(overlay.centres):
+            if np.all(np.isfinite(centre)):
+                cv2.circle(canvas, tuple(_px(centre, scale)), 6, pick(i), 2, cv2.LINE_AA)
 
 
 def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     """The annotated camera image of the panel. RGB uint8, ``out_width`` pixels wide."""
     canvas, scale = _canvas(frame.width, frame.height, out_width)
     h, w = canvas.shape[:2]
-    _draw_plate(canvas, frame.plate, scale)
+    _draw_outline(canvas, frame.outline, scale, fill=frame.fill)
     comparing = len(frame.traces) > 1
+    if frame.desired_overlay is not None:
+        _draw_overlay(canvas, frame.desired_overlay, scale, None, dashed=True)
+    for overlay, color in frame.overlays:
+        _draw_overlay(canvas, overlay, scale, color, dashed=False)
 
     for i, point in enumerate(frame.desired):
         if np.all(np.isfinite(point)):
-            _cross(canvas, tuple(_px(point, scale)), 8, palette.point_color(i), 2)
+            _cross(canvas, tuple(_px(point, scale)), 8 if frame.point_target else 6, palette.point_color(i), 2)
 
     for trace in frame.traces:
         for i in range(trace.points.shape[1]):
@@ -163,9 +243,10 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
             color = palette.point_color(i)
             if _inside(point, frame.width, frame.height):
                 centre = tuple(_px(point, scale))
-                cv2.circle(canvas, centre, 7, color, -1, cv2.LINE_AA)
+                size = 7 if frame.point_target else 4
+                cv2.circle(canvas, centre, size, color, -1, cv2.LINE_AA)
                 ring = trace.color if comparing and trace.color else (255, 255, 255)
-                cv2.circle(canvas, centre, 8, ring, 2, cv2.LINE_AA)
+                cv2.circle(canvas, centre, size + 1, ring, 2, cv2.LINE_AA)
             else:
                 _outside_marker(canvas, point * scale, trace.color or color)
 
@@ -175,10 +256,17 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     for line in frame.readout:
         _text(canvas, line, (8, y))
         y += 20
-    legend = frame.legend or (("o current   x desired   - image trajectory", (255, 255, 255)),)
+    has_overlay = any(not o.empty for o, _ in frame.overlays)
+    key = "o current   x desired   - image trajectory" if frame.point_target else \
+        "o centre now   x at the goal   - its image trajectory"
+    legend = frame.legend or ((key, (255, 255, 255)),)
+    if has_overlay:
+        legend = (("features: solid = current, dashed = desired", (255, 255, 255)),) + legend
     y = h - 10 - 19 * (len(legend) - 1)
     for text, color in legend:
-        if comparing:
+        if comparing and text.startswith("features:"):
+            _text(canvas, text, (10, y), 0.45)
+        elif comparing:
             cv2.line(canvas, (10, y - 5), (34, y - 5), color, 3, cv2.LINE_AA)
             _text(canvas, text, (40, y), 0.45)
         else:

@@ -20,6 +20,12 @@ CURRENT_CAMERA: RGB = (30, 90, 200)
 GOAL_CAMERA: RGB = (40, 170, 70)
 START_CAMERA: RGB = (120, 120, 120)
 PLATE: RGB = (235, 235, 225)
+#: solid targets (sphere, cylinder), outlines of flat ones, a cylinder's axis
+BODY: RGB = (176, 186, 204)
+OUTLINE: RGB = (90, 90, 90)
+LINE_AXIS: RGB = (120, 120, 120)
+#: the image of the target in the camera view: plate fill, and the body of a solid target
+IMAGE_BODY: RGB = (150, 160, 180)
 IMAGE_BACKGROUND: RGB = (60, 60, 66)
 IMAGE_BORDER: RGB = (250, 250, 250)
 #: vx vy vz (m/s) solid, wx wy wz (rad/s) in the same hues

@@ -17,17 +17,26 @@ from typing import TYPE_CHECKING, Iterator
 import viser
 
 from ..lessons import LessonEntry
-from ..scenario import Scenario
+from ..scenario import DEFAULT_FEATURES, FEATURE_TARGETS, IBVS_FEATURES, Scenario
 from ..status import Status
 from . import palette
 
 if TYPE_CHECKING:
     from .session import Session
 
+#: every IBVS feature type, in words (the picker shows those valid for the lesson's target, FEATURE_TARGETS)
 FEATURES = {"points": "points x, y (normalised)", "points_pixels": "points u, v (pixels)",
-            "points_3d": "3D points X, Y, Z (m)"}
+            "points_3d": "3D points X, Y, Z (m)", "points_polar": "points in polar ρ, θ",
+            "points_spherical": "points on the unit sphere", "segments": "segments xm, ym, l, α",
+            "segments_normalized": "segments xm/l, ym/l, 1/l, α", "lines": "straight lines ρ, θ",
+            "ellipse": "ellipse xg, yg, n20, n11, n02", "cylinder": "cylinder limbs ρ1, θ1, ρ2, θ2",
+            "moments": "moments xn, yn, an, r1, r2, α", "moments_cog_area_alpha": "moments xg, yg, a, α"}
+for _feature in IBVS_FEATURES:  # a feature type the core adds later still appears, by its name
+    FEATURES.setdefault(_feature, _feature)
 LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
-INTERACTIONS = {"current": "current L(s)", "desired": "desired L(s*)", "mean": "mean (L(s) + L(s*)) / 2"}
+INTERACTIONS = {"current": "current L(s)", "desired": "desired L(s*)", "mean": "mean (L(s) + L(s*)) / 2",
+                "learned": "learned off-line (N test motions)", "broyden": "Broyden on-line update"}
+BROYDEN_STARTS = {"desired": "from L(s*)", "learned": "from the learned L"}
 DEPTHS = {"true": "true depths Z", "desired": "desired depths Z*", "constant": "one constant depth"}
 GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
@@ -40,6 +49,8 @@ COMPARISONS = {
     "L-hat: current L(s)": ("control.interaction", "current"),
     "L-hat: desired L(s*)": ("control.interaction", "desired"),
     "L-hat: mean": ("control.interaction", "mean"),
+    "L-hat: learned": ("control.interaction", "learned"),
+    "L-hat: Broyden": ("control.interaction", "broyden"),
 }
 
 
@@ -67,18 +78,23 @@ class Setup:
     fy_scale: float
     cx_offset: float
     cy_offset: float
+    learned_samples: int = 30
+    broyden_alpha: float = 0.1
+    broyden_start: str = "desired"
 
     @classmethod
     def from_scenario(cls, s: Scenario) -> "Setup":
         c, a = s.control, s.control.adaptive_gain
-        ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get("type", "points")
+        ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
+            "type", DEFAULT_FEATURES[s.target.kind])
         return cls(features=ibvs_features,
                    law=c.law, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
                    adaptive=a is not None, gain=c.gain,
                    at_zero=a.at_zero if a else 4.0, at_infinity=a.at_infinity if a else 0.4,
                    slope_at_zero=a.slope_at_zero if a else 30.0, dt=c.dt, pixel_sigma=s.noise.pixel_sigma,
                    fx_scale=s.calibration.fx_scale, fy_scale=s.calibration.fy_scale,
-                   cx_offset=s.calibration.cx_offset, cy_offset=s.calibration.cy_offset)
+                   cx_offset=s.calibration.cx_offset, cy_offset=s.calibration.cy_offset,
+                   learned_samples=c.learned_samples, broyden_alpha=c.broyden_alpha, broyden_start=c.broyden_start)
 
 
 def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | None = None,
@@ -138,6 +154,13 @@ class Panel:
             self.law = gui.add_dropdown("Law", tuple(LAWS.values()))
             self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
                                                 hint="Which interaction matrix the law uses")
+            self.learned_samples = gui.add_number("Test motions N", 30, min=6, max=10000, step=1,
+                                                  hint="Small motions around the goal for the least-squares "
+                                                       "estimate of L (learned, or Broyden's start)")
+            self.broyden_alpha = gui.add_number("Broyden α", 0.1, min=0.001, max=1.0, step=0.01,
+                                                hint="Weight of each on-line update of L-hat (0 < α <= 1)")
+            self.broyden_start = gui.add_dropdown("Broyden start", tuple(BROYDEN_STARTS.values()),
+                                                  hint="The matrix the on-line estimate starts from")
             self.depth = gui.add_dropdown("Depth Z-hat", tuple(DEPTHS.values()),
                                           hint="The depths that go into L-hat (IBVS)")
             self.depth_value = gui.add_number("Depth value (m)", 1.0, min=0.01, max=1000.0, step=0.05)
@@ -193,7 +216,8 @@ class Panel:
             if not self._quiet():
                 session.setup_changed()
 
-        setup_widgets = (self.compare_with, self.features, self.law, self.interaction, self.depth, self.depth_value,
+        setup_widgets = (self.compare_with, self.features, self.law, self.interaction, self.learned_samples,
+                         self.broyden_alpha, self.broyden_start, self.depth, self.depth_value,
                          self.gain_type, self.gain, self.at_zero, self.at_infinity, self.slope, self.dt, self.noise,
                          self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset)
         for widget in setup_widgets:
@@ -217,6 +241,11 @@ class Panel:
         self.features.disabled = not ibvs
         self.depth.disabled = not ibvs
         self.depth_value.disabled = not (ibvs and self.depth.value == DEPTHS["constant"])
+        interaction = _key(INTERACTIONS, self.interaction.value) if ibvs else ""
+        broyden = interaction == "broyden"
+        self.broyden_alpha.visible = self.broyden_start.visible = broyden
+        self.learned_samples.visible = interaction == "learned" or (
+            broyden and self.broyden_start.value == BROYDEN_STARTS["learned"])
 
     # ------------------------------------------------------------------ reading and writing
 
@@ -238,13 +267,19 @@ class Panel:
             at_infinity=float(self.at_infinity.value), slope_at_zero=float(self.slope.value),
             dt=float(self.dt.value), pixel_sigma=float(self.noise.value),
             fx_scale=float(self.fx_scale.value), fy_scale=float(self.fy_scale.value),
-            cx_offset=float(self.cx_offset.value), cy_offset=float(self.cy_offset.value))
+            cx_offset=float(self.cx_offset.value), cy_offset=float(self.cy_offset.value),
+            learned_samples=int(round(float(self.learned_samples.value))),
+            broyden_alpha=float(self.broyden_alpha.value),
+            broyden_start=_key(BROYDEN_STARTS, self.broyden_start.value))
 
     def write_setup(self, setup: Setup) -> None:
         with self.syncing_widgets():
             self.features.value = FEATURES[setup.features]
             self.law.value = LAWS[setup.law]
             self.interaction.value = INTERACTIONS[setup.interaction]
+            self.learned_samples.value = setup.learned_samples
+            self.broyden_alpha.value = setup.broyden_alpha
+            self.broyden_start.value = BROYDEN_STARTS[setup.broyden_start]
             self.depth.value = DEPTHS[setup.depth]
             self.depth_value.value = setup.depth_value
             self.gain_type.value = GAINS["adaptive" if setup.adaptive else "constant"]
@@ -259,6 +294,13 @@ class Panel:
             default = "law: PBVS" if setup.law != "pbvs" else "law: IBVS"
             self.compare_with.value = default
             self._enable_relevant()
+
+    def set_target_kind(self, kind: str) -> None:
+        """Offer only the feature types that the lesson's target allows (``FEATURE_TARGETS``)."""
+        options = tuple(FEATURES[f] for f in FEATURES if kind in FEATURE_TARGETS.get(f, ()))
+        with self.syncing_widgets():
+            if tuple(self.features.options) != options:
+                self.features.options = options
 
     def comparison(self) -> tuple[str, str, str] | None:
         """(label, key, value) of the second run, or None when not comparing."""

@@ -1,14 +1,20 @@
-"""The two plots of the panel (viser's uPlot): ||e|| on a log scale, and the camera velocity.
+"""The plots of a tab (viser's uPlot): ||e|| (log scale), the camera velocity, the feature errors, the L-hat error.
 
-Both have time in seconds on x, fixed to the whole run, and grow up to the
+All have time in seconds on x, fixed to the whole run, and grow up to the
 frame being shown, so playback draws them and scrubbing rewinds them. In a
-comparison the error plot holds both runs (run colours); the velocity plot
-shows the first run. At most ``PLOT_POINTS`` samples go to the browser.
+comparison the error, velocity and L-hat plots hold both runs (the second
+dashed in the velocity plot); a run that ended earlier stops where it ended
+(its later samples are sent as +inf, which uPlot leaves undrawn: it accepts
+no null in viser's float arrays). The feature plot names each component by
+the core's ``Result.feature_labels``. At most ``PLOT_POINTS`` samples go to
+the browser.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import re
 
 import numpy as np
 import viser
@@ -20,6 +26,10 @@ from . import palette
 PLOT_POINTS = 300
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 VELOCITY_LABELS = ("vx (m/s)", "vy (m/s)", "vz (m/s)", "ωx (rad/s)", "ωy (rad/s)", "ωz (rad/s)")
+#: what uPlot leaves undrawn after a run's end (it draws NaN as a plunge; +inf maps off the canvas)
+GAP = math.inf
+#: feature types whose components are one quantity each (not per point or per line): one colour per component
+WHOLE_IMAGE_FEATURES = ("moments", "moments_cog_area_alpha", "ellipse", "pbvs", "2.5d")
 
 
 def _samples(n: int) -> np.ndarray:
@@ -42,10 +52,58 @@ def _x_scale(duration: float) -> up.Scale:
     return up.Scale(time=False, auto=False, range=(0.0, max(duration, 1e-6)))
 
 
-class Plots:
-    """The error and velocity charts of one tab."""
+def _decades(values: np.ndarray) -> list[int]:
+    values = values[np.isfinite(values) & (values > 0)]
+    low, high = (float(values.min()), float(values.max())) if values.size else (1e-4, 1.0)
+    first = math.floor(math.log10(low))
+    return list(range(first, max(math.ceil(math.log10(high)), first + 1) + 1))
 
-    def __init__(self, gui: viser.GuiApi):
+
+def _log_axes(label: str, decades: list[int]) -> tuple[up.Axis, up.Axis]:
+    # ticks at the decades, labelled 10^n (uPlot's own labels round 0.0001 to "0")
+    return (up.Axis(label="time (s)"),
+            up.Axis(label=label, ticks={"show": False}, splits=tuple(10.0 ** d for d in decades),
+                    values=tuple(decade_label(d) for d in decades)))
+
+
+def feature_series(feature_type: str, labels: tuple[str, ...]) -> list[up.Series]:
+    """One series per feature component, named by the core's label.
+
+    Components of point i / line i / segment i share point colour i (the first
+    solid, the others dashed), as in the image; whole-image features get one
+    colour per component.
+    """
+    out = []
+    seen: dict[int, int] = {}
+    for c, label in enumerate(labels):
+        match = re.search(r"(\d+)$", label)
+        if match and feature_type not in WHOLE_IMAGE_FEATURES:
+            group = int(match.group(1)) - 1
+            order = seen.get(group, 0)
+            seen[group] = order + 1
+        else:
+            group, order = c, 0
+        dash = {"dash": (6.0, 4.0)} if order == 1 else ({"dash": (2.0, 3.0)} if order >= 2 else {})
+        out.append(up.Series(label=label, stroke=palette.css(palette.point_color(group)), width=2, **dash))
+    return out
+
+
+def _column(values: np.ndarray, idx: np.ndarray, last: int) -> np.ndarray:
+    """values[idx], with GAP after the run's last sample ``last``."""
+    column = values[np.minimum(idx, last)].astype(float)
+    column[idx > last] = GAP
+    return column
+
+
+def _nothing() -> contextlib.AbstractContextManager[None]:
+    return contextlib.nullcontext()
+
+
+class Plots:
+    """The charts of one tab: error and velocity (under the camera image), features and L-hat error (own tab)."""
+
+    def __init__(self, gui: viser.GuiApi, features_tab: object | None = None):
+        """Error, velocity and L-hat plots in the current GUI container; the feature plot in ``features_tab``."""
         self.gui = gui
         self.runs: list[Result] = []
         empty = (np.zeros(2), np.ones(2))
@@ -58,16 +116,37 @@ class Plots:
             legend=up.Legend(show=True), height=180, padding=(14, 18, 0, 0))
         self.velocity = gui.add_uplot(
             (np.zeros(2), *[np.zeros(2)] * 6),
-            (up.Series(label="t (s)"), *self._velocity_series()),
+            (up.Series(label="t (s)"), *self._velocity_series(1)),
             title="Camera velocity v (m/s) and ω (rad/s)",
             scales={"x": _x_scale(1.0)},
             axes=(up.Axis(label="time (s)"), up.Axis(label="m/s, rad/s", ticks={"show": False})),
             legend=up.Legend(show=True), height=200, padding=(14, 18, 0, 0))
+        self.estimate = gui.add_uplot(
+            empty, (up.Series(label="t (s)"), up.Series(label="L-hat error")),
+            title="Estimated L: ||L-hat - L|| / ||L|| (log scale)",
+            scales={"x": _x_scale(1.0), "y": up.Scale(distr=3, log=10)},
+            axes=(up.Axis(label="time (s)"), up.Axis(label="relative", ticks={"show": False})),
+            legend=up.Legend(show=True), height=170, padding=(14, 18, 0, 0), visible=False)
+        self.estimate_runs: list[int] = []
+        with features_tab if features_tab is not None else _nothing():
+            self.features = gui.add_uplot(
+                empty, (up.Series(label="t (s)"), up.Series(label="s - s*")),
+                title="Feature errors s - s* (core labels)", scales={"x": _x_scale(1.0)},
+                axes=(up.Axis(label="time (s)"), up.Axis(label="s - s*", ticks={"show": False})),
+                legend=up.Legend(show=True), height=320, padding=(14, 18, 0, 0))
 
     @staticmethod
-    def _velocity_series() -> list[up.Series]:
-        return [up.Series(label=label, stroke=palette.css(color), width=2, **({"dash": (6.0, 4.0)} if i >= 3 else {}))
-                for i, (label, color) in enumerate(zip(VELOCITY_LABELS, palette.VELOCITY_COLORS))]
+    def _velocity_series(n_runs: int, labels: list[str] | None = None) -> list[up.Series]:
+        out = []
+        for r in range(n_runs):
+            for i, (label, color) in enumerate(zip(VELOCITY_LABELS, palette.VELOCITY_COLORS)):
+                if n_runs > 1:  # runs told apart by the dash, components by the colour
+                    name = f"{label} {'①②'[r]}"
+                    dash = {"dash": (6.0, 4.0)} if r == 1 else {}
+                else:
+                    name, dash = label, ({"dash": (6.0, 4.0)} if i >= 3 else {})
+                out.append(up.Series(label=name, stroke=palette.css(color), width=2 if r == 0 else 1.5, **dash))
+        return out
 
     def show_runs(self, runs: list[Result], labels: list[str]) -> None:
         """New runs: series, names and the time range."""
@@ -79,23 +158,43 @@ class Plots:
         if tuple(series) != tuple(self.error.series):  # each option change rebuilds the chart in the browser
             self.error.series = tuple(series)
         # fixed y ranges from the whole runs: the axes stay still while the curves grow
-        errors = np.concatenate([r.error_norm for r in runs])
-        errors = errors[np.isfinite(errors) & (errors > 0)]
-        low, high = (float(errors.min()), float(errors.max())) if errors.size else (1e-4, 1.0)
-        decades = list(range(math.floor(math.log10(low)), max(math.ceil(math.log10(high)), math.floor(
-            math.log10(low)) + 1) + 1))
+        decades = _decades(np.concatenate([r.error_norm for r in runs]))
         self.error.scales = {"x": _x_scale(duration), "y": up.Scale(distr=3, log=10, auto=False,
                                                                        range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
-        # ticks at the decades, labelled 10^n (uPlot's own labels round 0.0001 to "0")
-        self.error.axes = (up.Axis(label="time (s)"),
-                           up.Axis(label="||e||", ticks={"show": False}, splits=tuple(10.0 ** d for d in decades),
-                                   values=tuple(decade_label(d) for d in decades)))
-        v = runs[0].velocity
+        self.error.axes = _log_axes("||e||", decades)
+
+        v = np.concatenate([r.velocity.reshape(-1) for r in runs])
         v = v[np.isfinite(v)]
         top = float(np.abs(v).max()) * 1.1 if v.size and np.abs(v).max() > 0 else 1.0
+        velocity_series = (up.Series(label="t (s)"), *self._velocity_series(len(runs)))
+        if velocity_series != tuple(self.velocity.series):
+            self.velocity.series = velocity_series
         self.velocity.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
-        self.velocity.title = f"Camera velocity of {labels[0]}: v (m/s), ω (rad/s)" if len(runs) > 1 else \
-            "Camera velocity: v (m/s), ω (rad/s)"
+        self.velocity.title = ("Camera velocity v (m/s), ω (rad/s): ① " + labels[0] + " solid, ② " + labels[1]
+                               + " dashed") if len(runs) > 1 else "Camera velocity: v (m/s), ω (rad/s)"
+
+        first = runs[0]
+        feature_type = first.scenario.features
+        fseries = (up.Series(label="t (s)"), *feature_series(feature_type, tuple(first.feature_labels)))
+        if fseries != tuple(self.features.series):
+            self.features.series = fseries
+        e = first.error[np.isfinite(first.error)]
+        top = float(np.abs(e).max()) * 1.1 if e.size and np.abs(e).max() > 0 else 1.0
+        self.features.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
+        self.features.title = f"Feature errors s - s* ({feature_type}" + (f", {labels[0]})" if len(runs) > 1 else ")")
+
+        self.estimate_runs = [r for r, run in enumerate(runs) if run.estimate_error is not None]
+        self.estimate.visible = bool(self.estimate_runs)
+        if self.estimate_runs:
+            eseries = (up.Series(label="t (s)"), *[
+                up.Series(label=f"L-hat error {labels[r]}", stroke=palette.css(palette.RUN_COLORS[r]), width=2)
+                for r in self.estimate_runs])
+            if eseries != tuple(self.estimate.series):
+                self.estimate.series = eseries
+            decades = _decades(np.concatenate([runs[r].estimate_error for r in self.estimate_runs]))
+            self.estimate.scales = {"x": _x_scale(duration), "y": up.Scale(
+                distr=3, log=10, auto=False, range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
+            self.estimate.axes = _log_axes("relative", decades)
 
     def show_until(self, k: int) -> None:
         """The curves from t = 0 to iteration k (the runs of a comparison share dt)."""
@@ -104,26 +203,41 @@ class Plots:
         longest = max(self.runs, key=lambda r: r.iterations)
         k = int(min(max(k, 0), longest.iterations))
         idx = _samples(k + 1)
+        if len(idx) == 1:  # uPlot wants two samples to draw a line
+            idx = np.repeat(idx, 2)
         t = longest.t[idx]
         columns = []
         for run in self.runs:
-            # a run that stopped earlier stays flat at its last value (uPlot draws NaN as a plunge, not a gap)
-            values = run.error_norm[np.minimum(idx, run.iterations)].astype(float)
-            finite = np.isfinite(values) & (values > 0)
-            fill = values[finite][-1] if finite.any() else 1.0
-            values[~finite] = fill
+            values = _column(run.error_norm, idx, run.iterations)
+            values[~(values > 0)] = GAP  # log scale: zero, NaN and negatives stay undrawn
             columns.append(values)
-        if len(t) == 1:  # uPlot wants two samples to draw a line
-            t, columns = np.repeat(t, 2), [np.repeat(c, 2) for c in columns]
         self.error.data = (t, *columns)
 
         first = self.runs[0]
-        m = int(min(k, len(first.velocity)))
+        features = [_column(first.error[:, j], idx, first.iterations) for j in range(first.error.shape[1])]
+        for column in features:
+            column[~np.isfinite(column)] = GAP
+        self.features.data = (t, *features) if features else (t, np.full(len(t), GAP))
+        if self.estimate_runs:
+            estimates = []
+            for r in self.estimate_runs:
+                run = self.runs[r]
+                column = _column(run.estimate_error, idx, run.iterations)
+                column[~(column > 0)] = GAP
+                estimates.append(column)
+            self.estimate.data = (t, *estimates)
+
+        # velocities v_0 .. v_(m-1) over t_0 .. t_(m-1); each run stops after its last step
+        m = int(min(k, max(len(r.velocity) for r in self.runs)))
         if m == 0:
-            self.velocity.data = (np.zeros(2), *[np.zeros(2)] * 6)
+            self.velocity.data = (np.zeros(2), *[np.zeros(2)] * (6 * len(self.runs)))
             return
         vidx = _samples(m)
-        v, tv = first.velocity[vidx], first.t[vidx]
-        if len(tv) == 1:
-            tv, v = np.repeat(tv, 2), np.repeat(v, 2, axis=0)
-        self.velocity.data = (tv, *[v[:, j] for j in range(6)])
+        if len(vidx) == 1:
+            vidx = np.repeat(vidx, 2)
+        columns = []
+        for run in self.runs:
+            n = len(run.velocity)
+            for j in range(6):
+                columns.append(_column(run.velocity[:, j], vidx, n - 1) if n else np.full(len(vidx), GAP))
+        self.velocity.data = (longest.t[vidx], *columns)

@@ -3,7 +3,9 @@
 What the student sees, and the scene names it uses:
 
 - ``/world``: the world (= object) frame, axes 10 cm, and a floor grid;
-- ``/target``: the plate and one sphere per feature point (point colours);
+- ``/target``: the target as ``vsdemo.views.scene_geometry`` describes it: a
+  plate (square, polygon, circle), a sphere, a cylinder, line segments (one
+  point colour per line), and one sphere per feature point (point colours);
 - ``/goal``: the goal camera, a green ghost frustum;
 - ``/start``: transform controls on the start camera; dragging them asks the
   session to re-simulate (``on_start_moved``);
@@ -23,7 +25,7 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 
-from ..targets import Target
+from ..views import SceneGeometry
 from . import palette
 
 FRUSTUM_SCALE = 0.1  # m, size of the drawn frustums
@@ -36,27 +38,18 @@ def wxyz_position(wMc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vtf.SO3.from_matrix(np.asarray(wMc[:3, :3], dtype=float)).wxyz, np.asarray(wMc[:3, 3], dtype=float)
 
 
+def wxyz_positions(wMc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 4, 4) poses -> (K, 4) quaternions wxyz and (K, 3) positions, for a whole run at once."""
+    wMc = np.asarray(wMc, dtype=float)
+    return vtf.SO3.from_matrix(wMc[:, :3, :3]).wxyz, wMc[:, :3, 3].copy()
+
+
 def matrix_from_wxyz_position(wxyz: np.ndarray, position: np.ndarray) -> np.ndarray:
     """viser's (quaternion wxyz, position) -> a 4x4 pose."""
     T = np.eye(4)
     T[:3, :3] = vtf.SO3(np.asarray(wxyz, dtype=float)).as_matrix()
     T[:3, 3] = np.asarray(position, dtype=float)
     return T
-
-
-def plate_corners(target: Target) -> np.ndarray | None:
-    """(4, 3) corners of the drawn plate in the object frame: the points' x-y extent plus a margin, behind them.
-
-    None when the points are not all in one z = const plane (no plate is drawn then).
-    """
-    points = target.points
-    if np.ptp(points[:, 2]) > 1e-9:
-        return None
-    low, high = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
-    margin = 0.25 * float(max(high - low)) if np.any(high > low) else 0.05
-    (x0, y0), (x1, y1) = low - margin, high + margin
-    z = float(points[0, 2])
-    return np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
 
 
 def _segments(path: np.ndarray) -> np.ndarray:
@@ -89,7 +82,7 @@ class SceneView:
 
     # ------------------------------------------------------------------ static parts
 
-    def build(self, target: Target, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
+    def build(self, geometry: SceneGeometry, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
               wMc_start: np.ndarray) -> None:
         """The lesson's scene from scratch: world, target, goal and start cameras."""
         scene = self.scene
@@ -100,19 +93,7 @@ class SceneView:
                         font_screen_scale=0.8)
         scene.add_grid("/world/floor", width=2.0, height=2.0, plane="xz", position=(0.0, 0.3, -0.5),
                        cell_size=0.1, section_size=0.5, cell_color=(225, 225, 225), section_color=(180, 180, 180))
-
-        plate = plate_corners(target)
-        if plate is not None:
-            low, high = plate.min(axis=0), plate.max(axis=0)
-            centre = 0.5 * (low + high)
-            size = high - low
-            # 4 mm thick, behind the points as the camera sees them (the camera looks along +z)
-            scene.add_box("/target/plate", color=palette.PLATE, dimensions=(size[0], size[1], 0.004),
-                          position=(centre[0], centre[1], centre[2] + 0.0025))
-        radius = 0.012 if target.size is None else max(0.004, 0.06 * target.size)
-        for i, point in enumerate(target.points):
-            scene.add_icosphere(f"/target/point_{i + 1}", radius=radius, color=palette.point_color(i),
-                                position=tuple(point))
+        self._target(geometry)
 
         wxyz, position = wxyz_position(wMc_goal)
         scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=FRUSTUM_SCALE,
@@ -131,6 +112,32 @@ class SceneView:
             self.on_start_moved(np.array(event.target.wxyz), np.array(event.target.position), event.phase)
 
         self.cameras, self.axes, self.done_paths, self.predicted_paths, self._paths = [], [], [], [], []
+
+    def _target(self, g: SceneGeometry) -> None:
+        scene = self.scene
+        if g.plate is not None:
+            scene.add_mesh_simple("/target/plate", g.plate.vertices, g.plate.faces, color=palette.PLATE,
+                                  side="double", flat_shading=True)
+        if g.body is not None:
+            scene.add_mesh_simple("/target/body", g.body.vertices, g.body.faces, color=palette.BODY,
+                                  side="double")
+        if g.sphere is not None:
+            centre, radius = g.sphere
+            scene.add_icosphere("/target/sphere", radius=radius, color=palette.BODY, position=tuple(centre),
+                                subdivisions=4)
+        for i, outline in enumerate(g.outlines):
+            closed = np.stack([outline, np.roll(outline, -1, axis=0)], axis=1)
+            scene.add_line_segments(f"/target/outline_{i}", closed, palette.OUTLINE, thickness=2.0,
+                                    thickness_units="screen")
+        if len(g.segments):
+            colors = palette.LINE_AXIS if g.kind == "cylinder" else None
+            segments = np.asarray(g.segments, dtype=float)
+            per_segment = np.array([colors or palette.point_color(i) for i in range(len(segments))], np.uint8)
+            scene.add_line_segments("/target/lines", segments, np.repeat(per_segment[:, None], 2, axis=1),
+                                    thickness=2.0 if g.kind == "cylinder" else 5.0, thickness_units="screen")
+        for i, point in enumerate(g.markers):
+            scene.add_icosphere(f"/target/point_{i + 1}", radius=g.marker_radius, color=palette.point_color(i),
+                                position=tuple(point))
 
     def move_start(self, wMc_start: np.ndarray) -> None:
         if self.start is not None:
@@ -163,14 +170,14 @@ class SceneView:
                     thickness=1.5, thickness_units="screen"))
         self._paths = [np.asarray(p) for p in paths]
 
-    def show_frame(self, frames: list[int], wMc: list[np.ndarray], depths: list[float],
+    def show_frame(self, frames: list[int], poses: list[tuple[np.ndarray, np.ndarray]], depths: list[float],
                    images: list[np.ndarray | None]) -> None:
-        """Each run's camera at its frame: pose, image on the frustum, optical axis to the target, path so far."""
-        for r, (k, pose, depth, image) in enumerate(zip(frames, wMc, depths, images)):
+        """Each run's camera at its frame: pose (wxyz, position), image on the frustum, optical axis, path so far."""
+        for r, (k, pose, depth, image) in enumerate(zip(frames, poses, depths, images)):
             if r >= len(self.cameras):
                 break
             camera = self.cameras[r]
-            camera.wxyz, camera.position = wxyz_position(pose)
+            camera.wxyz, camera.position = pose
             if image is not None:
                 camera.image = image
             length = float(np.clip(depth, 0.02, 10.0)) if np.isfinite(depth) else 0.1

@@ -14,6 +14,7 @@ re-simulation runs, later requests only leave the newest value behind.
 from __future__ import annotations
 
 import copy
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -23,16 +24,17 @@ from typing import Any
 import numpy as np
 import viser
 
-from ..camera import project_points
 from ..geometry import inverse, pose_to_vector
 from ..lessons import LessonEntry, catalogue
 from ..scenario import Scenario, ScenarioError, load_scenario
-from ..sim import Result, simulate
+from ..sim import Result, Simulation
+from .. import views
+from ..targets import Target
 from ..status import describe
 from . import image_view, palette
 from .panel import SPEEDS, DEFAULT_SPEED, Panel, Setup, status_html
 from .plots import Plots
-from .scene import SceneView, matrix_from_wxyz_position, plate_corners
+from .scene import SceneView, matrix_from_wxyz_position, wxyz_positions
 
 #: scene and image updates per second during playback
 FRAME_RATE = 25.0
@@ -40,22 +42,73 @@ FRAME_RATE = 25.0
 PLOT_EVERY = 3
 
 
+#: kinds whose points are the features themselves (drawn as dots); other kinds show their centres' tracks
+POINT_TARGETS = ("square", "points", "polygon")
+
+
 @dataclass
 class Run:
-    """A simulated run and what the drawing needs of it."""
+    """A simulated run and what the drawing needs of it, computed once per run (the player reads, never rebuilds).
+
+    ``track`` (K+1, P, 2) pixels and ``track_front`` (K+1, P) of the tracked
+    points (``vsdemo.views.tracked_points``); outlines and feature overlays
+    are made on first use per frame and kept.
+    """
 
     label: str
     scenario: Scenario
     result: Result
+    target: Target = field(init=False)
     wMc: np.ndarray = field(init=False)
-    image_points: np.ndarray = field(init=False)
+    track: np.ndarray = field(init=False)
+    track_front: np.ndarray = field(init=False)
+    desired_track: np.ndarray = field(init=False)
+    desired_overlay: views.Overlay = field(init=False)
 
     def __post_init__(self) -> None:
-        self.wMc = self.result.wMc
-        self.image_points = self.result.image_points
+        scenario, result = self.scenario, self.result
+        self.target = result_target(result)
+        self.wMc = result.wMc
+        self.wxyz, self.positions = wxyz_positions(self.wMc)
+        tracked = views.tracked_points(self.target)
+        self.track, self.track_front = views.project_track(scenario.camera, result.cMo, tracked)
+        self.desired_track = views.project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
+        self._overlay_camera = views.overlay_camera(scenario)
+        self.desired_overlay = self._overlay(result.desired_features)
+        self.point_target = self.target.kind in POINT_TARGETS
+        self.fill = palette.PLATE if self.target.kind not in ("sphere", "cylinder") else palette.IMAGE_BODY
+        self._outlines: dict[int, views.ImageOutline] = {}
+        self._overlays: dict[int, views.Overlay] = {}
 
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))
+
+    def _overlay(self, values: np.ndarray) -> views.Overlay:
+        try:
+            return views.feature_overlay(self.scenario.features, self.result.feature_labels, values,
+                                         self._overlay_camera)
+        except (KeyError, ValueError, FloatingPointError):  # a feature vector with no picture: draw none
+            return views.Overlay()
+
+    def outline(self, f: int) -> views.ImageOutline:
+        if f not in self._outlines:
+            self._outlines[f] = views.image_outline(self.target, self.scenario.camera, self.result.cMo[f])
+        return self._outlines[f]
+
+    def overlay(self, f: int) -> views.Overlay:
+        if f not in self._overlays:
+            self._overlays[f] = self._overlay(self.result.features[f])
+        return self._overlays[f]
+
+
+def result_target(result: Result) -> Target:
+    """The run's target, built once (``TargetConfig.build`` makes a new Target at each call)."""
+    return result.scenario.target.build()
+
+
+def simulate(scenario: Scenario) -> Result:
+    """One run of the core (raises ScenarioError when the features are undefined at the goal)."""
+    return Simulation(scenario).run()
 
 
 def run_label(scenario: Scenario) -> str:
@@ -96,10 +149,12 @@ class Session:
             client.gui.set_panel_label("vsdemo: visual servoing")
             self.panel = Panel(client.gui, self, self.lessons, self.base.title)
             self.image_panel = client.gui.add_panel()
-            with self.image_panel.add_tab("Camera view", viser.Icon.CAMERA):
+            camera_tab = self.image_panel.add_tab("Camera view", viser.Icon.CAMERA)
+            features_tab = self.image_panel.add_tab("Features", viser.Icon.CHART_LINE)
+            with camera_tab:
                 self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
                                                   jpeg_quality=85)
-                self.plots = Plots(client.gui)
+                self.plots = Plots(client.gui, features_tab)
             self.scene = SceneView(client.scene, self._start_moved)
             self._open(self.base, self.lesson_path)
         client.gui.main_panel.dock_left()
@@ -129,10 +184,13 @@ class Session:
         """A new lesson: its scene, its settings in the widgets, its text, a fresh run."""
         self.playing = False
         self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
+        self.runs = []  # the old lesson's runs do not belong to the new scene
         camera = scenario.camera
         with self.client.atomic():
-            self.scene.build(scenario.target.build(), camera.vertical_fov, camera.aspect,
-                             inverse(scenario.cdMo), inverse(scenario.cMo))
+            wMc_goal = inverse(scenario.cdMo)
+            self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
+                             camera.vertical_fov, camera.aspect, wMc_goal, inverse(scenario.cMo))
+            self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
             self.panel.show_lesson(scenario.title, scenario)
             self._simulate()
@@ -144,7 +202,8 @@ class Session:
         control.pop("gain", None)
         control.pop("adaptive_gain", None)
         control.update(law=setup.law, interaction=setup.interaction, depth=setup.depth,
-                       depth_value=setup.depth_value, dt=setup.dt)
+                       depth_value=setup.depth_value, dt=setup.dt, learned_samples=setup.learned_samples,
+                       broyden_alpha=setup.broyden_alpha, broyden_start=setup.broyden_start)
         if setup.adaptive:
             control["adaptive_gain"] = {"at_zero": setup.at_zero, "at_infinity": setup.at_infinity,
                                         "slope_at_zero": setup.slope_at_zero}
@@ -215,6 +274,10 @@ class Session:
                 runs.append(Run(run_label(second), second, simulate(second)))
         except ScenarioError as error:
             self.error = str(error)
+            self._show_status()
+            return
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:  # the core refused: say so, keep going
+            self.error = f"this setting cannot be simulated: {error}"
             self._show_status()
             return
         self.simulations += 1
@@ -310,10 +373,9 @@ class Session:
         self.k = k
         frames = [run.frame(k) for run in self.runs]
         with self.client.atomic():
-            views = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
-            self.scene.show_frame(frames, [run.wMc[f] for run, f in zip(self.runs, frames)],
-                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)],
-                                  [views[0]] + [None] * (len(self.runs) - 1))
+            images = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
+            self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
+                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images)
             self.image.image = image_view.image_view(self._view_frame(k, frames))
             self.panel.show_timeline(k, self.last)
             self._show_status()
@@ -322,40 +384,31 @@ class Session:
         self.frames_shown += 1
         self.last_frame_seconds = time.perf_counter() - started
 
-    def _projection(self, run: Run, f: int) -> tuple[np.ndarray | None, np.ndarray]:
-        """(plate corners in pixels or None, which target points are in front) at frame f, from the core."""
-        scenario = run.scenario
-        cMo = run.result.cMo[f]
-        _, in_front = project_points(scenario.camera, cMo, scenario.target.build().points)
-        corners = plate_corners(scenario.target.build())
-        plate = None
-        if corners is not None:
-            pixels, corners_in_front = project_points(scenario.camera, cMo, corners)
-            if corners_in_front.all():
-                plate = pixels
-        return plate, in_front
-
     def _camera_image(self, run: Run, f: int) -> np.ndarray:
-        plate, in_front = self._projection(run, f)
         camera = run.scenario.camera
-        return image_view.camera_view(camera.width, camera.height, plate, run.image_points[f], in_front)
+        return image_view.camera_view(camera.width, camera.height, run.outline(f), run.track[f], run.track_front[f],
+                                      point_target=run.point_target, fill=run.fill)
 
     def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
         first = self.runs[0]
         camera = first.scenario.camera
-        plate, _ = self._projection(first, frames[0])
         comparing = len(self.runs) > 1
-        traces = []
+        traces, overlays = [], []
         for r, (run, f) in enumerate(zip(self.runs, frames)):
-            _, in_front = self._projection(run, f)
-            traces.append(image_view.Trace(run.label, run.image_points[:f + 1], in_front,
-                                           palette.RUN_COLORS[r] if comparing else None))
+            color = palette.RUN_COLORS[r] if comparing else None
+            traces.append(image_view.Trace(run.label, run.track[:f + 1], run.track_front[f], color))
+            overlays.append((run.overlay(f), color))
         result = first.result
         readout = [f"iteration {k} / {self.last}    t = {k * result.dt:.2f} s",
                    "||e|| = " + "   ".join(f"{run.result.error_norm[f]:.3g}" for run, f in zip(self.runs, frames))]
+        estimates = [(run, f) for run, f in zip(self.runs, frames) if run.result.estimate_error is not None]
+        if estimates:
+            readout.append("L-hat error = " + "   ".join(
+                f"{100 * run.result.estimate_error[f]:.1f} %" for run, f in estimates))
         legend = tuple((run.label, palette.RUN_COLORS[r]) for r, run in enumerate(self.runs)) if comparing else ()
-        return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.result.desired_image_points,
-                                    plate, tuple(readout), legend)
+        return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.desired_track,
+                                    first.outline(frames[0]), tuple(readout), legend, tuple(overlays),
+                                    first.desired_overlay, first.point_target, first.fill)
 
     def _show_status(self) -> None:
         statuses = []
@@ -364,8 +417,16 @@ class Session:
             for run in self.runs:
                 statuses.append((run.label if comparing else "", describe(run.result, run.frame(self.k))))
             first = self.runs[0].result
+            f0 = self.runs[0].frame(self.k)
             readout = (f"iteration {self.k} of {self.last} · t = {self.k * first.dt:.2f} s · "
-                       f"||e|| = {first.error_norm[self.runs[0].frame(self.k)]:.3g}")
+                       f"||e|| = {first.error_norm[f0]:.3g}")
+            for run in self.runs:
+                error = run.result.estimate_error
+                if error is not None:
+                    value = float(error[run.frame(self.k)])
+                    who = f" ({run.label})" if comparing else ""
+                    readout += (f" · L-hat error{who} = {100 * value:.1f} %" if math.isfinite(value)
+                                else f" · L-hat error{who} undefined")
             notes = self.runs[0].scenario.notes
         else:
             readout, notes = "no run", ()

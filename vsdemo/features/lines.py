@@ -116,8 +116,14 @@ class CylinderLimbs:
         P = cMo[:3, :3] @ self.point_o + cMo[:3, 3]
         return P - (P @ d) * d, d
 
-    def value(self, obs: Observation) -> Array:
-        m, d = self._axis(obs.cMo)
+    def camera_inside(self, cMo: Array) -> bool:
+        """True when the camera centre is inside the cylinder (it then sees no limbs)."""
+        m, _ = self._axis(cMo)
+        return bool(np.linalg.norm(m) <= self.radius)
+
+    def lines(self, cMo: Array) -> Array:
+        """(rho1, theta1, rho2, theta2) of the limb lines seen from pose cMo."""
+        m, d = self._axis(cMo)
         distance = np.linalg.norm(m)
         e1 = m / distance
         e2 = np.cross(d, e1)
@@ -125,6 +131,9 @@ class CylinderLimbs:
         sin_phi = np.sqrt(max(1.0 - cos_phi * cos_phi, 0.0))
         normals = np.array([cos_phi * e1 + sin_phi * e2, cos_phi * e1 - sin_phi * e2])
         return image_lines(normals).reshape(-1)
+
+    def value(self, obs: Observation) -> Array:
+        return self.lines(obs.cMo)
 
     def params(self, obs: Observation) -> Array:
         m, _ = self._axis(obs.cMo)

@@ -94,12 +94,21 @@ def _polygon_weights(order: int) -> tuple[Array, Array]:
 def raw_from_centred(mu: Array, xg: float, yg: float, order: int) -> Array:
     """Raw moments from centred ones: m_pq = sum_k,l C(p,k) C(q,l) xg^(p-k) yg^(q-l) mu_kl."""
     n = order + 1
-    binomial = np.array([[comb(p, k) for k in range(n)] for p in range(n)])
-    gx = binomial * xg ** np.clip(np.arange(n)[:, None] - np.arange(n)[None, :], 0, None)
-    gy = binomial * yg ** np.clip(np.arange(n)[:, None] - np.arange(n)[None, :], 0, None)
+    binomial, powers, above = _binomials(order)
+    gx = binomial * xg ** powers
+    gy = binomial * yg ** powers
     M = gx @ mu[:n, :n] @ gy.T  # sum over k <= p and l <= q (binomial is zero above)
-    M[np.add.outer(np.arange(n), np.arange(n)) > order] = 0.0
+    M[above] = 0.0
     return M
+
+
+@lru_cache(maxsize=8)
+def _binomials(order: int) -> tuple[Array, Array, Array]:
+    """C(p, k), the exponents p - k (clipped at 0), and the mask of orders above ``order``."""
+    n = order + 1
+    binomial = np.array([[comb(p, k) for k in range(n)] for p in range(n)])
+    powers = np.clip(np.arange(n)[:, None] - np.arange(n)[None, :], 0, None)
+    return binomial, powers, np.add.outer(np.arange(n), np.arange(n)) > order
 
 
 def moment_interaction(M: Array, i: int, j: int, A: float, B: float, C: float) -> Array:
@@ -123,8 +132,7 @@ def moment_interaction(M: Array, i: int, j: int, A: float, B: float, C: float) -
 
 def moment_interactions(M: Array, order: int, A: float, B: float, C: float) -> dict[tuple[int, int], Array]:
     """The rows of ``moment_interaction`` for every moment of order <= ``order`` at once (vectorised)."""
-    pairs = [(i, j) for i in range(order + 1) for j in range(order + 1 - i)]
-    I, J = np.array(pairs).T
+    pairs, I, J = _moment_indices(order)
     P = np.zeros((order + 4, order + 4))
     P[1:M.shape[0] + 1, 1:M.shape[1] + 1] = M  # P[i + 1, j + 1] = m_ij, zero for negative indices
 
@@ -142,6 +150,13 @@ def moment_interactions(M: Array, order: int, A: float, B: float, C: float) -> d
         I * m(-1, 1) - J * m(1, -1),
     ])
     return dict(zip(pairs, rows))
+
+
+@lru_cache(maxsize=8)
+def _moment_indices(order: int) -> tuple[list[tuple[int, int]], Array, Array]:
+    pairs = [(i, j) for i in range(order + 1) for j in range(order + 1 - i)]
+    I, J = np.array(pairs).T
+    return pairs, I, J
 
 
 class _MomentSet:

@@ -1,0 +1,496 @@
+"""Drawable geometry computed from the core: what the 3D scene and the camera image draw, for every target kind.
+
+The web app holds no math: every coordinate it draws comes from here (or from
+a recorded ``Result``). Two families of functions, pure numpy, no drawing
+library:
+
+- ``scene_geometry(target)``: the target in 3D, in the object (= world)
+  frame: feature-point markers, a filled plate (a mesh of triangles), closed
+  outlines, line segments, a sphere, a cylinder mesh;
+- ``image_outline(target, camera, cMo)``: what the camera sees of it, in
+  pixels: the filled plate, the closed outlines (polygon, circle rim, the
+  sphere's ellipse, the cylinder's silhouette), the cylinder's two limb lines
+  and a line target's image lines clipped to the image, the line segments;
+- ``feature_overlay(feature_type, labels, values, camera)``: the image
+  primitives that a feature vector stands for (image lines, ellipses,
+  segments, centre of gravity with orientation), so that the current and the
+  desired features of a run can be drawn from ``Result.features`` and
+  ``Result.desired_features``;
+- ``tracked_points(target)``: the object points whose image trajectories the
+  image view draws (the points of a point target; the centre of a circle or
+  sphere; the axis point of a cylinder; a point of each line).
+
+>>> from vsdemo.targets import square
+>>> from vsdemo.camera import PinholeCamera
+>>> from vsdemo.geometry import pose_from_vector
+>>> outline = image_outline(square(0.2), PinholeCamera(), pose_from_vector([0, 0, 1, 0, 0, 0]))
+>>> outline.outlines[0].round(1).tolist()
+[[240.0, 160.0], [400.0, 160.0], [400.0, 320.0], [240.0, 320.0]]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import PinholeCamera, project_points, transform_points
+from .features.lines import CylinderLimbs, image_lines
+from .features.moments import EllipseMoments, ellipse_from_conic
+from .targets import Target, plane_normal
+
+Array = np.ndarray
+
+#: samples on a drawn circle, ellipse or cylinder rim
+CURVE_SAMPLES = 64
+#: thickness of a drawn plate (m), behind the face the goal camera sees
+PLATE_THICKNESS = 0.004
+#: the plate of a square or of a planar point set extends this fraction of its size beyond the points
+PLATE_MARGIN = 0.25
+
+_EMPTY2 = np.zeros((0, 2))
+_EMPTY3 = np.zeros((0, 3))
+
+
+# --------------------------------------------------------------------------- small geometry
+
+
+def _frame(normal: Array) -> tuple[Array, Array]:
+    """Two unit vectors spanning the plane orthogonal to ``normal``."""
+    n = normal / np.linalg.norm(normal)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(n, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
+def circle_points(center: Array, normal: Array, radius: float, samples: int = CURVE_SAMPLES) -> Array:
+    """(samples, 3) points on the 3D circle of given centre, normal and radius."""
+    u, v = _frame(np.asarray(normal, dtype=float))
+    t = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    return np.asarray(center, dtype=float) + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
+
+
+def triangulate_polygon(vertices_2d: Array) -> Array:
+    """(n - 2, 3) triangles (vertex indices) of a simple polygon, convex or not (ear clipping).
+
+    >>> triangulate_polygon(np.array([[0, 0], [2, 0], [2, 2], [1, 1], [0, 2]], float)).tolist()
+    [[1, 2, 3], [0, 1, 3], [0, 3, 4]]
+    """
+    pts = np.asarray(vertices_2d, dtype=float)
+    n = len(pts)
+    area = 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+    order = list(range(n)) if area >= 0 else list(range(n))[::-1]  # counter-clockwise
+
+    def cross(o: Array, a: Array, b: Array) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    triangles = []
+    guard = 0
+    while len(order) > 3 and guard < 10 * n * n:
+        guard += 1
+        m = len(order)
+        for k in range(m):
+            i, j, l = order[(k - 1) % m], order[k], order[(k + 1) % m]
+            a, b, c = pts[i], pts[j], pts[l]
+            if cross(a, b, c) <= 1e-15:
+                continue  # reflex (or flat) corner: not an ear
+            inside = False
+            for q in order:
+                if q in (i, j, l):
+                    continue
+                p = pts[q]
+                if cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                triangles.append([i, j, l])
+                order.pop(k)
+                break
+        else:  # degenerate polygon: fan out the rest
+            break
+    for k in range(1, len(order) - 1):
+        triangles.append([order[0], order[k], order[k + 1]])
+    return np.array(triangles, dtype=np.int32).reshape(-1, 3)
+
+
+def prism(polygon: Array, back: Array, thickness: float = PLATE_THICKNESS) -> tuple[Array, Array]:
+    """A flat plate: (vertices, faces) of the polygon (n, 3) extruded by ``thickness`` along the unit ``back``."""
+    polygon = np.asarray(polygon, dtype=float)
+    n = len(polygon)
+    u, v = _frame(back)
+    flat = np.column_stack([(polygon - polygon.mean(axis=0)) @ u, (polygon - polygon.mean(axis=0)) @ v])
+    tri = triangulate_polygon(flat)
+    vertices = np.vstack([polygon, polygon + thickness * back])
+    sides = [[i, (i + 1) % n, n + (i + 1) % n] for i in range(n)] + [[i, n + (i + 1) % n, n + i] for i in range(n)]
+    faces = np.vstack([tri, tri + n, np.array(sides, dtype=np.int32)])
+    return vertices, faces.astype(np.int32)
+
+
+def cylinder_mesh(p0: Array, p1: Array, radius: float, samples: int = CURVE_SAMPLES) -> tuple[Array, Array]:
+    """(vertices, faces) of the closed cylinder with end centres p0, p1."""
+    axis = np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)
+    rim0 = circle_points(p0, axis, radius, samples)
+    rim1 = circle_points(p1, axis, radius, samples)
+    vertices = np.vstack([rim0, rim1, [p0], [p1]])
+    i = np.arange(samples)
+    j = (i + 1) % samples
+    c0, c1 = 2 * samples, 2 * samples + 1
+    faces = np.vstack([np.column_stack([i, j, j + samples]), np.column_stack([i, j + samples, i + samples]),
+                       np.column_stack([np.full(samples, c0), j, i]),
+                       np.column_stack([np.full(samples, c1), i + samples, j + samples])])
+    return vertices, faces.astype(np.int32)
+
+
+def plate_corners(target: Target) -> Array | None:
+    """(4, 3) corners of the plate behind a square or a planar point set: the points' x-y extent plus a margin.
+
+    None when the points are not all in one z = const plane.
+    """
+    points = target.points
+    if np.ptp(points[:, 2]) > 1e-9:
+        return None
+    low, high = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
+    margin = PLATE_MARGIN * float(max(high - low)) if np.any(high > low) else 0.05
+    (x0, y0), (x1, y1) = low - margin, high + margin
+    z = float(points[0, 2])
+    return np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+
+
+def convex_hull(points: Array) -> Array:
+    """(h, 2) convex hull of 2D points, counter-clockwise (Andrew's monotone chain)."""
+    pts = np.unique(np.asarray(points, dtype=float), axis=0)
+    if len(pts) < 3:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def half(sequence: Array) -> list[Array]:
+        chain: list[Array] = []
+        for p in sequence:
+            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
+                                       - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])) <= 0:
+                chain.pop()
+            chain.append(p)
+        return chain
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def clip_line(a: float, b: float, c: float, width: float, height: float) -> Array | None:
+    """The part of the pixel line a u + b v = c inside [0, width] x [0, height]: (2, 2) end points, or None."""
+    found = []
+    if abs(b) > 1e-12:
+        for u in (0.0, width):
+            v = (c - a * u) / b
+            if -1e-9 <= v <= height + 1e-9:
+                found.append((u, v))
+    if abs(a) > 1e-12:
+        for v in (0.0, height):
+            u = (c - b * v) / a
+            if -1e-9 <= u <= width + 1e-9:
+                found.append((u, v))
+    if len(found) < 2:
+        return None
+    pts = np.array(found)
+    direction = np.array([-b, a])
+    t = pts @ direction
+    ends = pts[[int(np.argmin(t)), int(np.argmax(t))]]
+    if np.linalg.norm(ends[1] - ends[0]) < 1e-9:
+        return None
+    return ends
+
+
+def clip_normalized_lines(rho_theta: Array, camera: PinholeCamera) -> Array:
+    """(M, 2, 2) pixel segments of the normalised image lines x cos(theta) + y sin(theta) = rho inside the image.
+
+    Lines that miss the image are left out.
+    """
+    out = []
+    for rho, theta in np.asarray(rho_theta, dtype=float).reshape(-1, 2):
+        if not (np.isfinite(rho) and np.isfinite(theta)):
+            continue
+        ct, st = np.cos(theta), np.sin(theta)
+        # x = (u - cx) / fx, y = (v - cy) / fy
+        a, b = ct / camera.fx, st / camera.fy
+        c = rho + camera.cx * ct / camera.fx + camera.cy * st / camera.fy
+        segment = clip_line(a, b, c, camera.width, camera.height)
+        if segment is not None:
+            out.append(segment)
+    return np.array(out).reshape(-1, 2, 2)
+
+
+def ellipse_points(xg: float, yg: float, n20: float, n11: float, n02: float,
+                   samples: int = CURVE_SAMPLES) -> Array | None:
+    """(samples, 2) normalised points on the ellipse of centre (xg, yg) and normalised centred moments n_ij.
+
+    A uniform ellipse with centred second moments mu_ij / a = n_ij has the
+    boundary (x - xg)^T N^-1 (x - xg) = 4 with N = [[n20, n11], [n11, n02]].
+    None when N is not positive definite.
+    """
+    N = np.array([[n20, n11], [n11, n02]], dtype=float)
+    if not np.all(np.isfinite(N)) or not np.isfinite(xg) or not np.isfinite(yg):
+        return None
+    try:
+        root = np.linalg.cholesky(4.0 * N)
+    except np.linalg.LinAlgError:
+        return None
+    t = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    return np.array([xg, yg]) + np.column_stack([np.cos(t), np.sin(t)]) @ root.T
+
+
+# --------------------------------------------------------------------------- 3D scene
+
+
+@dataclass(frozen=True)
+class Mesh:
+    vertices: Array  # (V, 3) m, object frame
+    faces: Array  # (F, 3) int32
+
+
+@dataclass(frozen=True)
+class SceneGeometry:
+    """What the 3D view draws of a target, in the object frame (m).
+
+    ``markers`` are the feature points (one colour each); ``plate`` is the
+    filled body of a flat target (square and planar point sets: a card with a
+    margin; polygon: the polygon; circle: the disc); ``body`` the solid of a
+    cylinder; ``outlines`` closed polylines (polygon edges, circle rim);
+    ``segments`` (M, 2, 3) drawn line pieces (a line target, the cylinder's
+    axis); ``sphere`` (centre, radius).
+    """
+
+    kind: str
+    markers: Array = field(default_factory=lambda: _EMPTY3)
+    plate: Mesh | None = None
+    body: Mesh | None = None
+    outlines: tuple[Array, ...] = ()
+    segments: Array = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    sphere: tuple[Array, float] | None = None
+    marker_radius: float = 0.012
+
+
+def _back(normal: Array, centre: Array, viewer: Array | None) -> Array:
+    """The unit normal pointing away from the viewer (the goal camera): the plate's thickness goes there."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    if viewer is not None and float(n @ (np.asarray(viewer, dtype=float) - centre)) > 0:
+        n = -n
+    return n
+
+
+def scene_geometry(target: Target, viewer: Array | None = None) -> SceneGeometry:
+    """The 3D drawing of a target; ``viewer`` (3,) is the goal camera's position (object frame), for the plate side."""
+    kind = target.kind
+    pts = np.asarray(target.points, dtype=float)
+    scale = target.size if target.size is not None else (2 * target.radius if target.radius else float(np.ptp(pts)))
+    marker_radius = max(0.004, min(0.012, 0.06 * scale)) if scale else 0.012
+    if kind in ("square", "points"):
+        corners = plate_corners(target)
+        plate = None
+        if corners is not None:
+            plate = Mesh(*prism(corners, _back(np.array([0.0, 0.0, 1.0]), corners.mean(axis=0), viewer)))
+        outlines = (pts,) if kind == "square" else ()
+        return SceneGeometry(kind, markers=pts, plate=plate, outlines=outlines, marker_radius=marker_radius)
+    if kind == "polygon":
+        normal = target.normal if target.normal is not None else plane_normal(pts)
+        plate = Mesh(*prism(pts, _back(normal, pts.mean(axis=0), viewer)))
+        return SceneGeometry(kind, markers=pts, plate=plate, outlines=(pts,), marker_radius=marker_radius)
+    if kind == "circle":
+        rim = circle_points(target.center, target.normal, target.radius)
+        plate = Mesh(*prism(rim, _back(target.normal, target.center, viewer)))
+        return SceneGeometry(kind, plate=plate, outlines=(rim,), markers=np.asarray(target.center)[None, :],
+                             marker_radius=0.006)
+    if kind == "sphere":
+        return SceneGeometry(kind, sphere=(np.asarray(target.center, dtype=float), float(target.radius)))
+    if kind == "cylinder":
+        half = 0.5 * float(target.size) * np.asarray(target.direction)
+        p0, p1 = target.center - half, target.center + half
+        return SceneGeometry(kind, body=Mesh(*cylinder_mesh(p0, p1, target.radius)),
+                             segments=np.array([[p0 - 0.1 * half, p1 + 0.1 * half]]))
+    if kind == "lines":
+        return SceneGeometry(kind, segments=pts.reshape(-1, 2, 3), markers=pts, marker_radius=0.006)
+    raise ValueError(f"unknown target kind {kind!r}")
+
+
+# --------------------------------------------------------------------------- camera image
+
+
+@dataclass(frozen=True)
+class ImageOutline:
+    """What the camera sees of a target at one pose, in pixels of its image.
+
+    ``plate`` (n, 2) is the filled region (None when not wholly in front);
+    ``outlines`` closed polylines; ``lines`` (M, 2, 2) infinite image lines
+    clipped to the image (a cylinder's limbs, a line target's lines);
+    ``segments`` (M, 2, 2) the drawn pieces of a line target (NaN when an end is
+    behind the camera).
+    """
+
+    plate: Array | None = None
+    outlines: tuple[Array, ...] = ()
+    lines: Array = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    segments: Array = field(default_factory=lambda: np.zeros((0, 2, 2)))
+
+
+def _project_all(camera: PinholeCamera, cMo: Array, points_o: Array) -> Array | None:
+    pixels, in_front = project_points(camera, cMo, points_o)
+    return pixels if in_front.all() else None
+
+
+def sphere_outline(center_o: Array, radius: float, cMo: Array, camera: PinholeCamera,
+                   samples: int = CURVE_SAMPLES) -> Array | None:
+    """(samples, 2) pixels on the image ellipse of a sphere (its conic), or None when it is not an ellipse in front."""
+    conic = EllipseMoments("sphere", np.asarray(center_o, dtype=float), float(radius)).conic(cMo)
+    X0 = transform_points(cMo, np.asarray(center_o, dtype=float)[None, :])[0]
+    if X0[2] <= radius:  # the sphere reaches the camera's plane: its outline is no ellipse
+        return None
+    return _conic_points(conic, camera, samples)
+
+
+def _conic_points(conic: Array, camera: PinholeCamera, samples: int) -> Array | None:
+    Q2 = conic[:2, :2]
+    if np.linalg.det(Q2) <= 0:
+        return None
+    xg, yg, S = ellipse_from_conic(conic)
+    xy = ellipse_points(xg, yg, S[0, 0], S[0, 1], S[1, 1], samples)
+    return None if xy is None else camera.normalized_to_pixel(xy)
+
+
+def cylinder_limbs(target: Target, cMo: Array, camera: PinholeCamera) -> Array:
+    """(2, 2, 2) pixel segments of the cylinder's limb lines inside the image (fewer when a limb misses it)."""
+    limbs = CylinderLimbs(target.center, target.direction, target.radius)
+    if limbs.camera_inside(cMo):
+        return np.zeros((0, 2, 2))
+    return clip_normalized_lines(limbs.lines(cMo).reshape(-1, 2), camera)
+
+
+def image_outline(target: Target, camera: PinholeCamera, cMo: Array) -> ImageOutline:
+    """The target in the camera image at pose cMo (pixels of ``camera``)."""
+    kind = target.kind
+    cMo = np.asarray(cMo, dtype=float)
+    if kind in ("square", "points", "polygon"):
+        corners = plate_corners(target) if kind != "polygon" else target.points
+        plate = _project_all(camera, cMo, corners) if corners is not None else None
+        outline = _project_all(camera, cMo, target.points) if kind != "points" else None
+        return ImageOutline(plate=plate, outlines=() if outline is None else (outline,))
+    if kind == "circle":
+        rim = _project_all(camera, cMo, circle_points(target.center, target.normal, target.radius))
+        return ImageOutline(plate=rim, outlines=() if rim is None else (rim,))
+    if kind == "sphere":
+        outline = sphere_outline(target.center, target.radius, cMo, camera)
+        return ImageOutline(plate=outline, outlines=() if outline is None else (outline,))
+    if kind == "cylinder":
+        half = 0.5 * float(target.size) * np.asarray(target.direction)
+        n = CURVE_SAMPLES // 2  # per rim: the hull below is plain Python, keep it cheap per frame
+        rims = np.vstack([circle_points(target.center - half, target.direction, target.radius, n),
+                          circle_points(target.center + half, target.direction, target.radius, n)])
+        pixels = _project_all(camera, cMo, rims)
+        hull = None if pixels is None else convex_hull(pixels)  # a convex body's image is its points' hull
+        return ImageOutline(plate=hull, outlines=() if hull is None else (hull,),
+                            lines=cylinder_limbs(target, cMo, camera))
+    if kind == "lines":
+        pixels, _ = project_points(camera, cMo, target.points)
+        P = transform_points(cMo, target.lines[:, :3])
+        d = target.lines[:, 3:] @ cMo[:3, :3].T
+        rho_theta = image_lines(np.cross(P, d))
+        return ImageOutline(lines=clip_normalized_lines(rho_theta, camera), segments=pixels.reshape(-1, 2, 2))
+    raise ValueError(f"unknown target kind {kind!r}")
+
+
+# --------------------------------------------------------------------------- feature overlays
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """Image primitives that a feature vector stands for, in pixels.
+
+    ``lines`` (M, 2, 2) clipped image lines; ``curves`` closed polylines
+    (ellipses); ``segments`` (M, 2, 2) image segments; ``axes`` (M, 2, 2) an
+    orientation axis through ``centres`` (M, 2).
+    """
+
+    lines: Array = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    curves: tuple[Array, ...] = ()
+    segments: Array = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    centres: Array = field(default_factory=lambda: _EMPTY2)
+    axes: Array = field(default_factory=lambda: np.zeros((0, 2, 2)))
+
+    @property
+    def empty(self) -> bool:
+        return not (len(self.lines) or self.curves or len(self.segments) or len(self.centres))
+
+
+#: half length of a drawn orientation axis, in normalised image units (80 px at f = 800)
+AXIS_HALF_LENGTH = 0.1
+
+
+def feature_overlay(feature_type: str, labels: tuple[str, ...], values: Array, camera: PinholeCamera) -> Overlay:
+    """The drawable primitives of a feature vector ``values`` (with ``labels``), in pixels of ``camera``.
+
+    Feature types without a picture of their own (points: the points are drawn
+    from the image points) give an empty overlay. ``camera`` is the camera the
+    features' normalised coordinates refer to (the believed camera for
+    features measured in the image).
+    """
+    s = np.asarray(values, dtype=float)
+    if feature_type in ("lines", "cylinder"):
+        return Overlay(lines=clip_normalized_lines(s.reshape(-1, 2), camera))
+    if feature_type == "ellipse":
+        xy = ellipse_points(*s[:5])
+        curves = () if xy is None else (camera.normalized_to_pixel(xy),)
+        return Overlay(curves=curves, centres=camera.normalized_to_pixel(s[None, :2]))
+    if feature_type in ("segments", "segments_normalized"):
+        rows = s.reshape(-1, 4)
+        if feature_type == "segments_normalized":
+            length = 1.0 / rows[:, 2]
+            middle = rows[:, :2] * length[:, None]
+        else:
+            length, middle = rows[:, 2], rows[:, :2]
+        half = 0.5 * length[:, None] * np.column_stack([np.cos(rows[:, 3]), np.sin(rows[:, 3])])
+        ends = np.stack([middle + half, middle - half], axis=1)
+        return Overlay(segments=camera.normalized_to_pixel(ends.reshape(-1, 2)).reshape(-1, 2, 2))
+    if feature_type in ("moments", "moments_cog_area_alpha"):
+        named = dict(zip(labels, s))
+        if feature_type == "moments":
+            an = named["an"]
+            centre = np.array([named["xn"] / an, named["yn"] / an])
+        else:
+            centre = np.array([named["xg"], named["yg"]])
+        alpha = named["alpha"]
+        half = AXIS_HALF_LENGTH * np.array([np.cos(alpha), np.sin(alpha)])
+        axis = camera.normalized_to_pixel(np.array([centre - half, centre + half]))
+        return Overlay(centres=camera.normalized_to_pixel(centre[None, :]), axes=axis[None])
+    return Overlay()
+
+
+def overlay_camera(scenario) -> PinholeCamera:  # type: ignore[no-untyped-def]
+    """The camera whose normalised coordinates a scenario's features use: the believed one if measured in the image."""
+    from .scenario import IMAGE_MEASURED
+
+    return scenario.believed_camera if scenario.features in IMAGE_MEASURED else scenario.camera
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+def tracked_points(target: Target) -> Array:
+    """(P, 3) object points whose image trajectories are drawn: a point target's points, else its centre(s)."""
+    if target.kind in ("square", "points", "polygon"):
+        return np.asarray(target.points, dtype=float)
+    if target.kind in ("circle", "sphere", "cylinder"):
+        return np.asarray(target.center, dtype=float)[None, :]
+    return np.asarray(target.lines[:, :3], dtype=float)
+
+
+def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[Array, Array]:
+    """Pixels (K+1, P, 2) and in-front flags (K+1, P) of object points along poses cMo (K+1, 4, 4).
+
+    Points behind the camera get NaN pixels.
+    """
+    cMo = np.asarray(cMo, dtype=float)
+    points_c = np.einsum("kij,nj->kni", cMo[:, :3, :3], points_o) + cMo[:, None, :3, 3]
+    in_front = points_c[..., 2] > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = np.where(in_front[..., None], points_c[..., :2] / points_c[..., 2:3], np.nan)
+    return camera.normalized_to_pixel(xy), in_front
