@@ -613,10 +613,6 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
                             f'cannot be computed from a target of kind "{target_config.kind}"; it needs target.kind '
                             f"{allowed}")
     features = ibvs_features if control.law == "ibvs" else control.law
-    if control.law != "ibvs" and target_config.kind not in _POINT_TARGETS + ("circle", "sphere"):
-        raise ScenarioError(source, f'control.law = "{control.law}"',
-                            f'needs a target whose pose is defined (kind "square", "points", "polygon"); got '
-                            f'"{target_config.kind}"')
     features_table.finish()
 
     noise_table = root.table("noise") or _Table({}, "noise", source)
