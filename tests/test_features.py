@@ -313,3 +313,21 @@ def test_moments_of_a_symmetric_target_are_undefined_not_garbage():
     for kind in ("moments", "cog_area_alpha"):
         feature = PolygonMoments(square_points, np.array([0.0, 0.0, 1.0]), kind)
         assert np.isnan(feature.value(obs)[-1])
+
+
+def test_raw_moment_rows_of_the_course_match_finite_differences():
+    from vsdemo.features.moments import moment_interaction, plane_parameters
+    rng = np.random.default_rng(13)
+    for cMo in random_poses(10, 13):
+        A, B, C = plane_parameters(cMo, np.array([0.0, 0.0, 1.0]), POLYGON[0])
+        M = polygon_moments(observe(cMo, cMo, POLYGON, CAMERA).xy, 5)  # the row of m_ij needs order i + j + 1
+        i, j = rng.integers(0, 3, size=2)
+        analytic_row = moment_interaction(M, int(i), int(j), A, B, C)
+        numeric = []
+        for k in range(6):
+            twist = np.zeros(6)
+            twist[k] = STEP
+            plus = polygon_moments(observe(exp_se3(-twist) @ cMo, cMo, POLYGON, CAMERA).xy, 4)[i, j]
+            minus = polygon_moments(observe(exp_se3(twist) @ cMo, cMo, POLYGON, CAMERA).xy, 4)[i, j]
+            numeric.append((plus - minus) / (2 * STEP))
+        assert np.abs(analytic_row - numeric).max() < RELATIVE_TOLERANCE * max(1.0, np.abs(analytic_row).max())

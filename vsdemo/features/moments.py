@@ -15,9 +15,10 @@ course derives from Green's theorem the interaction matrix of every moment
 
 so L of a moment of order n needs the moments of order n + 1. Every feature
 here (area, centre of gravity, centred and normalised moments, orientation,
-invariants) is a function of the raw moments; its interaction matrix is the
-chain rule applied to these rows, written out by the product rule in
-``_MomentSet`` so that each derivative sits next to the value it derives.
+invariants) is a function of the centred moments, whose rows have their own
+closed form (``centred_interactions``, Chaumette 2004); the rows of the
+features follow by the chain rule. ``moment_interaction`` keeps the raw-moment
+row of the course for teaching and for the tests.
 
 The same machinery serves the ellipse, image of a circle (a planar object)
 and of a sphere, whose contour is the image of its limb circle lying in the
@@ -61,8 +62,7 @@ def polygon_moments(xy: Array, order: int) -> Array:
     """
     weights, pairs = _polygon_weights(order)
     x0, y0 = xy[:, 0], xy[:, 1]
-    following = np.r_[1:xy.shape[0], 0]
-    x1, y1 = x0[following], y0[following]
+    x1, y1 = np.concatenate((x0[1:], x0[:1])), np.concatenate((y0[1:], y0[:1]))
     cross = x0 * y1 - x1 * y0
     exponents = np.arange(order + 1)[:, None]
     # products x0^a x1^b y0^c y1^d for every edge, as a (order+1)^4 x edges table
@@ -130,26 +130,7 @@ def moment_interaction(M: Array, i: int, j: int, A: float, B: float, C: float) -
     ])
 
 
-def moment_interactions(M: Array, order: int, A: float, B: float, C: float) -> dict[tuple[int, int], Array]:
-    """The rows of ``moment_interaction`` for every moment of order <= ``order`` at once (vectorised)."""
-    pairs, I, J = _moment_indices(order)
-    P = np.zeros((order + 4, order + 4))
-    P[1:M.shape[0] + 1, 1:M.shape[1] + 1] = M  # P[i + 1, j + 1] = m_ij, zero for negative indices
-
-    def m(di: int, dj: int) -> Array:
-        return P[I + 1 + di, J + 1 + dj]
-
-    k = I + J + 3
-    m0 = m(0, 0)
-    rows = np.column_stack([
-        -I * (A * m0 + B * m(-1, 1) + C * m(-1, 0)) - A * m0,
-        -J * (A * m(1, -1) + B * m0 + C * m(0, -1)) - B * m0,
-        k * (A * m(1, 0) + B * m(0, 1) + C * m0) - C * m0,
-        k * m(0, 1) + J * m(0, -1),
-        -k * m(1, 0) - I * m(-1, 0),
-        I * m(-1, 1) - J * m(1, -1),
-    ])
-    return dict(zip(pairs, rows))
+_SHIFTS = np.array([[0, 0], [0, 1], [-1, 1], [-1, 0], [0, -1], [1, 0], [1, -1]])
 
 
 @lru_cache(maxsize=8)
@@ -159,85 +140,116 @@ def _moment_indices(order: int) -> tuple[list[tuple[int, int]], Array, Array]:
     return pairs, I, J
 
 
-class _MomentSet:
-    """The moment-based quantities of a region, each with its (6,) interaction row.
+def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, B: float, C: float) -> Array:
+    """The interaction rows of every centred moment mu_ij of order <= ``order``, as a (order+1, order+1, 6) array.
 
-    Built from the raw moments up to order ``order + 1`` and the plane
-    parameters; ``value[name]`` and ``rate[name]`` (its row of L) are filled
-    for: a, xg, yg, mu20 mu11 mu02, n20 n11 n02, alpha, and with order 3 the
-    third-order centred moments and the invariants I1..I4. With
-    ``rates=False`` the rows are zeros (values only, for measuring s).
+    For a planar object 1/Z = A x + B y + C (Chaumette 2004, "Image moments: a
+    general and useful set of features for visual servoing"), with
+    n_ij = mu_ij / a:
+
+        mu_vx = -(i+1) A mu_ij - i B mu_i-1,j+1
+        mu_vy = -j A mu_i+1,j-1 - (j+1) B mu_ij
+        mu_vz = -A mu_wy + B mu_wx + (i+j+2) C mu_ij
+        mu_wx = (i+j+3) mu_i,j+1 + i xg mu_i-1,j+1 + (i+2j+3) yg mu_ij - 4i n11 mu_i-1,j - 4j n02 mu_i,j-1
+        mu_wy = -(i+j+3) mu_i+1,j - (2i+j+3) xg mu_ij - j yg mu_i+1,j-1 + 4i n20 mu_i-1,j + 4j n11 mu_i,j-1
+        mu_wz = i mu_i-1,j+1 - j mu_i+1,j-1
+
+    ``mu`` must hold the centred moments up to order ``order + 1``.
     """
+    pairs, I, J = _moment_indices(order)
+    P = np.zeros((order + 4, order + 4))
+    P[1:mu.shape[0] + 1, 1:mu.shape[1] + 1] = mu  # P[i + 1, j + 1] = mu_ij, zero for negative indices
+    # the seven neighbours each row needs, gathered at once: (0,0) (0,1) (-1,1) (-1,0) (0,-1) (1,0) (1,-1)
+    m0, m01, mm11, mm10, m0m1, m10, m1m1 = P[I[None] + 1 + _SHIFTS[:, :1], J[None] + 1 + _SHIFTS[:, 1:]]
+    a = mu[0, 0]
+    n20, n11, n02 = mu[2, 0] / a, mu[1, 1] / a, mu[0, 2] / a
+    k = I + J + 3
+    wx = k * m01 + I * xg * mm11 + (I + 2 * J + 3) * yg * m0 - 4 * I * n11 * mm10 - 4 * J * n02 * m0m1
+    wy = -k * m10 - (2 * I + J + 3) * xg * m0 - J * yg * m1m1 + 4 * I * n20 * mm10 + 4 * J * n11 * m0m1
+    rows = np.column_stack([
+        -(I + 1) * A * m0 - I * B * mm11,
+        -J * A * m1m1 - (J + 1) * B * m0,
+        -A * wy + B * wx + (I + J + 2) * C * m0,
+        wx, wy,
+        I * mm11 - J * m1m1,
+    ])
+    out = np.zeros((order + 1, order + 1, 6))
+    out[I, J] = rows
+    return out
 
-    def __init__(self, M: Array, A: float, B: float, C: float, order: int, rates: bool = True):
-        if rates:
-            rows = moment_interactions(M, order, A, B, C)
-        else:
-            zero = np.zeros(6)
-            rows = {(i, j): zero for i in range(order + 1) for j in range(order + 1 - i)}
-        v: dict[str, float] = {}
-        r: dict[str, Array] = {}
 
-        def m(i: int, j: int) -> float:
-            return float(M[i, j])
+def _region(M: Array, order: int, A: float, B: float, C: float, rates: bool = True
+            ) -> tuple[float, float, float, Array, Array | None, Array | None]:
+    """(a, xg, yg, centred moments, their rows, rows of (a, xg, yg)) of a region from its raw moments M.
 
-        def dm(i: int, j: int) -> Array:
-            return rows[(i, j)]
+    The rows of a, xg, yg are the course's ("Area, Center of gravity"):
 
-        a = v["a"] = m(0, 0)
-        r["a"] = dm(0, 0)
-        xg = v["xg"] = m(1, 0) / a
-        yg = v["yg"] = m(0, 1) / a
-        r["xg"] = (dm(1, 0) - xg * r["a"]) / a
-        r["yg"] = (dm(0, 1) - yg * r["a"]) / a
-        dxg, dyg, da = r["xg"], r["yg"], r["a"]
-        # second-order centred moments
-        v["mu20"] = m(2, 0) - a * xg * xg
-        v["mu11"] = m(1, 1) - a * xg * yg
-        v["mu02"] = m(0, 2) - a * yg * yg
-        r["mu20"] = dm(2, 0) - da * xg * xg - 2 * a * xg * dxg
-        r["mu11"] = dm(1, 1) - da * xg * yg - a * (dxg * yg + xg * dyg)
-        r["mu02"] = dm(0, 2) - da * yg * yg - 2 * a * yg * dyg
-        for name in ("20", "11", "02"):
-            v["n" + name] = v["mu" + name] / a
-            r["n" + name] = (r["mu" + name] - v["n" + name] * da) / a
-        # orientation of the principal axes: alpha = atan2(2 mu11, mu20 - mu02) / 2
-        d, s2 = v["mu20"] - v["mu02"], 2 * v["mu11"]
-        v["alpha"] = 0.5 * math.atan2(s2, d)
-        denominator = d * d + s2 * s2
-        spread = v["mu20"] + v["mu02"]
-        if denominator > UNDEFINED * spread * spread:
-            r["alpha"] = 0.5 * (2 * r["mu11"] * d - s2 * (r["mu20"] - r["mu02"])) / denominator
-        else:  # isotropic region (a disc, a square seen head-on): the orientation is undefined
-            v["alpha"] = math.nan
-            r["alpha"] = np.full(6, np.nan)
-        if order >= 3:
-            # third-order centred moments
-            v["mu30"] = m(3, 0) - 3 * xg * m(2, 0) + 2 * a * xg ** 3
-            r["mu30"] = dm(3, 0) - 3 * dxg * m(2, 0) - 3 * xg * dm(2, 0) + 2 * da * xg ** 3 + 6 * a * xg ** 2 * dxg
-            v["mu03"] = m(0, 3) - 3 * yg * m(0, 2) + 2 * a * yg ** 3
-            r["mu03"] = dm(0, 3) - 3 * dyg * m(0, 2) - 3 * yg * dm(0, 2) + 2 * da * yg ** 3 + 6 * a * yg ** 2 * dyg
-            v["mu21"] = m(2, 1) - 2 * xg * m(1, 1) - yg * m(2, 0) + 2 * a * xg * xg * yg
-            r["mu21"] = (dm(2, 1) - 2 * dxg * m(1, 1) - 2 * xg * dm(1, 1) - dyg * m(2, 0) - yg * dm(2, 0)
-                         + 2 * da * xg * xg * yg + 2 * a * (2 * xg * dxg * yg + xg * xg * dyg))
-            v["mu12"] = m(1, 2) - 2 * yg * m(1, 1) - xg * m(0, 2) + 2 * a * xg * yg * yg
-            r["mu12"] = (dm(1, 2) - 2 * dyg * m(1, 1) - 2 * yg * dm(1, 1) - dxg * m(0, 2) - xg * dm(0, 2)
-                         + 2 * da * xg * yg * yg + 2 * a * (dxg * yg * yg + 2 * xg * yg * dyg))
-            # rotation invariants (Hu-like), from the complex moments c11.. c30:
-            #   I1 = mu20 mu02 - mu11^2, I2 = (mu20 - mu02)^2 + 4 mu11^2,
-            #   I3 = |c30|^2 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2,
-            #   I4 = |c21|^2 = (mu30 + mu12)^2 + (mu21 + mu03)^2
-            v["I1"] = v["mu20"] * v["mu02"] - v["mu11"] ** 2
-            r["I1"] = r["mu20"] * v["mu02"] + v["mu20"] * r["mu02"] - 2 * v["mu11"] * r["mu11"]
-            v["I2"] = d * d + s2 * s2
-            r["I2"] = 2 * d * (r["mu20"] - r["mu02"]) + 2 * s2 * 2 * r["mu11"]
-            p, q = v["mu30"] - 3 * v["mu12"], 3 * v["mu21"] - v["mu03"]
-            v["I3"] = p * p + q * q
-            r["I3"] = 2 * p * (r["mu30"] - 3 * r["mu12"]) + 2 * q * (3 * r["mu21"] - r["mu03"])
-            p, q = v["mu30"] + v["mu12"], v["mu21"] + v["mu03"]
-            v["I4"] = p * p + q * q
-            r["I4"] = 2 * p * (r["mu30"] + r["mu12"]) + 2 * q * (r["mu21"] + r["mu03"])
-        self.value, self.rate = v, r
+        L_a  = [-a A   -a B   a (3/Zg - C)   3 a yg   -3 a xg   0]
+        L_xg = [-1/Zg  0   xg/Zg + e1   xg yg + 4 n11   -(1 + xg^2 + 4 n20)   yg]
+        L_yg = [0   -1/Zg   yg/Zg + e2   1 + yg^2 + 4 n02   -xg yg - 4 n11   -xg]
+
+    with 1/Zg = A xg + B yg + C, e1 = 4 (A n20 + B n11), e2 = 4 (A n11 + B n02).
+    """
+    a = float(M[0, 0])
+    xg, yg = float(M[1, 0]) / a, float(M[0, 1]) / a
+    mu = raw_from_centred(M, -xg, -yg, M.shape[0] - 1)  # the same binomial shift, backwards
+    if not rates:
+        return a, xg, yg, mu, None, None
+    rows, base = _region_rows(a, xg, yg, mu, order, A, B, C)
+    return a, xg, yg, mu, rows, base
+
+
+def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float, B: float, C: float
+                 ) -> tuple[Array, Array]:
+    """The rows of the centred moments, and of (a, xg, yg), given the centred moments (see ``_region``)."""
+    rows = centred_interactions(mu, order, xg, yg, A, B, C)
+    n20, n11, n02 = mu[2, 0] / a, mu[1, 1] / a, mu[0, 2] / a
+    inv_zg = A * xg + B * yg + C
+    e1, e2 = 4 * (A * n20 + B * n11), 4 * (A * n11 + B * n02)
+    base = np.array([
+        [-a * A, -a * B, a * (3 * inv_zg - C), 3 * a * yg, -3 * a * xg, 0.0],
+        [-inv_zg, 0.0, xg * inv_zg + e1, xg * yg + 4 * n11, -(1 + xg * xg + 4 * n20), yg],
+        [0.0, -inv_zg, yg * inv_zg + e2, 1 + yg * yg + 4 * n02, -xg * yg - 4 * n11, -xg],
+    ])
+    return rows, base
+
+
+def _orientation(mu: Array, rows: Array | None) -> tuple[float, Array | None]:
+    """alpha = atan2(2 mu11, mu20 - mu02) / 2 and its row; NaN for an isotropic region (no principal axis)."""
+    d, s2 = mu[2, 0] - mu[0, 2], 2 * mu[1, 1]
+    spread = mu[2, 0] + mu[0, 2]
+    denominator = d * d + s2 * s2
+    if denominator <= UNDEFINED * spread * spread:
+        return math.nan, None if rows is None else np.full(6, np.nan)
+    alpha = 0.5 * math.atan2(s2, d)
+    if rows is None:
+        return alpha, None
+    return alpha, (rows[1, 1] * d - mu[1, 1] * (rows[2, 0] - rows[0, 2])) / denominator
+
+
+def _invariants(mu: Array, rows: Array | None) -> tuple[Array, Array | None]:
+    """I1..I4 (rotation invariants of the centred moments) and their rows.
+
+    I1 = mu20 mu02 - mu11^2, I2 = (mu20 - mu02)^2 + 4 mu11^2,
+    I3 = |c30|^2 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2,
+    I4 = |c21|^2 = (mu30 + mu12)^2 + (mu21 + mu03)^2.
+    """
+    m20, m11, m02 = mu[2, 0], mu[1, 1], mu[0, 2]
+    m30, m21, m12, m03 = mu[3, 0], mu[2, 1], mu[1, 2], mu[0, 3]
+    p3, q3 = m30 - 3 * m12, 3 * m21 - m03
+    p4, q4 = m30 + m12, m21 + m03
+    values = np.array([m20 * m02 - m11 * m11, (m20 - m02) ** 2 + 4 * m11 * m11, p3 * p3 + q3 * q3, p4 * p4 + q4 * q4])
+    if rows is None:
+        return values, None
+    # gradients with respect to (mu20, mu11, mu02, mu30, mu21, mu12, mu03)
+    gradient = np.array([
+        [m02, -2 * m11, m20, 0, 0, 0, 0],
+        [2 * (m20 - m02), 8 * m11, -2 * (m20 - m02), 0, 0, 0, 0],
+        [0, 0, 0, 2 * p3, 6 * q3, -6 * p3, -2 * q3],
+        [0, 0, 0, 2 * p4, 2 * q4, 2 * p4, 2 * q4],
+    ])
+    stacked = np.vstack([rows[2, 0], rows[1, 1], rows[0, 2], rows[3, 0], rows[2, 1], rows[1, 2], rows[0, 3]])
+    return values, gradient @ stacked
 
 
 def plane_parameters(cMo: Array, normal_o: Array, point_o: Array) -> tuple[float, float, float]:
@@ -288,7 +300,19 @@ class PolygonMoments:
         return 3 if self.kind == "moments" else 2
 
     def moments(self, obs: Observation) -> Array:
-        return polygon_moments(obs.xy, self.order + 1)
+        return self._moments_of(obs.xy)
+
+    def _moments_of(self, xy: Array) -> Array:
+        """Polygon moments of the image vertices, remembered for the last vertices seen.
+
+        A control step asks for them twice (the value, then L from the same
+        measurement); the memo halves the cost.
+        """
+        key = xy.tobytes()
+        memo = self.__dict__.setdefault("_memo", {})
+        if memo.get("key") != key:
+            memo["key"], memo["M"] = key, polygon_moments(xy, self.order + 1)
+        return memo["M"]
 
     def value(self, obs: Observation) -> Array:
         return self._features(self.moments(obs), 0.0, 0.0, 1.0, rates=False)[0]
@@ -303,28 +327,29 @@ class PolygonMoments:
 
     def interaction(self, s: Array, params: Array) -> Array:
         A, B, C = params[:3]
-        M = polygon_moments(params[3:].reshape(-1, 2), self.order + 1)
-        return self._features(M, A, B, C)[1]
+        return self._features(self._moments_of(params[3:].reshape(-1, 2)), A, B, C)[1]
 
-    def _features(self, M: Array, A: float, B: float, C: float, rates: bool = True) -> tuple[Array, Array]:
-        ms = _MomentSet(M, A, B, C, self.order, rates)
-        v, r = ms.value, ms.rate
+    def _features(self, M: Array, A: float, B: float, C: float, rates: bool = True) -> tuple[Array, Array | None]:
+        a, xg, yg, mu, rows, base = _region(M, self.order, A, B, C, rates)
+        alpha, d_alpha = _orientation(mu, rows)
         if self.kind != "moments":
-            return (np.array([v["xg"], v["yg"], v["a"], v["alpha"]]),
-                    np.vstack([r["xg"], r["yg"], r["a"], r["alpha"]]))
-        an = self.desired_depth * math.sqrt(self.desired_area / v["a"])
-        dan = -0.5 * an * r["a"] / v["a"]
-        # r1 = ln(I1 / I2), r2 = ln(I3 / I4): logarithms, so that both rows are relative changes of similar size
-        spread = v["mu20"] + v["mu02"]
-        if min(v["I2"] / spread ** 2, v["I3"] / spread ** 2.5, v["I4"] / spread ** 2.5) <= UNDEFINED:
+            value = np.array([xg, yg, a, alpha])
+            return value, None if rows is None else np.vstack([base[1], base[2], base[0], d_alpha])
+        invariants, d_invariants = _invariants(mu, rows)
+        spread = mu[2, 0] + mu[0, 2]
+        I1, I2, I3, I4 = invariants
+        if min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED:
             # a symmetric region: I2 or the odd-order moments vanish, r1 and r2 are undefined
-            nan = np.full(6, np.nan)
-            return np.full(6, np.nan), np.vstack([nan] * 6)
-        r1, r2 = math.log(v["I1"] / v["I2"]), math.log(v["I3"] / v["I4"])
-        dr1 = r["I1"] / v["I1"] - r["I2"] / v["I2"]
-        dr2 = r["I3"] / v["I3"] - r["I4"] / v["I4"]
-        value = np.array([an * v["xg"], an * v["yg"], an, r1, r2, v["alpha"]])
-        L = np.vstack([dan * v["xg"] + an * r["xg"], dan * v["yg"] + an * r["yg"], dan, dr1, dr2, r["alpha"]])
+            return np.full(6, np.nan), None if rows is None else np.full((6, 6), np.nan)
+        # r1 = ln(I1 / I2), r2 = ln(I3 / I4): logarithms, so that both rows are relative changes of similar size
+        an = self.desired_depth * math.sqrt(self.desired_area / a)
+        value = np.array([an * xg, an * yg, an, math.log(I1 / I2), math.log(I3 / I4), alpha])
+        if rows is None:
+            return value, None
+        d_an = -0.5 * an * base[0] / a
+        dI = d_invariants / invariants[:, None]
+        L = np.vstack([d_an * xg + an * base[1], d_an * yg + an * base[2], d_an, dI[0] - dI[1], dI[2] - dI[3],
+                       d_alpha])
         return value, L
 
     def error(self, s: Array, s_star: Array) -> Array:
@@ -342,13 +367,17 @@ def ellipse_from_conic(Q: Array) -> tuple[float, float, Array]:
     """(xg, yg, Sigma) of the ellipse x~^T Q x~ = 0, with Sigma = [[n20, n11], [n11, n02]] its normalised centred moments.
 
     For a uniform ellipse {(x - c)^T M (x - c) <= 1}, the normalised centred
-    moments are Sigma = M^-1 / 4 and the area is pi / sqrt(det M).
+    moments are Sigma = M^-1 / 4 and the area is pi / sqrt(det M). With
+    Q = [[a, b, d], [b, c, e], [d, e, f]]: c = -[[a, b], [b, c]]^-1 (d, e) and
+    M = [[a, b], [b, c]] / k with k = c^T [[a, b], [b, c]] c - f (closed forms, 2 x 2).
     """
-    Q2, q, q0 = Q[:2, :2], Q[:2, 2], Q[2, 2]
-    centre = -np.linalg.solve(Q2, q)
-    k = float(centre @ Q2 @ centre - q0)
-    M = Q2 / k
-    return float(centre[0]), float(centre[1]), np.linalg.inv(M) / 4.0
+    a, b, d = float(Q[0, 0]), float(Q[0, 1]), float(Q[0, 2])
+    c, e, f = float(Q[1, 1]), float(Q[1, 2]), float(Q[2, 2])
+    det = a * c - b * b
+    xg, yg = (b * e - c * d) / det, (b * d - a * e) / det
+    k = a * xg * xg + 2 * b * xg * yg + c * yg * yg - f
+    scale = k / (4.0 * det)  # Sigma = (k / det) [[c, -b], [-b, a]] / 4
+    return xg, yg, np.array([[c * scale, -b * scale], [-b * scale, a * scale]])
 
 
 @dataclass(frozen=True, eq=False)
@@ -381,10 +410,13 @@ class EllipseMoments:
         """The 3x3 image conic Q (x~^T Q x~ = 0) of the circle or of the sphere's outline."""
         X0 = cMo[:3, :3] @ self.center_o + cMo[:3, 3]
         if self.shape == "sphere":
+            # the cone of rays tangent to the sphere: (X0 . x~)^2 = (|X0|^2 - R^2) |x~|^2
             return np.outer(X0, X0) - (X0 @ X0 - self.radius ** 2) * np.eye(3)
         n = cMo[:3, :3] @ self.normal_o
         d = float(n @ X0)
-        return d * d * np.eye(3) - d * (np.outer(X0, n) + np.outer(n, X0)) + (X0 @ X0 - self.radius ** 2) * np.outer(n, n)
+        # rays x~ through the circle: |d x~ - (n . x~) X0|^2 = R^2 (n . x~)^2
+        nX = np.outer(n, X0)
+        return d * d * np.eye(3) - d * (nX + nX.T) + (X0 @ X0 - self.radius ** 2) * np.outer(n, n)
 
     def plane(self, cMo: Array) -> tuple[float, float, float]:
         X0 = cMo[:3, :3] @ self.center_o + cMo[:3, 3]
@@ -405,9 +437,9 @@ class EllipseMoments:
         area = math.pi * 4.0 * math.sqrt(max(n20 * n02 - n11 * n11, 0.0))  # pi / sqrt(det M), M = Sigma^-1 / 4
         mu = np.zeros((4, 4))
         mu[0, 0], mu[2, 0], mu[1, 1], mu[0, 2] = area, area * n20, area * n11, area * n02
-        M = raw_from_centred(mu, xg, yg, 3)
-        ms = _MomentSet(M, *params, order=2)
-        return np.vstack([ms.rate[k] for k in ("xg", "yg", "n20", "n11", "n02")])
+        rows, base = _region_rows(area, xg, yg, mu, 2, *params)  # an ellipse's centred moments are known
+        n_rows = (rows[2, 0] - n20 * base[0], rows[1, 1] - n11 * base[0], rows[0, 2] - n02 * base[0])
+        return np.vstack([base[1], base[2], *(row / area for row in n_rows)])
 
     def error(self, s: Array, s_star: Array) -> Array:
         return s - s_star
