@@ -242,3 +242,20 @@ def test_result_dictionary_follows_the_json_contract():
 def test_non_finite_numbers_become_null_in_the_dictionary():
     d = run({**ROTATION_180, "control.interaction": "mean"}).to_dict()
     assert d["trajectory"]["condition"] == [None]
+
+
+@pytest.mark.parametrize("method", ["homography", "iterative", "opencv_ippe"])
+def test_pbvs_on_the_estimated_pose_reaches_the_goal(method):
+    exact = run({"control.law": "pbvs", "measurement.pose": "estimated", "measurement.pose_method": method})
+    assert exact.converged and exact.iterations == run({"control.law": "pbvs"}).iterations
+    noisy = run({"control.law": "pbvs", "measurement.pose": "estimated", "measurement.pose_method": method,
+                 "noise.pixel_sigma": 0.3, "control.max_iterations": 800})
+    translation, rotation = noisy.final_pose_error
+    assert translation < 5e-3 and rotation < 0.5  # the noise floor, not a failure
+
+
+def test_estimated_pose_settings_are_validated():
+    with pytest.raises(vsdemo.ScenarioError, match="measurement.pose_method"):
+        vsdemo.load_scenario(VISP, overrides={"measurement.pose": "estimated", "measurement.pose_method": "dlt"})
+    with pytest.raises(vsdemo.ScenarioError, match="measurement.source"):
+        vsdemo.load_scenario(VISP, overrides={"measurement.source": "image", "control.law": "pbvs"})

@@ -37,7 +37,10 @@ def _summary(result) -> str:
         "out_of_view": "stopped: a feature left the image",
         "behind_camera": "stopped: the target went behind the camera",
         "singular": "stopped: singular interaction matrix",
+        "features_lost": "stopped: features lost",
     }[result.stop_reason]
+    if result.extra.get("lost_reason"):
+        words += f" ({result.extra['lost_reason']})"
     if result.local_minimum:
         words += " (local minimum: the camera stopped while the error did not vanish)"
     return (f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "

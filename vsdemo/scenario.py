@@ -57,7 +57,14 @@ IMAGE_MEASURED = ("points", "points_pixels", "points_polar", "points_spherical",
 LEARNED_MATRICES = ("L", "pseudo_inverse")
 PBVS_TRANSLATIONS = ("cdtc", "cto")
 PBVS_ROTATIONS = ("cdRc", "cRcd")
-STOP_REASONS = ("converged", "max_iterations", "diverged", "out_of_view", "behind_camera", "singular")
+STOP_REASONS = ("converged", "max_iterations", "diverged", "out_of_view", "behind_camera", "singular",
+                "features_lost")
+MEASUREMENT_SOURCES = ("projection", "image")
+MEASURED_POSES = ("true", "estimated")
+#: pose estimation methods (vsdemo/vision/pose.py)
+POSE_METHODS = ("homography", "dlt", "iterative", "opencv_iterative", "opencv_ippe")
+#: feature types that can be measured on the rendered image (from the dots at the target points)
+IMAGE_FEATURES = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized")
 #: a target point closer than this to the camera plane counts as behind it (m)
 MIN_DEPTH = 1e-3
 
@@ -157,6 +164,15 @@ class CalibrationConfig:
 
 
 @dataclass(frozen=True)
+class MeasurementConfig:
+    source: str = "projection"
+    pose: str = "true"
+    pose_method: str = "iterative"
+    image_noise: float = 0.0
+    blur_sigma: float = 0.0
+
+
+@dataclass(frozen=True)
 class LessonConfig:
     summary: str = ""
     text: str = ""
@@ -180,6 +196,7 @@ class Scenario:
     noise: NoiseConfig
     calibration: CalibrationConfig
     lesson: LessonConfig
+    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
     #: settings that the chosen law does not use, in words (printed by `vsdemo run`, shown by the app)
     notes: tuple[str, ...] = ()
     raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
@@ -487,8 +504,43 @@ def _lesson(t: _Table) -> LessonConfig:
     return LessonConfig(summary=summary, text=text, observe=observe, expect=expect)
 
 
+def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig) -> MeasurementConfig:
+    m = MeasurementConfig()
+    config = MeasurementConfig(
+        source=t.choice("source", m.source, MEASUREMENT_SOURCES),
+        pose=t.choice("pose", m.pose, MEASURED_POSES),
+        pose_method=t.choice("pose_method", m.pose_method, POSE_METHODS),
+        image_noise=t.number("image_noise", m.image_noise, check=lambda v: 0 <= v <= 100, allowed=">= 0 and <= 100",
+                             unit="gray levels"),
+        blur_sigma=t.number("blur_sigma", m.blur_sigma, check=lambda v: 0 <= v <= 20, allowed=">= 0 and <= 20",
+                            unit="pixels"),
+    )
+    if config.pose == "estimated":
+        if target.kind not in ("square", "points", "polygon"):
+            raise t.fail("pose", f'"estimated" needs a target of points (kind "square", "points" or "polygon"); '
+                                 f'got "{target.kind}"')
+        if config.pose_method == "dlt" and (target.kind != "points" or len(target.points) < 6):
+            raise t.fail("pose_method", '"dlt" needs six or more non-coplanar points (target kind "points"); '
+                                        'use "homography" or "iterative" for a plane')
+        if config.pose_method in ("homography", "opencv_ippe") and target.kind == "points":
+            raise t.fail("pose_method", "needs coplanar points in the object's z = 0 plane: use a square or a "
+                                        'polygon, or pose_method = "dlt" / "iterative"')
+    if config.source == "image":
+        if target.kind not in ("square", "points", "polygon"):
+            raise t.fail("source", f'"image" measures the dots of a target of points (kind "square", "points" or '
+                                   f'"polygon"); got "{target.kind}"')
+        if control.law == "ibvs" and ibvs_features not in IMAGE_FEATURES:
+            allowed = ", ".join(f'"{f}"' for f in IMAGE_FEATURES)
+            raise t.fail("source", f'"image" works with features.type {allowed}; got "{ibvs_features}"')
+        if control.law != "ibvs" and config.pose != "estimated":
+            raise t.fail("source", f'"image" with law "{control.law}" needs pose = "estimated" '
+                                   "(the pose is then estimated from the measured dots)")
+    t.finish()
+    return config
+
+
 def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseConfig,
-                     calibration: CalibrationConfig) -> tuple[str, ...]:
+                     calibration: CalibrationConfig, measurement: MeasurementConfig) -> tuple[str, ...]:
     """Settings kept in the file but not acting on this run, said in words rather than ignored silently."""
     notes = []
     law = control.law
@@ -497,13 +549,17 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
             notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
     if law != "pbvs" and (control.pbvs_translation, control.pbvs_rotation) != ("cdtc", "cdRc"):
         notes.append(f'control.pbvs_translation / pbvs_rotation act on law "pbvs" only; law is "{law}"')
-    image_based = (law == "ibvs" and ibvs_features in IMAGE_MEASURED) or law == "2.5d"
+    image_based = (law == "ibvs" and ibvs_features in IMAGE_MEASURED) or law == "2.5d" or \
+        measurement.pose == "estimated"
     if not image_based and (noise.pixel_sigma > 0 or not calibration.is_exact):
         what = f'law "{law}" uses the true pose' if law != "ibvs" else \
             f'features "{ibvs_features}" are computed from the true 3D geometry'
         notes.append(f"pixel noise and calibration error act on image measurements; {what} here "
                      "(image measurement of these features is not built yet)")
-    if law == "2.5d" and (noise.pixel_sigma > 0 or not calibration.is_exact):
+    if measurement.pose == "estimated" and law == "ibvs":
+        notes.append('measurement.pose = "estimated" acts on the 3D features of law "pbvs" and "2.5d"; '
+                     "IBVS does not use it")
+    if law == "2.5d" and measurement.pose == "true" and (noise.pixel_sigma > 0 or not calibration.is_exact):
         notes.append("with law \"2.5d\", pixel noise and calibration error act on the image point (x, y) only; "
                      "log Z and theta-u use the true 3D geometry")
     return tuple(notes)
@@ -630,10 +686,12 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     )
     calibration_table.finish()
 
-    notes = _unused_settings(control, ibvs_features, noise, calibration)
+    measurement = _measurement(root.table("measurement") or _Table({}, "measurement", source), control,
+                               ibvs_features, target_config)
+    notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
     lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source))
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
-                    notes=notes, raw=data)
+                    measurement=measurement, notes=notes, raw=data)

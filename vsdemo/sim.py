@@ -283,13 +283,16 @@ class Simulation:
             raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
                                 "the features or their interaction matrix are undefined at the goal pose "
                                 + UNDEFINED_AT_GOAL.get(scenario.features, ""))
+        self._pose_method = scenario.measurement.pose_method if scenario.measurement.pose == "estimated" else None
+        self._last_pose: Array | None = None
         self._rng = np.random.default_rng(scenario.noise.seed)
-        self._sigma = scenario.noise.pixel_sigma if self.task.uses_image else 0.0
+        self._sigma = scenario.noise.pixel_sigma if (self.task.uses_image or self._pose_method) else 0.0
         self.law = build_law(scenario, self.task, self.s_star, self.params_star, self)
         c = self.camera
         self._view_low = np.array([-c.cx / c.fx, -c.cy / c.fy])
         self._view_high = np.array([(c.width - c.cx) / c.fx, (c.height - c.cy) / c.fy])
         self._centroid_o = self.points_o.mean(axis=0)
+        self.lost_reason: str | None = None
         self.platform = FreeFlyingCamera()
 
     def observe(self, cMo: Array, noisy: bool = True) -> Observation:
@@ -297,7 +300,25 @@ class Simulation:
         noise = None
         if noisy and self._sigma > 0.0:
             noise = self._rng.normal(0.0, self._sigma, (self.points_o.shape[0] + 1, 2))
-        return observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+        obs = observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+        if self._pose_method is not None:
+            self._estimate_pose(obs)
+        return obs
+
+    def _estimate_pose(self, obs: Observation) -> None:
+        """The pose from the measured image points (vsdemo/vision/pose.py), started from the last estimate."""
+        from .vision.pose import estimate_pose
+
+        try:
+            with np.errstate(all="ignore"):
+                estimated = estimate_pose(self.points_o, obs.xy, self._pose_method, self._last_pose)
+        except (np.linalg.LinAlgError, ValueError) as error:
+            obs.lost = f"pose estimation failed ({error})"
+            return
+        if not np.isfinite(estimated).all():
+            obs.lost = "pose estimation gave non-finite numbers"
+            return
+        obs.estimated_cMo = self._last_pose = estimated
 
     def count_in_view(self, cMo: Array) -> Array:
         """(K,) how many target points project inside the image at each of the (K, 4, 4) poses."""
@@ -334,6 +355,12 @@ class Simulation:
             values.append(s)
             errors.append(e)
             norms.append(norm)
+            if obs.lost is not None:
+                conds.append(math.nan)
+                if track_estimate:
+                    estimate_errors.append(math.nan)
+                stop_reason, self.lost_reason = "features_lost", obs.lost
+                break
             if obs.points_c[:, 2].min() <= MIN_DEPTH:
                 conds.append(math.nan)
                 if track_estimate:
@@ -380,6 +407,7 @@ class Simulation:
             error_norm=np.array(norms), velocity=np.array(speeds).reshape(-1, 6), condition=np.array(conds),
             in_view=self.count_in_view(cMo_all), n_points=n_points,
             estimate_error=np.array(estimate_errors) if track_estimate else None,
+            extra={"lost_reason": self.lost_reason} if self.lost_reason else {},
         )
 
 

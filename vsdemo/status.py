@@ -39,7 +39,7 @@ class Status:
     """The words for one iteration of a run.
 
     ``kind`` is one machine word (converging, diverging, converged, diverged,
-    behind_camera, singular, out_of_view, max_iterations, local_minimum,
+    behind_camera, singular, out_of_view, features_lost, max_iterations, local_minimum,
     start); ``headline`` says it for a person; ``warnings`` add what else is
     happening (retreat, near-singular matrix, features outside the image);
     ``severity`` is ok | warning | failure, for colouring.
@@ -157,6 +157,9 @@ def _final(result: Result) -> tuple[str, str, str]:
         return ("singular", f"stopped: interaction matrix singular (condition number {cond}) {after}", "failure")
     if reason == "out_of_view":
         return "out_of_view", f"stopped: features left the image {after}", "failure"
+    if reason == "features_lost":
+        why = result.extra.get("lost_reason", "a measurement failed")
+        return "features_lost", f"stopped: features lost ({why}) {after}", "failure"
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
                 f"{after}", "failure")

@@ -40,7 +40,7 @@ class Observation:
     control step, and a frozen dataclass costs microseconds to construct.
     """
 
-    __slots__ = ("cMo", "cdMo", "points_c", "xy", "_origin_xy")
+    __slots__ = ("cMo", "cdMo", "points_c", "xy", "_origin_xy", "estimated_cMo", "lost")
 
     def __init__(self, cMo: Array, cdMo: Array, points_c: Array, xy: Array, origin_xy: Array | None = None):
         self.cMo = cMo  # (4, 4) true pose of the object in the camera frame
@@ -48,6 +48,13 @@ class Observation:
         self.points_c = points_c  # (N, 3) true target points in the camera frame
         self.xy = xy  # (N, 2) measured normalised coordinates of the target points
         self._origin_xy = origin_xy
+        self.estimated_cMo: Array | None = None  # the pose estimated from the image, when the scenario asks
+        self.lost: str | None = None  # why the measurement failed (a dot not found, a pose not computable)
+
+    @property
+    def pose(self) -> Array:
+        """The pose 3D features use: the estimated one when there is one, else the true one."""
+        return self.cMo if self.estimated_cMo is None else self.estimated_cMo
 
     @property
     def origin_xy(self) -> Array:

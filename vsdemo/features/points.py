@@ -119,7 +119,7 @@ class OriginPoint:
         return obs.origin_xy
 
     def params(self, obs: Observation) -> Array:
-        return obs.cMo[2:3, 3]
+        return obs.pose[2:3, 3]
 
     def interaction(self, s: Array, params: Array) -> Array:
         return point_interaction(s.reshape(1, 2), params)

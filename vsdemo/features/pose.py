@@ -1,7 +1,9 @@
 """3D features: rotations as theta-u, translations, 3D point coordinates, log depth.
 
-Under the hypothesis that the 3D geometry is known exactly (course 001, "3D
-visual features"), each has a closed-form interaction matrix:
+They read the pose the controller has, ``obs.pose``: the true one, or the one
+estimated from the image points (``[measurement] pose = "estimated"``).
+Under the hypothesis that this 3D geometry is exact (course 001, "3D visual
+features"), each has a closed-form interaction matrix:
 
 - theta-u of ``cdRc``:  L = [0  L_w],  L_w =  I + (t/2)[u]x + (1 - sinc t / sinc^2(t/2)) [u]x^2
 - theta-u of ``cRcd``:  L = [0  L_w],  L_w = -I + (t/2)[u]x - (1 - sinc t / sinc^2(t/2)) [u]x^2
@@ -59,7 +61,7 @@ class ThetaU:
             raise ValueError(f"theta-u rotation must be 'cdRc' or 'cRcd', not {self.rotation!r}")
 
     def value(self, obs: Observation) -> Array:
-        cdRc = obs.cdMo[:3, :3] @ obs.cMo[:3, :3].T
+        cdRc = obs.cdMo[:3, :3] @ obs.pose[:3, :3].T
         return thetau_from_rotation(cdRc if self.rotation == "cdRc" else cdRc.T)
 
     def params(self, obs: Observation) -> Array:
@@ -88,14 +90,14 @@ class Translation:
 
     def value(self, obs: Observation) -> Array:
         if self.which == "cto":
-            return obs.cMo[:3, 3].copy()
-        return (obs.cdMo @ inverse(obs.cMo))[:3, 3]
+            return obs.pose[:3, 3].copy()
+        return (obs.cdMo @ inverse(obs.pose))[:3, 3]
 
     def params(self, obs: Observation) -> Array:
         # L of cdtc needs cdRc, which the value alone does not hold
         if self.which == "cto":
             return _EMPTY
-        return (obs.cdMo[:3, :3] @ obs.cMo[:3, :3].T).reshape(-1)
+        return (obs.cdMo[:3, :3] @ obs.pose[:3, :3].T).reshape(-1)
 
     def interaction(self, s: Array, params: Array) -> Array:
         L = np.zeros((3, 6))
@@ -160,10 +162,10 @@ class LogDepth:
     params_are_depths = False
 
     def value(self, obs: Observation) -> Array:
-        return np.log(obs.cMo[2:3, 3])
+        return np.log(obs.pose[2:3, 3])
 
     def params(self, obs: Observation) -> Array:
-        return np.array([obs.origin_xy[0], obs.origin_xy[1], obs.cMo[2, 3]])
+        return np.array([obs.origin_xy[0], obs.origin_xy[1], obs.pose[2, 3]])
 
     def interaction(self, s: Array, params: Array) -> Array:
         x, y, Z = params
