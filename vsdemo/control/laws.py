@@ -37,7 +37,7 @@ INTERACTIONS = ("current", "desired", "mean", "learned", "broyden")
 DEPTHS = ("true", "desired", "constant")
 
 
-_gelss, _gelss_lwork = get_lapack_funcs(("gelss", "gelss_lwork"), (np.zeros((2, 2)),))
+_gelss, _gelss_lwork, _gesvd = get_lapack_funcs(("gelss", "gelss_lwork", "gesvd"), (np.zeros((2, 2)),))
 _workspace: dict[tuple[int, int], int] = {}
 #: singular values below this fraction of the largest count as zero (numpy's pinv uses 1e-15)
 RCOND = 1e-12
@@ -65,8 +65,8 @@ def solve_least_squares(L: Array, e: Array, rank: int | None = None) -> tuple[Ar
     if rank is not None and rank < full:
         if not np.isfinite(L).all():
             return np.zeros(n), math.inf
-        U, S, Vt = np.linalg.svd(L, full_matrices=False)
-        if S[rank - 1] <= RCOND * S[0]:
+        U, S, Vt, info = _gesvd(L, full_matrices=0)
+        if info != 0 or S[rank - 1] <= RCOND * S[0]:
             return np.zeros(n), math.inf
         return Vt[:rank].T @ ((U[:, :rank].T @ e) / S[:rank]), float(S[0] / S[rank - 1])
     lwork = _workspace.get((m, n))

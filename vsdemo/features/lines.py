@@ -22,6 +22,7 @@ the axis, so they use the same formula.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -111,24 +112,30 @@ class CylinderLimbs:
 
     def _axis(self, cMo: Array) -> tuple[Array, Array]:
         """The foot m of the perpendicular from the camera centre to the axis, and the axis direction."""
-        d = cMo[:3, :3] @ self.direction_o
-        d = d / np.linalg.norm(d)
-        P = cMo[:3, :3] @ self.point_o + cMo[:3, 3]
-        return P - (P @ d) * d, d
+        R = cMo[:3, :3]
+        d = R @ self.direction_o
+        d = d / math.sqrt(float(d @ d))
+        P = R @ self.point_o + cMo[:3, 3]
+        return P - float(P @ d) * d, d
 
     def camera_inside(self, cMo: Array) -> bool:
         """True when the camera centre is inside the cylinder (it then sees no limbs)."""
         m, _ = self._axis(cMo)
-        return bool(np.linalg.norm(m) <= self.radius)
+        return bool(math.sqrt(float(m @ m)) <= self.radius)
 
     def lines(self, cMo: Array) -> Array:
-        """(rho1, theta1, rho2, theta2) of the limb lines seen from pose cMo."""
+        """(rho1, theta1, rho2, theta2) of the limb lines seen from pose cMo.
+
+        The two tangent planes through the camera centre have the normals
+        n = cos(phi) e1 +/- sin(phi) e2 with e1 = m / |m|, e2 = d x e1 and
+        cos(phi) = R / |m|.
+        """
         m, d = self._axis(cMo)
-        distance = np.linalg.norm(m)
+        distance = math.sqrt(float(m @ m))
         e1 = m / distance
-        e2 = np.cross(d, e1)
+        e2 = np.array([d[1] * e1[2] - d[2] * e1[1], d[2] * e1[0] - d[0] * e1[2], d[0] * e1[1] - d[1] * e1[0]])
         cos_phi = self.radius / distance
-        sin_phi = np.sqrt(max(1.0 - cos_phi * cos_phi, 0.0))
+        sin_phi = math.sqrt(max(1.0 - cos_phi * cos_phi, 0.0))
         normals = np.array([cos_phi * e1 + sin_phi * e2, cos_phi * e1 - sin_phi * e2])
         return image_lines(normals).reshape(-1)
 
