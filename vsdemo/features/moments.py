@@ -130,17 +130,13 @@ def moment_interaction(M: Array, i: int, j: int, A: float, B: float, C: float) -
     ])
 
 
-_SHIFTS = np.array([[0, 0], [0, 1], [-1, 1], [-1, 0], [0, -1], [1, 0], [1, -1]])
+#: the centred moments whose rows the features need (those of mu00, mu10, mu01 come from the course's L_a, L_xg)
+SECOND_ORDER = ((2, 0), (1, 1), (0, 2))
+UP_TO_THIRD = SECOND_ORDER + ((3, 0), (2, 1), (1, 2), (0, 3))
 
 
-@lru_cache(maxsize=8)
-def _moment_indices(order: int) -> tuple[list[tuple[int, int]], Array, Array]:
-    pairs = [(i, j) for i in range(order + 1) for j in range(order + 1 - i)]
-    I, J = np.array(pairs).T
-    return pairs, I, J
-
-
-def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, B: float, C: float) -> Array:
+def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, B: float, C: float,
+                         pairs: tuple[tuple[int, int], ...] | None = None) -> Array:
     """The interaction rows of every centred moment mu_ij of order <= ``order``, as a (order+1, order+1, 6) array.
 
     For a planar object 1/Z = A x + B y + C (Chaumette 2004, "Image moments: a
@@ -154,33 +150,37 @@ def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, 
         mu_wy = -(i+j+3) mu_i+1,j - (2i+j+3) xg mu_ij - j yg mu_i+1,j-1 + 4i n20 mu_i-1,j + 4j n11 mu_i,j-1
         mu_wz = i mu_i-1,j+1 - j mu_i+1,j-1
 
-    ``mu`` must hold the centred moments up to order ``order + 1``.
+    ``mu`` must hold the centred moments up to order ``order + 1``; ``pairs``
+    restricts the rows computed (the others stay zero).
     """
-    pairs, I, J = _moment_indices(order)
-    P = np.zeros((order + 4, order + 4))
-    P[1:mu.shape[0] + 1, 1:mu.shape[1] + 1] = mu  # P[i + 1, j + 1] = mu_ij, zero for negative indices
-    # the seven neighbours each row needs, gathered at once: (0,0) (0,1) (-1,1) (-1,0) (0,-1) (1,0) (1,-1)
-    m0, m01, mm11, mm10, m0m1, m10, m1m1 = P[I[None] + 1 + _SHIFTS[:, :1], J[None] + 1 + _SHIFTS[:, 1:]]
-    a = mu[0, 0]
-    n20, n11, n02 = mu[2, 0] / a, mu[1, 1] / a, mu[0, 2] / a
-    k = I + J + 3
-    wx = k * m01 + I * xg * mm11 + (I + 2 * J + 3) * yg * m0 - 4 * I * n11 * mm10 - 4 * J * n02 * m0m1
-    wy = -k * m10 - (2 * I + J + 3) * xg * m0 - J * yg * m1m1 + 4 * I * n20 * mm10 + 4 * J * n11 * m0m1
-    rows = np.column_stack([
-        -(I + 1) * A * m0 - I * B * mm11,
-        -J * A * m1m1 - (J + 1) * B * m0,
-        -A * wy + B * wx + (I + J + 2) * C * m0,
-        wx, wy,
-        I * mm11 - J * m1m1,
-    ])
+    size = mu.shape[0]
+    g = mu.tolist()  # Python floats: for a few dozen moments, scalar arithmetic beats numpy's call overhead
+
+    def m(i: int, j: int) -> float:
+        return g[i][j] if 0 <= i < size and 0 <= j < size else 0.0
+
+    a = g[0][0]
+    n20, n11, n02 = g[2][0] / a, g[1][1] / a, g[0][2] / a
     out = np.zeros((order + 1, order + 1, 6))
-    out[I, J] = rows
+    if pairs is None:
+        pairs = tuple((i, j) for i in range(order + 1) for j in range(order + 1 - i))
+    for i, j in pairs:  # a loop over moments, not over image points
+        m0, k = m(i, j), i + j + 3
+        wx = (k * m(i, j + 1) + i * xg * m(i - 1, j + 1) + (i + 2 * j + 3) * yg * m0
+              - 4 * i * n11 * m(i - 1, j) - 4 * j * n02 * m(i, j - 1))
+        wy = (-k * m(i + 1, j) - (2 * i + j + 3) * xg * m0 - j * yg * m(i + 1, j - 1)
+              + 4 * i * n20 * m(i - 1, j) + 4 * j * n11 * m(i, j - 1))
+        out[i, j] = (-(i + 1) * A * m0 - i * B * m(i - 1, j + 1),
+                     -j * A * m(i + 1, j - 1) - (j + 1) * B * m0,
+                     -A * wy + B * wx + (i + j + 2) * C * m0,
+                     wx, wy,
+                     i * m(i - 1, j + 1) - j * m(i + 1, j - 1))
     return out
 
 
-def _region(M: Array, order: int, A: float, B: float, C: float, rates: bool = True
-            ) -> tuple[float, float, float, Array, Array | None, Array | None]:
-    """(a, xg, yg, centred moments, their rows, rows of (a, xg, yg)) of a region from its raw moments M.
+def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float, B: float, C: float
+                 ) -> tuple[Array, Array]:
+    """The rows of the centred moments, and of (a, xg, yg), given the centred moments.
 
     The rows of a, xg, yg are the course's ("Area, Center of gravity"):
 
@@ -190,19 +190,7 @@ def _region(M: Array, order: int, A: float, B: float, C: float, rates: bool = Tr
 
     with 1/Zg = A xg + B yg + C, e1 = 4 (A n20 + B n11), e2 = 4 (A n11 + B n02).
     """
-    a = float(M[0, 0])
-    xg, yg = float(M[1, 0]) / a, float(M[0, 1]) / a
-    mu = raw_from_centred(M, -xg, -yg, M.shape[0] - 1)  # the same binomial shift, backwards
-    if not rates:
-        return a, xg, yg, mu, None, None
-    rows, base = _region_rows(a, xg, yg, mu, order, A, B, C)
-    return a, xg, yg, mu, rows, base
-
-
-def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float, B: float, C: float
-                 ) -> tuple[Array, Array]:
-    """The rows of the centred moments, and of (a, xg, yg), given the centred moments (see ``_region``)."""
-    rows = centred_interactions(mu, order, xg, yg, A, B, C)
+    rows = centred_interactions(mu, order, xg, yg, A, B, C, SECOND_ORDER if order == 2 else UP_TO_THIRD)
     n20, n11, n02 = mu[2, 0] / a, mu[1, 1] / a, mu[0, 2] / a
     inv_zg = A * xg + B * yg + C
     e1, e2 = 4 * (A * n20 + B * n11), 4 * (A * n11 + B * n02)
@@ -300,10 +288,11 @@ class PolygonMoments:
         return 3 if self.kind == "moments" else 2
 
     def moments(self, obs: Observation) -> Array:
-        return self._moments_of(obs.xy)
+        """Raw moments m_ij of the image polygon (to order 4 or 3), as ``polygon_moments`` gives them."""
+        return self._moments_of(obs.xy)[0]
 
     def _moments_of(self, xy: Array) -> Array:
-        """Polygon moments of the image vertices, remembered for the last vertices seen.
+        """(raw moments, a, xg, yg, centred moments) of the image polygon, remembered for the last vertices seen.
 
         A control step asks for them twice (the value, then L from the same
         measurement); the memo halves the cost.
@@ -311,11 +300,14 @@ class PolygonMoments:
         key = xy.tobytes()
         memo = self.__dict__.setdefault("_memo", {})
         if memo.get("key") != key:
-            memo["key"], memo["M"] = key, polygon_moments(xy, self.order + 1)
+            M = polygon_moments(xy, self.order + 1)
+            a = float(M[0, 0])
+            xg, yg = float(M[1, 0]) / a, float(M[0, 1]) / a
+            memo["key"], memo["M"] = key, (M, a, xg, yg, raw_from_centred(M, -xg, -yg, M.shape[0] - 1))
         return memo["M"]
 
     def value(self, obs: Observation) -> Array:
-        return self._features(self.moments(obs), 0.0, 0.0, 1.0, rates=False)[0]
+        return self._features(self._moments_of(obs.xy), 0.0, 0.0, 1.0, rates=False)[0]
 
     def params(self, obs: Observation) -> Array:
         A, B, C = plane_parameters(obs.cMo, self.normal_o, self.vertices_o[0])
@@ -329,8 +321,10 @@ class PolygonMoments:
         A, B, C = params[:3]
         return self._features(self._moments_of(params[3:].reshape(-1, 2)), A, B, C)[1]
 
-    def _features(self, M: Array, A: float, B: float, C: float, rates: bool = True) -> tuple[Array, Array | None]:
-        a, xg, yg, mu, rows, base = _region(M, self.order, A, B, C, rates)
+    def _features(self, region: tuple, A: float, B: float, C: float, rates: bool = True
+                  ) -> tuple[Array, Array | None]:
+        _, a, xg, yg, mu = region
+        rows, base = _region_rows(a, xg, yg, mu, self.order, A, B, C) if rates else (None, None)
         alpha, d_alpha = _orientation(mu, rows)
         if self.kind != "moments":
             value = np.array([xg, yg, a, alpha])
