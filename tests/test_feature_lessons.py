@@ -153,3 +153,18 @@ def test_broyden_with_noise_blows_up_as_the_text_warns():
     r = run("broyden", {"noise.pixel_sigma": 0.5})
     assert r.stop_reason == "max_iterations"
     assert np.nanmax(r.estimate_error) > 1e3
+
+
+def test_pose_from_four_points_text_numbers():
+    homography = run("pose-from-four-points")
+    assert homography.stop_reason == "max_iterations"
+    assert homography.final_pose_error[0] == pytest.approx(1.36e-3, abs=0.01e-3)
+    assert homography.final_pose_error[1] == pytest.approx(0.10, abs=0.005)
+    iterative = run("pose-from-four-points", {"measurement.pose_method": "iterative"})
+    assert iterative.final_pose_error[0] == pytest.approx(1.18e-3, abs=0.01e-3)
+    assert iterative.final_pose_error[1] == pytest.approx(0.09, abs=0.005)
+    ippe = run("pose-from-four-points", {"measurement.pose_method": "opencv_ippe"})
+    assert ippe.final_pose_error[0] == pytest.approx(2.64e-3, abs=0.01e-3)
+    assert np.median(ippe.error_norm[-100:]) > 4 * np.median(homography.error_norm[-100:])
+    exact = run("pose-from-four-points", {"noise.pixel_sigma": 0.0, "control.max_iterations": 2000})
+    assert exact.converged and exact.iterations == 455
