@@ -275,7 +275,20 @@ class Simulation:
         self.believed = None if scenario.calibration.is_exact else believed
         self.task = build_task(scenario, self.target)
         self.cdMo = scenario.cdMo
-        goal = observe(self.cdMo, self.cdMo, self.points_o, self.camera, self.believed)
+        self._pose_method = scenario.measurement.pose_method if scenario.measurement.pose == "estimated" else None
+        self._last_pose: Array | None = None
+        self._from_image = scenario.measurement.source == "image"
+        self._last_pixels: Array | None = None
+        self._rng = np.random.default_rng(scenario.noise.seed)
+        if self._from_image:
+            # teaching by showing: the desired features are measured on the (noise-free) image at the goal
+            goal = self._observe_image(self.cdMo, noisy=False)
+            self._last_pixels = None
+            if goal.lost is not None:
+                raise ScenarioError(scenario.source, 'measurement.source = "image"',
+                                    f"the dots cannot be measured in the image at the goal pose: {goal.lost}")
+        else:
+            goal = observe(self.cdMo, self.cdMo, self.points_o, self.camera, self.believed)
         self.s_star = self.task.value(goal).copy()
         self.params_star = [p.copy() for p in self.task.params(goal)]
         L_star = self.task.interaction(self.s_star, self.params_star)
@@ -283,10 +296,8 @@ class Simulation:
             raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
                                 "the features or their interaction matrix are undefined at the goal pose "
                                 + UNDEFINED_AT_GOAL.get(scenario.features, ""))
-        self._pose_method = scenario.measurement.pose_method if scenario.measurement.pose == "estimated" else None
-        self._last_pose: Array | None = None
-        self._rng = np.random.default_rng(scenario.noise.seed)
-        self._sigma = scenario.noise.pixel_sigma if (self.task.uses_image or self._pose_method) else 0.0
+        image_based = (self.task.uses_image or self._pose_method) and not self._from_image
+        self._sigma = scenario.noise.pixel_sigma if image_based else 0.0
         self.law = build_law(scenario, self.task, self.s_star, self.params_star, self)
         c = self.camera
         self._view_low = np.array([-c.cx / c.fx, -c.cy / c.fy])
@@ -300,9 +311,47 @@ class Simulation:
         noise = None
         if noisy and self._sigma > 0.0:
             noise = self._rng.normal(0.0, self._sigma, (self.points_o.shape[0] + 1, 2))
-        obs = observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
-        if self._pose_method is not None:
+        if self._from_image:
+            obs = self._observe_image(cMo, noisy)
+        else:
+            obs = observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+        if self._pose_method is not None and obs.lost is None:
             self._estimate_pose(obs)
+        return obs
+
+    def render(self, cMo: Array, noisy: bool = True) -> np.ndarray:
+        """The camera image at pose cMo (vsdemo/vision/render.py), with the scenario's image noise and blur."""
+        from .vision.render import render_target
+
+        m = self.scenario.measurement
+        seed = int(self._rng.integers(2**31)) if noisy else 0
+        return render_target(self.camera, self.target, cMo, noise_sigma=m.image_noise if noisy else 0.0,
+                             blur_sigma=m.blur_sigma, seed=seed)
+
+    def _observe_image(self, cMo: Array, noisy: bool = True) -> Observation:
+        """The observation measured on the rendered image: dot centroids matched to the target points.
+
+        Each dot is looked for near where it was last measured (at the first
+        image, near its projection: the tracker's initialisation); the pixels
+        are turned into normalised coordinates with the camera the controller
+        believes in.
+        """
+        from .vision.extraction import measure_dots
+
+        image = self.render(cMo, noisy)
+        points_c = self.points_o @ cMo[:3, :3].T + cMo[:3, 3]
+        predicted = self._last_pixels
+        if predicted is None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                predicted = self.camera.normalized_to_pixel(points_c[:, :2] / points_c[:, 2:3])
+        measured = measure_dots(image, self.camera, predicted)
+        believed = self.believed or self.camera
+        xy = believed.pixel_to_normalized(measured.pixels)
+        obs = Observation(cMo, self.cdMo, points_c, xy)
+        if measured.lost is not None:
+            obs.lost = measured.lost
+        else:
+            self._last_pixels = measured.pixels
         return obs
 
     def _estimate_pose(self, obs: Observation) -> None:
@@ -319,6 +368,8 @@ class Simulation:
             obs.lost = "pose estimation gave non-finite numbers"
             return
         obs.estimated_cMo = self._last_pose = estimated
+        if self._from_image:  # the origin's image point, for 2.5D, from the estimated pose
+            obs._origin_xy = estimated[:2, 3] / estimated[2, 3]
 
     def count_in_view(self, cMo: Array) -> Array:
         """(K,) how many target points project inside the image at each of the (K, 4, 4) poses."""
