@@ -116,3 +116,11 @@ def test_find_local_minimum_reports_its_search(tmp_path):
     assert report["trials"] == 6 and report["seed"] == 0
     for found in report["local_minima"]:
         assert found["current"]["final_error_norm"] > 1e-3
+
+
+def test_a_lost_feature_is_a_stop_reason_not_an_error():
+    p = vsdemo("run", ROOT / "lessons" / "ibvs-on-measured-features.toml", "--set", "measurement.image_noise=20",
+               "--json", "-")
+    assert p.returncode == 0 and "Traceback" not in p.stderr
+    d = json.loads(p.stdout)
+    assert d["stop_reason"] == "features_lost" and d["lost_reason"].startswith("dot 3 not found")

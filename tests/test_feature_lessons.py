@@ -168,3 +168,17 @@ def test_pose_from_four_points_text_numbers():
     assert np.median(ippe.error_norm[-100:]) > 4 * np.median(homography.error_norm[-100:])
     exact = run("pose-from-four-points", {"noise.pixel_sigma": 0.0, "control.max_iterations": 2000})
     assert exact.converged and exact.iterations == 455
+
+
+def test_ibvs_on_measured_features_text_numbers():
+    r = run("ibvs-on-measured-features")
+    assert r.converged and r.iterations == 431
+    translation, rotation = r.final_pose_error
+    assert translation == pytest.approx(0.12e-3, abs=0.01e-3) and rotation == pytest.approx(0.01, abs=0.002)
+    exact = run("ibvs-on-measured-features", {"measurement.source": "projection"})
+    assert exact.iterations == 419
+    lost = run("ibvs-on-measured-features", {"measurement.image_noise": 20.0})
+    assert lost.stop_reason == "features_lost" and lost.iterations == 34
+    assert lost.extra["lost_reason"].startswith("dot 3 not found")
+    assert "features_lost" in vsdemo.simulate(load_lesson("ibvs-on-measured-features").with_overrides(
+        {"measurement.image_noise": 20.0})).to_dict()["stop_reason"]

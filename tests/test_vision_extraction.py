@@ -54,7 +54,7 @@ def test_a_missing_dot_is_lost_not_an_exception():
     far_away = predicted(START).copy()
     far_away[2] += [60.0, 0.0]
     m = measure_dots(render_target(CAMERA, SQUARE, START), CAMERA, far_away)
-    assert not m.ok and m.lost.startswith("dot 2 not found")
+    assert not m.ok and m.lost.startswith("dot 3 not found")  # row 2, numbered from 1
     assert np.all(np.isnan(m.pixels[2])) and np.all(np.isfinite(m.pixels[[0, 1, 3]]))
 
 
@@ -69,13 +69,13 @@ def test_two_dots_near_one_prediction_are_ambiguous():
     between = np.array([0.5 * (p[0] + p[1])])
     spacing = np.linalg.norm(p[0] - p[1])
     m = measure_dots(render_target(CAMERA, SQUARE, START), CAMERA, between, max_distance_px=spacing)
-    assert not m.ok and m.lost.startswith("two dots near point 0")
+    assert not m.ok and m.lost.startswith("two dots near point 1")
 
 
 def test_one_dot_claimed_by_two_points_is_lost():
     p = predicted(START)
     m = measure_dots(render_target(CAMERA, SQUARE, START), CAMERA, np.vstack([p[:3], p[0] + 1.0]))
-    assert m.lost == "points 0 and 3 matched the same dot"
+    assert m.lost == "points 1 and 4 matched the same dot"
 
 
 @pytest.mark.parametrize("image", [np.full((480, 640), 220, np.uint8), np.zeros((0, 0), np.uint8),
@@ -91,7 +91,7 @@ def test_predictions_behind_the_camera_are_lost():
     p = predicted(START)
     p[1] = np.nan
     m = measure_dots(render_target(CAMERA, SQUARE, START), CAMERA, p)
-    assert m.lost == "point 1 has no predicted pixel (behind the camera)"
+    assert m.lost == "point 2 has no predicted pixel (behind the camera)"
 
 
 def test_match_dots_ratio_test():

@@ -8,6 +8,11 @@ Figures (the four-point case of ViSP's tutorial, ``lessons/ibvs-four-points.toml
 - ``loop_iteration_us`` and ``run_1000_ms``: a whole 1000-iteration run with
   the stop tests and the recording, end to end (``simulate``). Target: at most
   60 ms.
+- ``family_steps``: each feature family's step next to the point step with
+  as many rows (target: at most 3 times).
+- ``render_ms``, ``render_and_measure`` and ``measured_feature_run``: the
+  rendered image and the dot extraction per frame, and the lesson
+  ``ibvs-on-measured-features`` against real time.
 - ``mvtb_step_us`` and ``speedup_vs_mvtb``: Peter Corke's Machine Vision
   Toolbox (``pip install machinevision-toolbox-python``, the ``bench`` extra)
   on the same case, measured in the same process, when it is installed:
@@ -166,6 +171,21 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
     say("the step of each feature family")
     report["family_steps"] = family_steps(calls=200 if quick else 1000, repeats=1 if quick else 5)
     report["family_step_target_ratio"] = 3.0
+    say("rendering and measuring images")
+    from .vision.extraction import render_and_measure_benchmark
+    from .vision.render import benchmark_render
+    report["render_ms"] = {k: round(v, 2) if isinstance(v, float) else v
+                           for k, v in benchmark_render(calls=5 if quick else 20, repeats=1 if quick else 5).items()}
+    report["render_and_measure"] = {k: round(v, 3) if isinstance(v, float) else v for k, v in
+                                    render_and_measure_benchmark(calls=5 if quick else 20,
+                                                                 repeats=1 if quick else 5).items()}
+    measured = load_scenario(find_lesson("ibvs-on-measured-features"))
+    started = time.perf_counter()
+    run = simulate(measured)
+    elapsed = time.perf_counter() - started
+    report["measured_feature_run"] = {"lesson": "ibvs-on-measured-features", "iterations": run.iterations,
+                                      "seconds": round(elapsed, 3), "simulated_seconds": round(run.time, 2),
+                                      "faster_than_real_time": round(run.time / elapsed, 2)}
     say("every lesson")
     report["lesson_run_ms"] = lesson_run_ms(repeats=1 if quick else 3)
     if not quick:

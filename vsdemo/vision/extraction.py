@@ -161,19 +161,20 @@ def match_dots(detected: ArrayLike, predicted: ArrayLike, *, max_distance_px: fl
                ambiguity_ratio: float = 2.0) -> tuple[Array, str | None]:
     """Match each predicted pixel (N, 2) to the nearest detected dot (K, 2): ((N, 2) pixels, lost reason or None).
 
-    Point i (0-based, the row of ``predicted``) is:
+    Point i (row i - 1 of ``predicted``) is:
     - not found when no dot lies within ``max_distance_px`` of its prediction;
     - ambiguous when a second dot lies within ``max_distance_px`` and is less
       than ``ambiguity_ratio`` times as far as the nearest;
     and two points may not claim the same dot. The first failure, in point
-    order, is the reason returned; unmatched rows are NaN.
+    order, is the reason returned (points numbered from 1, as users count);
+    unmatched rows are NaN.
 
     >>> match_dots([[10.0, 10.0], [50.0, 50.0]], [[11.0, 10.0], [49.0, 51.0]])[1] is None
     True
     >>> match_dots([[10.0, 10.0]], [[11.0, 10.0], [49.0, 51.0]])[1]
-    'dot 1 not found (none within 20 px of its predicted pixel)'
+    'dot 2 not found (none within 20 px of its predicted pixel)'
     >>> match_dots([[10.0, 10.0], [14.0, 10.0]], [[12.0, 10.0]])[1]
-    'two dots near point 0 (2.0 and 2.0 px from its predicted pixel)'
+    'two dots near point 1 (2.0 and 2.0 px from its predicted pixel)'
     """
     detected = np.asarray(detected, dtype=float).reshape(-1, 2)
     predicted = np.asarray(predicted, dtype=float).reshape(-1, 2)
@@ -182,20 +183,20 @@ def match_dots(detected: ArrayLike, predicted: ArrayLike, *, max_distance_px: fl
     owner: dict[int, int] = {}
     for i, p in enumerate(predicted):
         if not np.all(np.isfinite(p)):
-            reasons.append(f"point {i} has no predicted pixel (behind the camera)")
+            reasons.append(f"point {i + 1} has no predicted pixel (behind the camera)")
             continue
         d = np.hypot(*(detected - p).T) if len(detected) else np.empty(0)
         near = np.argsort(d)[: 2]
         near = near[d[near] <= max_distance_px]
         if len(near) == 0:
-            reasons.append(f"dot {i} not found (none within {max_distance_px:g} px of its predicted pixel)")
+            reasons.append(f"dot {i + 1} not found (none within {max_distance_px:g} px of its predicted pixel)")
             continue
         if len(near) == 2 and d[near[1]] < ambiguity_ratio * d[near[0]]:
-            reasons.append(f"two dots near point {i} ({d[near[0]]:.1f} and {d[near[1]]:.1f} px from its predicted pixel)")
+            reasons.append(f"two dots near point {i + 1} ({d[near[0]]:.1f} and {d[near[1]]:.1f} px from its predicted pixel)")
             continue
         j = int(near[0])
         if j in owner:
-            reasons.append(f"points {owner[j]} and {i} matched the same dot")
+            reasons.append(f"points {owner[j] + 1} and {i + 1} matched the same dot")
             pixels[owner[j]] = np.nan
             continue
         owner[j] = i
