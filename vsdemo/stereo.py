@@ -1,0 +1,717 @@
+"""Stereo visual servoing with a single point: the rig model and the seven control laws of
+Cervera, Berry & Martinet, "Stereo visual servoing with a single point: a comparative study"
+(seed 002; equation numbers below are the paper's).
+
+Frames (all poses ``aMb`` as in DESIGN.md):
+
+- ``w``: the world, where the observed point ``P`` is fixed.
+- ``e``: the end-effector (the paper's control frame F_e). The controller's twist
+  ``v = (vx, vy, vz, wx, wy, wz)`` is expressed in e, and a free-flying end-effector
+  applies it as ``wMe <- wMe exp(v dt)``.
+- ``rig``: the stereo rig: origin at the midpoint of the two optical centres, x along the
+  baseline from the left to the right camera, z along the (nominal) optical axes. The paper
+  puts F_e there ("the control frame F_e is located at the center of both frames", Fig. 2),
+  so ``eMrig = I`` by default; another ``eMrig`` is allowed and the laws that take the frames
+  into account use it.
+- ``l``, ``r``: the left and right cameras (x right, y down, z forward). Nominally
+  ``rigMl = trans(-b/2, 0, 0)`` and ``rigMr = trans(+b/2, 0, 0)``, which gives the paper's
+  eq. (5): ``u_l = Fu (X + b/2) / Z``, ``u_r = Fu (X - b/2) / Z``, ``v_l = v_r = Fv Y / Z``.
+  The paper's ``Q_1, Q_2`` (F_e -> F_l, F_r) are our ``lMe = inverse(eMl)``, ``rMe``.
+
+The measurement is the paper's raw feature vector (eq. 1) ``s = (u_l, v_l, u_r, v_r)`` in
+pixels. The paper's formulas use pixels relative to the principal point (no u0, v0 appears
+in eqs. 5-18), so every law first subtracts the *nominal* principal points. The camera skew
+``theta_uv`` of the paper's ``C_i`` is zero here.
+
+Calibration error: the controller only knows a nominal ``StereoRig``; the measurements come
+from a "true" rig, ``CalibrationError.apply(nominal)``: each camera rotated about its optical
+centre by a small theta-u misalignment, its focal lengths scaled, its principal point shifted,
+and the baseline changed.
+
+The paper's desired image points are "(-40, 0) and (40, 0) for the left and right camera"
+(Sec. 4.1.1). With eq. (5) that gives a negative disparity u_l - u_r = -80, i.e. a point
+behind the rig, so the paper's sign convention for u differs from its eq. (5) somewhere.
+We keep eq. (5) and the magnitudes: ``u_l* = +40, u_r* = -40, v* = 0`` (centred pixels), a
+point on the rig's axis at ``Z* = b Fu / 80 = 0.4425 m``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vsdemo.camera import PinholeCamera
+from vsdemo.geometry import exp_se3, inverse, pose, skew, twist_transform
+from vsdemo.vision.epipolar import essential_from_pose, fundamental_from_essential
+
+Array = NDArray[np.float64]
+
+#: the paper's table (Sec. 4): Fu = 300, Fv = 450 pixels, b = 118 mm. The image size and the
+#: principal point are not given; a 320 x 240 image with (u0, v0) at its centre is our choice.
+PAPER_FU = 300.0
+PAPER_FV = 450.0
+PAPER_BASELINE = 0.118
+PAPER_CAMERA = PinholeCamera(fx=PAPER_FU, fy=PAPER_FV, cx=160.0, cy=120.0, width=320, height=240)
+#: the paper's timing and gains (Sec. 4): 33 ms per iteration, 300 iterations of positioning,
+#: then the circular secondary task with A = 0.6 m, omega = pi/5 rad/s; gains 1 and 0.2
+PAPER_DT = 0.033
+PAPER_POSITIONING_ITERATIONS = 300
+PAPER_AMPLITUDE = 0.6
+PAPER_OMEGA = math.pi / 5.0
+PAPER_GAIN = 1.0
+PAPER_SECONDARY_GAIN = 0.2
+#: the desired image points, centred pixels (u_l, v_l, u_r, v_r): see the module docstring
+PAPER_DESIRED_CENTRED = np.array([40.0, 0.0, -40.0, 0.0])
+
+
+# --------------------------------------------------------------------------- the rig
+
+
+@dataclass(frozen=True, eq=False)
+class StereoRig:
+    """Two pinhole cameras on a rig carried by the end-effector.
+
+    ``left``/``right``: intrinsics (fx = Fu, fy = Fv, cx = u0, cy = v0, pixels).
+    ``baseline``: distance between the optical centres (m).
+    ``eMrig``: the rig frame in the end-effector frame (identity in the paper).
+    ``left_misalignment``/``right_misalignment``: theta-u rotation (rad) of each camera about
+    its own optical centre, relative to the parallel configuration: ``rigMl = trans(-b/2) R_l``.
+    A nominal rig has zero misalignments; only a "true" rig built by ``CalibrationError`` has
+    others (the laws assume a parallel rig, as the paper does).
+
+    >>> rig = paper_rig()
+    >>> rig.eMl[:3, 3], rig.eMr[:3, 3]
+    (array([-0.059,  0.   ,  0.   ]), array([0.059, 0.   , 0.   ]))
+    """
+
+    left: PinholeCamera = PAPER_CAMERA
+    right: PinholeCamera = PAPER_CAMERA
+    baseline: float = PAPER_BASELINE
+    eMrig: Array = field(default_factory=lambda: np.eye(4))
+    left_misalignment: Array = field(default_factory=lambda: np.zeros(3))
+    right_misalignment: Array = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def rigMl(self) -> Array:
+        return pose([-0.5 * self.baseline, 0.0, 0.0], self.left_misalignment)
+
+    @property
+    def rigMr(self) -> Array:
+        return pose([0.5 * self.baseline, 0.0, 0.0], self.right_misalignment)
+
+    @property
+    def eMl(self) -> Array:
+        """The left camera in the end-effector frame (inverse of the paper's Q_1)."""
+        return np.asarray(self.eMrig) @ self.rigMl
+
+    @property
+    def eMr(self) -> Array:
+        """The right camera in the end-effector frame (inverse of the paper's Q_2)."""
+        return np.asarray(self.eMrig) @ self.rigMr
+
+    @property
+    def lMe(self) -> Array:
+        return inverse(self.eMl)
+
+    @property
+    def rMe(self) -> Array:
+        return inverse(self.eMr)
+
+    @property
+    def lVe(self) -> Array:
+        """The paper's screw transform ``lM_e`` (eq. 10): ``v_l = lVe v_e``."""
+        return twist_transform(self.lMe)
+
+    @property
+    def rVe(self) -> Array:
+        """The paper's ``rM_e`` (eq. 10): ``v_r = rVe v_e``."""
+        return twist_transform(self.rMe)
+
+    @property
+    def rMl(self) -> Array:
+        """The left camera in the right camera's frame (``X_r = rRl X_l + rtl``)."""
+        return inverse(self.eMr) @ self.eMl
+
+    def points_in_cameras(self, P_e: ArrayLike) -> tuple[Array, Array]:
+        """The point (3,) of frame e in the left and right camera frames."""
+        P = np.append(np.asarray(P_e, dtype=float).reshape(3), 1.0)
+        return (self.lMe @ P)[:3], (self.rMe @ P)[:3]
+
+    def project(self, P_e: ArrayLike) -> Array:
+        """The measurement ``s = (u_l, v_l, u_r, v_r)`` (pixels, eq. 1) of a point given in frame e.
+
+        >>> paper_rig().project([0.0, 0.0, 0.4425]) - [160, 120, 160, 120]
+        array([ 40.,   0., -40.,   0.])
+        """
+        P_l, P_r = self.points_in_cameras(P_e)
+        out = np.empty(4)
+        for i, (P, cam) in enumerate(((P_l, self.left), (P_r, self.right))):
+            out[2 * i] = cam.cx + cam.fx * P[0] / P[2]
+            out[2 * i + 1] = cam.cy + cam.fy * P[1] / P[2]
+        return out
+
+    def centred(self, s: ArrayLike) -> Array:
+        """Pixels relative to the principal points, the paper's (u_l, v_l, u_r, v_r) of eqs. 5-18."""
+        s = np.asarray(s, dtype=float).reshape(4)
+        return s - (self.left.cx, self.left.cy, self.right.cx, self.right.cy)
+
+    def uncentred(self, s_centred: ArrayLike) -> Array:
+        """Inverse of ``centred``: raw pixels from centred ones."""
+        s_centred = np.asarray(s_centred, dtype=float).reshape(4)
+        return s_centred + (self.left.cx, self.left.cy, self.right.cx, self.right.cy)
+
+    def in_images(self, s: ArrayLike) -> bool:
+        s = np.asarray(s, dtype=float).reshape(4)
+        return bool(self.left.in_image(s[:2]) and self.right.in_image(s[2:]))
+
+
+def rig_fundamental(rig: StereoRig) -> Array:
+    """The rig's fundamental matrix in pixels, ``p_r~^T F p_l~ = 0`` (vsdemo.vision.epipolar's
+    convention with camera 1 = left, camera 2 = right, ``c2Mc1 = rMl``).
+
+    For the nominal parallel rig the epipolar lines are the image rows, ``v_l = v_r``; a
+    misaligned true rig has other lines, and the nominal constraint no longer holds for its
+    images: that is what makes the paper's desired pair s* unreachable.
+    """
+    E = essential_from_pose(rig.rMl)
+    return fundamental_from_essential(E, rig.left.K, rig.right.K)
+
+
+def paper_rig() -> StereoRig:
+    """The paper's nominal rig: Fu = 300, Fv = 450, b = 118 mm, F_e at the rig centre."""
+    return StereoRig()
+
+
+@dataclass(frozen=True)
+class CalibrationError:
+    """How the true rig differs from the nominal one the controller uses.
+
+    Misalignments are theta-u vectors in radians (rotation of each camera about its optical
+    centre); focal scales multiply (Fu, Fv); principal-point offsets are pixels; the
+    baseline error is added (m).
+
+    >>> true = CalibrationError(baseline_error=0.002).apply(paper_rig())
+    >>> round(true.baseline, 3)
+    0.12
+    """
+
+    left_misalignment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    right_misalignment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    left_focal_scale: tuple[float, float] = (1.0, 1.0)
+    right_focal_scale: tuple[float, float] = (1.0, 1.0)
+    left_principal_offset: tuple[float, float] = (0.0, 0.0)
+    right_principal_offset: tuple[float, float] = (0.0, 0.0)
+    baseline_error: float = 0.0
+
+    def apply(self, nominal: StereoRig) -> StereoRig:
+        """The true rig: the nominal one with these errors."""
+        def camera(cam: PinholeCamera, scale: tuple[float, float], offset: tuple[float, float]) -> PinholeCamera:
+            return cam.with_error(fx_scale=scale[0], fy_scale=scale[1], cx_offset=offset[0], cy_offset=offset[1])
+
+        return replace(
+            nominal,
+            left=camera(nominal.left, self.left_focal_scale, self.left_principal_offset),
+            right=camera(nominal.right, self.right_focal_scale, self.right_principal_offset),
+            baseline=nominal.baseline + self.baseline_error,
+            left_misalignment=np.asarray(nominal.left_misalignment, dtype=float) + np.asarray(self.left_misalignment),
+            right_misalignment=np.asarray(nominal.right_misalignment, dtype=float) + np.asarray(self.right_misalignment),
+        )
+
+
+def degrees(misalignment_deg: ArrayLike) -> tuple[float, float, float]:
+    """A theta-u misalignment given in degrees, as the radians ``CalibrationError`` takes."""
+    return tuple(float(a) for a in np.radians(np.asarray(misalignment_deg, dtype=float).reshape(3)))
+
+
+#: the representative calibration error of our study (the paper gives none: "roughly
+#: calibrated ... the cameras are not perfectly aligned"): each camera misaligned by about a
+#: degree about each axis (the right camera pitched 1 deg relative to the left, so v_l != v_r),
+#: focal lengths off by 3 %, baseline off by 3 mm.
+REPRESENTATIVE_ERROR = CalibrationError(
+    left_misalignment=degrees([0.5, -0.5, 1.0]),
+    right_misalignment=degrees([-0.5, 0.5, -0.5]),
+    left_focal_scale=(1.03, 0.97),
+    right_focal_scale=(0.97, 1.03),
+    baseline_error=0.003,
+)
+
+
+# --------------------------------------------------------------------------- 3D point from disparity
+
+
+def _normalised(s: ArrayLike, rig: StereoRig) -> Array:
+    """(x_l, y_l, x_r, y_r) = centred pixels divided by the focal lengths."""
+    return rig.centred(s) / (rig.left.fx, rig.left.fy, rig.right.fx, rig.right.fy)
+
+
+def point_from_disparity(s: ArrayLike, rig: StereoRig) -> Array:
+    """The paper's eq. (6): the point in frame e from the raw measurement s (pixels).
+
+    With centred pixels and identical focal lengths (the paper's case)
+
+        X = b (u_l + u_r) / (2 (u_l - u_r)),  Y = b v_r Fu / ((u_l - u_r) Fv),  Z = b Fu / (u_l - u_r)
+
+    in the rig frame, then ``P_e = eMrig P_rig`` (identity in the paper). Written in normalised
+    coordinates ``x = u / Fu`` (``Z = b / (x_l - x_r)``), which is eq. (6) when the two cameras
+    have the same focal lengths and stays exact when they do not. Y uses the right image only,
+    as eq. (6) does.
+
+    >>> point_from_disparity([200.0, 120.0, 120.0, 120.0], paper_rig())
+    array([0.    , 0.    , 0.4425])
+    """
+    xl, _, xr, yr = _normalised(s, rig)
+    d = xl - xr
+    P_rig = np.array([0.5 * rig.baseline * (xl + xr) / d, rig.baseline * yr / d, rig.baseline / d])
+    eMrig = np.asarray(rig.eMrig)
+    return eMrig[:3, :3] @ P_rig + eMrig[:3, 3]
+
+
+def point_from_disparity_jacobian(s: ArrayLike, rig: StereoRig) -> Array:
+    """The (3, 4) derivative dP_e / ds of eq. (6) with respect to (u_l, v_l, u_r, v_r).
+
+    With ``d = u_l - u_r`` (centred pixels, equal focal lengths):
+    ``dX = b (-u_r du_l + u_l du_r) / d^2``, ``dY = b Fu / Fv (dv_r / d - v_r (du_l - du_r) / d^2)``,
+    ``dZ = -b Fu (du_l - du_r) / d^2``; the column of v_l is zero.
+
+    >>> np.round(point_from_disparity_jacobian([200.0, 120.0, 120.0, 120.0], paper_rig()), 6)
+    array([[ 0.000737,  0.      ,  0.000737,  0.      ],
+           [ 0.      ,  0.      ,  0.      ,  0.000983],
+           [-0.005531,  0.      ,  0.005531,  0.      ]])
+    """
+    xl, _, xr, yr = _normalised(s, rig)
+    b, d = rig.baseline, xl - xr
+    J = np.array([  # with respect to the normalised (x_l, y_l, x_r, y_r)
+        [-b * xr / d**2, 0.0, b * xl / d**2, 0.0],
+        [-b * yr / d**2, 0.0, b * yr / d**2, b / d],
+        [-b / d**2, 0.0, b / d**2, 0.0],
+    ]) / (rig.left.fx, rig.left.fy, rig.right.fx, rig.right.fy)
+    return np.asarray(rig.eMrig)[:3, :3] @ J
+
+
+def depth_from_disparity(s: ArrayLike, rig: StereoRig) -> float:
+    """Z-hat = b Fu / (u_l - u_r) (eq. 6), the depth of the point in the (parallel) camera frames."""
+    xl, _, xr, _ = _normalised(s, rig)
+    return rig.baseline / (xl - xr)
+
+
+# --------------------------------------------------------------------------- interaction matrices
+
+
+def pixel_point_interaction(u: float, v: float, z: float, Fu: float, Fv: float) -> Array:
+    """The paper's eq. (8): the (2, 6) interaction matrix of one centred pixel point (u, v) at depth z.
+
+        [ -Fu/z   0     u/z   u v / Fv       -Fu - u^2/Fu   v Fu / Fv ]
+        [   0   -Fv/z   v/z   Fv + v^2/Fv    -u v / Fu     -u Fv / Fu ]
+
+    It is ``diag(Fu, Fv) L_x`` of the course, for the twist of that camera in its own frame.
+
+    >>> pixel_point_interaction(0.0, 0.0, 0.5, 300.0, 450.0) + 0.0
+    array([[-600.,    0.,    0.,    0., -300.,    0.],
+           [   0., -900.,    0.,  450.,    0.,    0.]])
+    """
+    return np.array([
+        [-Fu / z, 0.0, u / z, u * v / Fv, -Fu - u * u / Fu, v * Fu / Fv],
+        [0.0, -Fv / z, v / z, Fv + v * v / Fv, -u * v / Fu, -u * Fv / Fu],
+    ])
+
+
+def _camera_interactions(s: ArrayLike, rig: StereoRig) -> tuple[Array, Array, float]:
+    """(L_l, L_r, z-hat): eq. (8) for each camera at the measured points and the disparity depth."""
+    ul, vl, ur, vr = rig.centred(s)
+    z = depth_from_disparity(s, rig)
+    L_l = pixel_point_interaction(ul, vl, z, rig.left.fx, rig.left.fy)
+    L_r = pixel_point_interaction(ur, vr, z, rig.right.fx, rig.right.fy)
+    return L_l, L_r, z
+
+
+def _depth_row(s: ArrayLike, rig: StereoRig, L_ul: Array, L_ur: Array) -> Array:
+    """The z row of eqs. (16)-(17): ``-b Fu / (u_l - u_r)^2 (L_ul - L_ur)``, normalised form
+    ``-(z^2 / b) (L_ul / Fu_l - L_ur / Fu_r)`` (the same with equal focal lengths)."""
+    z = depth_from_disparity(s, rig)
+    return -(z * z / rig.baseline) * (L_ul / rig.left.fx - L_ur / rig.right.fx)
+
+
+def stereo_2d_point_interaction(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (7): ``L = [L_l lM_e; L_r rM_e]`` (4 x 6), the raw measurement against the e twist.
+
+    L_l, L_r are eq. (8) at the measured points and z-hat of eq. (6); lM_e, rM_e are the screw
+    transforms of eq. (10). Nominally of rank 3 (the epipolar constraint, course 001 "Image
+    point for a stereovision system"); at measurements that violate the nominal epipolar
+    constraint (v_l != v_r under misalignment) it is evaluated at two slightly different
+    points and has a fourth, small singular value.
+    """
+    L_l, L_r, _ = _camera_interactions(s, rig)
+    return np.vstack([L_l @ rig.lVe, L_r @ rig.rVe])
+
+
+def simplified_stereo_2d_point_interaction(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (11): ``L = [L_l; L_r]``, both cameras treated as if they sat at F_e (4 x 6, rank 4)."""
+    L_l, L_r, _ = _camera_interactions(s, rig)
+    return np.vstack([L_l, L_r])
+
+
+def point_3d_interaction(P_e: ArrayLike) -> Array:
+    """Eq. (12): ``L = (-I3  [P]x)``, the interaction matrix of a 3D point in frame e (3 x 6).
+
+    >>> point_3d_interaction([0.0, 0.0, 1.0]) + 0.0
+    array([[-1.,  0.,  0.,  0., -1.,  0.],
+           [ 0., -1.,  0.,  1.,  0.,  0.],
+           [ 0.,  0., -1.,  0.,  0.,  0.]])
+    """
+    return np.hstack([-np.eye(3), skew(P_e)])
+
+
+def linearized_feature(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (13): ``s = (z u_r, z v_r, z)`` with z = z-hat of eq. (6), centred pixels."""
+    _, _, ur, vr = rig.centred(s)
+    z = depth_from_disparity(s, rig)
+    return np.array([z * ur, z * vr, z])
+
+
+def linearized_interaction(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (14): ``L = diag(Fu, Fv, 1) (-I3  [P-hat]x)`` with P-hat of eq. (6) in frame e.
+
+    ``z u_r = Fu X_r``: the feature is the point in the right camera frame scaled by
+    diag(Fu, Fv, 1), so with a rig frame rotated with respect to e the exact matrix is
+    ``diag(Fu, Fv, 1) rR_e (-I3 [P]x)``; we include ``rR_e``, which is the identity in the
+    paper's configuration and leaves eq. (14) as printed.
+    """
+    K = np.diag([rig.right.fx, rig.right.fy, 1.0])
+    return K @ rig.rMe[:3, :3] @ point_3d_interaction(point_from_disparity(s, rig))
+
+
+def point_depth_feature(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (15): ``s = (u_r, v_r, z)``, centred pixels of the right image and z-hat of eq. (6)."""
+    _, _, ur, vr = rig.centred(s)
+    return np.array([ur, vr, depth_from_disparity(s, rig)])
+
+
+def point_depth_end_effector_interaction(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (16): ``[L_r rM_e; -b Fu / (u_l - u_r)^2 (L_ul lM_e - L_ur rM_e)]`` (3 x 6), e twist."""
+    L_l, L_r, _ = _camera_interactions(s, rig)
+    L_r_e = L_r @ rig.rVe
+    return np.vstack([L_r_e, _depth_row(s, rig, (L_l @ rig.lVe)[0], L_r_e[0])])
+
+
+def point_depth_camera_interaction(s: ArrayLike, rig: StereoRig) -> Array:
+    """Eq. (17): ``[L_r; -b Fu / (u_l - u_r)^2 (L_ul - L_ur)]``, the transforms neglected."""
+    L_l, L_r, _ = _camera_interactions(s, rig)
+    return np.vstack([L_r, _depth_row(s, rig, L_l[0], L_r[0])])
+
+
+def point_depth_direct_interaction(s: ArrayLike, rig: StereoRig, as_printed: bool = False) -> Array:
+    """Eq. (18): eq. (8) for the right image stacked on the z row of eq. (12), z = z-hat.
+
+        [ -Fu/z   0     u/z   u v / Fv       -Fu - u^2/Fu   v Fu / Fv ]
+        [   0   -Fv/z   v/z   Fv + v^2/Fv    -u v / Fu     -u Fv / Fu ]
+        [   0     0     -1    -z v / Fv       z u / Fu        0       ]     (u, v = u_r, v_r)
+
+    Two readings of the printed equation. (i) Its entry (2, 4) is printed ``Fv v / Fu`` where
+    eq. (8), which the text says is "directly combined", has ``Fv + v^2 / Fv``: we take it as a
+    typo and use eq. (8) (``as_printed=True`` gives the printed entry). (ii) Its third row is
+    printed with ``z u_i / Fu`` = X in the *right camera* frame, not X-hat of eq. (6) in F_e
+    (they differ by b/2), and no screw transform appears: we follow the print, so the whole
+    matrix is exact for the right camera's own twist, and the law is, like eq. (17), a law
+    that neglects the camera-to-end-effector transform (its twist is applied to F_e).
+    """
+    _, _, ur, vr = rig.centred(s)
+    z = depth_from_disparity(s, rig)
+    Fu, Fv = rig.right.fx, rig.right.fy
+    L = np.vstack([pixel_point_interaction(ur, vr, z, Fu, Fv), [0.0, 0.0, -1.0, -z * vr / Fv, z * ur / Fu, 0.0]])
+    if as_printed:
+        L[1, 3] = Fv * vr / Fu
+    return L
+
+
+# --------------------------------------------------------------------------- the seven laws
+
+
+def pseudo_inverse(L: Array, rank: int | None = None) -> Array:
+    """Moore-Penrose pseudo-inverse of L; with ``rank``, the smaller singular values are dropped.
+
+    ``rank=None`` keeps every singular value above 1e-12 of the largest (numpy's pinv), which
+    is the plain L^+ of the paper's laws.
+    """
+    if rank is None:
+        return np.linalg.pinv(L, rcond=1e-12)
+    U, S, Vt = np.linalg.svd(L, full_matrices=False)
+    return Vt[:rank].T @ np.diag(1.0 / S[:rank]) @ U[:, :rank].T
+
+
+@dataclass(frozen=True)
+class StereoLaw:
+    """One of the paper's seven laws: its feature f(s), its interaction matrix L(s), v = -lambda L^+ (f - f*).
+
+    ``twist_frame`` says which frame L's columns really refer to: ``"e"`` (exact for the
+    end-effector twist: the laws that take the frames into account, and those on the 3D point)
+    or ``"camera"`` (built for the cameras' own twists and applied to F_e: the laws that
+    neglect the transforms). ``equations`` are the paper's numbers.
+
+    ``design_rank`` is the rank L has by construction, the one ``rank="design"`` inverts
+    (as ``solve_least_squares(L, e, task.rank)`` does for the other tasks of vsdemo): 3 for
+    eq. (7), whose two camera blocks see one point (the epipolar constraint, course 001), 4
+    for eq. (11), which is generically of full row rank, 3 for the 3 x 6 laws. It matters
+    for eq. (7) only: at measurements that violate the nominal epipolar constraint (a
+    miscalibrated rig) eq. (7) has a fourth singular value about 1/600 of the largest, and
+    the plain L^+ (``rank=None``) amplifies the unreachable part of the error by its inverse.
+    """
+
+    name: str
+    title: str
+    equations: str
+    feature: Callable[[ArrayLike, StereoRig], Array]
+    interaction: Callable[[ArrayLike, StereoRig], Array]
+    twist_frame: str
+    design_rank: int
+
+    def error(self, s: ArrayLike, s_star: ArrayLike, rig: StereoRig) -> Array:
+        return self.feature(s, rig) - self.feature(s_star, rig)
+
+    def inverse(self, L: Array, rank: int | str | None = "design") -> Array:
+        """L^+ as ``rank`` says: ``"design"`` (the law's ``design_rank``), None (plain) or a number."""
+        return pseudo_inverse(L, self.design_rank if rank == "design" else rank)
+
+    def __call__(self, s: ArrayLike, s_star: ArrayLike, rig: StereoRig, gain: float = PAPER_GAIN,
+                 rank: int | str | None = "design") -> Array:
+        """The end-effector twist ``v = -gain L^+ (f(s) - f(s*))`` (6,)."""
+        return -gain * self.inverse(self.interaction(s, rig), rank) @ self.error(s, s_star, rig)
+
+
+def _raw_feature(s: ArrayLike, rig: StereoRig) -> Array:
+    return rig.centred(s)
+
+
+#: Law 1, Sec. 3.1 "Stereo 2D point": f = (u_l, v_l, u_r, v_r) (eq. 1), L = [L_l lM_e; L_r rM_e]
+#: (eqs. 7-10), v = -lambda L^+ (f - f*), an end-effector twist. Exact for the e twist.
+stereo_2d_point = StereoLaw(
+    "stereo_2d_point", "Stereo 2D point", "(1), (7)-(10)",
+    _raw_feature, stereo_2d_point_interaction, "e", 3)
+
+#: Law 2, Sec. 3.2 "Simplified stereo 2D point": the same f, L = [L_l; L_r] (eq. 11), the screw
+#: transforms neglected, the twist applied to F_e. Rank 4: no rest point when s* is unreachable.
+simplified_stereo_2d_point = StereoLaw(
+    "simplified_stereo_2d_point", "Simplified stereo 2D point", "(1), (11)",
+    _raw_feature, simplified_stereo_2d_point_interaction, "camera", 4)
+
+#: Law 3, Sec. 3.3 "3D point": f = P-hat of eq. (6) in F_e, L = (-I3 [P-hat]x) (eq. 12).
+point_3d = StereoLaw(
+    "point_3d", "3D point", "(6), (12)",
+    point_from_disparity, lambda s, rig: point_3d_interaction(point_from_disparity(s, rig)), "e", 3)
+
+#: Law 4, Sec. 3.4 "Linearized 2D point and Z": f = (z u_r, z v_r, z) (eq. 13),
+#: L = diag(Fu, Fv, 1) (-I3 [P-hat]x) (eq. 14; see ``linearized_interaction`` for rR_e).
+linearized_2d_point_z = StereoLaw(
+    "linearized_2d_point_z", "Linearized 2D point and Z", "(13), (14)",
+    linearized_feature, linearized_interaction, "e", 3)
+
+#: Law 5, Sec. 3.5.1 "Raw 2D point and Z, end-effector frame": f = (u_r, v_r, z) (eq. 15),
+#: L = [L_r rM_e; -b Fu / (u_l - u_r)^2 (L_ul lM_e - L_ur rM_e)] (eq. 16). Exact for the e twist.
+point_2d_z_end_effector = StereoLaw(
+    "point_2d_z_end_effector", "Raw 2D point and Z (end-effector frame)", "(15), (16)",
+    point_depth_feature, point_depth_end_effector_interaction, "e", 3)
+
+#: Law 6, Sec. 3.5.2 "Raw 2D point and Z, camera frame": f as law 5, L of eq. (17) (the
+#: transforms neglected), the twist applied to F_e.
+point_2d_z_camera = StereoLaw(
+    "point_2d_z_camera", "Raw 2D point and Z (camera frame)", "(15), (17)",
+    point_depth_feature, point_depth_camera_interaction, "camera", 3)
+
+#: Law 7, Sec. 3.5.3 "Direct combination": f as law 5, L of eq. (18) = eq. (8) for the right
+#: image on the z row of eq. (12); read as printed (camera-frame X), entry (2, 4) from eq. (8);
+#: see ``point_depth_direct_interaction`` for the two readings. The twist is applied to F_e.
+point_2d_z_direct = StereoLaw(
+    "point_2d_z_direct", "Raw 2D point and Z (direct combination)", "(15), (18)",
+    point_depth_feature, point_depth_direct_interaction, "camera", 3)
+
+#: the seven laws in the paper's order (Figs. 4-10)
+LAWS: dict[str, StereoLaw] = {law.name: law for law in (
+    stereo_2d_point, simplified_stereo_2d_point, point_3d, linearized_2d_point_z,
+    point_2d_z_end_effector, point_2d_z_camera, point_2d_z_direct)}
+
+
+# --------------------------------------------------------------------------- simulation
+
+
+def paper_start_wMe() -> Array:
+    """Our start pose (the paper gives none): the point at (8, -5, 65) cm in F_e, rig turned by ~20 deg."""
+    return inverse(pose([0.08, -0.05, 0.65], np.radians([6.0, -8.0, 17.0])))
+
+
+@dataclass(frozen=True)
+class StereoConfig:
+    """One run: a law, the nominal rig, its calibration error, the start, the two phases.
+
+    ``rank``: how L^+ is computed: ``"design"`` (default) inverts the rank the law has by
+    construction (``StereoLaw.design_rank``); None is the plain Moore-Penrose L^+ (every
+    singular value above 1e-12 of the largest); a number keeps that many singular values.
+
+    ``secondary``: ``"projected"`` adds ``secondary_gain (I - L^+ L) g(t)`` during the second
+    phase (the redundancy framework; g of ``secondary_velocity``, t counted from the start of
+    that phase); ``"none"`` keeps the positioning law for the whole run. The paper says only
+    "the gain in the control laws is fixed to 1 for the primary task (positioning) and 0.2 for
+    the secondary task"; we read it as lambda = 1 on -L^+ e throughout and 0.2 on the
+    projected g. (The other reading, lambda = 0.2 on -L^+ e during the second phase and g
+    unscaled, is ``gain``/``secondary_gain`` away, but would need two gains per phase.) With
+    the minimum-norm L^+, the projection passes only Z*^2 / (1 + Z*^2) = 16 % of the
+    translation (the rest becomes rotation about the point), so the orbit has a radius of
+    about 0.2 A 0.16 = 2 cm, not A.
+
+    The start pose and the point are ours (the paper gives neither); ``secondary_iterations``
+    (300 = one period 2 pi / omega of the circle, 9.9 s) is ours too.
+    """
+
+    law: str = "stereo_2d_point"
+    nominal: StereoRig = field(default_factory=paper_rig)
+    error: CalibrationError = field(default_factory=CalibrationError)
+    point_w: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wMe_start: Array = field(default_factory=paper_start_wMe)
+    desired_centred: tuple[float, float, float, float] = tuple(PAPER_DESIRED_CENTRED)
+    dt: float = PAPER_DT
+    positioning_iterations: int = PAPER_POSITIONING_ITERATIONS
+    secondary_iterations: int = 300
+    gain: float = PAPER_GAIN
+    secondary_gain: float = PAPER_SECONDARY_GAIN
+    amplitude: float = PAPER_AMPLITUDE
+    omega: float = PAPER_OMEGA
+    rank: int | str | None = "design"
+    secondary: str = "projected"
+    as_printed: bool = False
+
+
+def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: float = PAPER_OMEGA) -> Array:
+    """The paper's secondary task (Sec. 4): ``Tx = A w cos(w t)``, ``Ty = -A w sin(w t)`` (m/s, frame e).
+
+    A translation on a circle of radius A; projected on the null space of the positioning
+    task it becomes a motion on the sphere centred on the point ("describing a circle
+    trajectory on a sphere"). t counts from the start of the secondary phase.
+
+    >>> np.round(secondary_velocity(0.0), 4) + 0.0
+    array([0.377, 0.   , 0.   , 0.   , 0.   , 0.   ])
+    """
+    return np.array([amplitude * omega * math.cos(omega * t), -amplitude * omega * math.sin(omega * t),
+                     0.0, 0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class StereoResult:
+    """Per iteration k (measured at pose k, then v_k applied): arrays of length ``iterations``.
+
+    ``t`` (s), ``wMe`` (N, 4, 4), ``s`` (N, 4) raw pixels (u_l, v_l, u_r, v_r), ``image_error``
+    (N, 4) = s - s* in pixels, ``error`` (N, m) the law's feature error f - f*, ``velocity``
+    (N, 6) the applied e twist, ``omega_z`` (N,), ``z_hat`` (N,) the disparity depth, ``phase``
+    (N,) 0 = positioning, 1 = secondary, ``singular_values`` (N, min(m, 6)) of L; ``true_rig``
+    is the rig that produced the measurements (``camera_poses`` draws its two cameras).
+    """
+
+    config: StereoConfig
+    true_rig: StereoRig
+    t: Array
+    wMe: Array
+    s: Array
+    s_star: Array
+    image_error: Array
+    error: Array
+    velocity: Array
+    omega_z: Array
+    z_hat: Array
+    phase: Array
+    singular_values: Array
+    in_view: bool
+
+    @property
+    def iterations(self) -> int:
+        return len(self.t)
+
+    def camera_poses(self) -> tuple[Array, Array]:
+        """(wMl, wMr), (N, 4, 4) each: the true cameras along the run (for drawing both frustums)."""
+        return self.wMe @ self.true_rig.eMl, self.wMe @ self.true_rig.eMr
+
+    def mean_abs_omega_z(self, phase: int, last: int | None = None) -> float:
+        """Mean |omega_z| (rad/s) over a phase, or over its ``last`` iterations."""
+        w = np.abs(self.omega_z[self.phase == phase])
+        return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
+
+    def final_image_error(self) -> float:
+        """||s - s*|| (pixels) at the last iteration of the positioning phase."""
+        return float(np.linalg.norm(self.image_error[self.phase == 0][-1]))
+
+    def summary(self, last: int = 50) -> dict[str, float]:
+        """The study's figures: final |omega_z| in each phase, image error, speed at the end."""
+        positioning = self.phase == 0
+        return {
+            "omega_z_positioning": self.mean_abs_omega_z(0, last),
+            "omega_z_secondary": self.mean_abs_omega_z(1),
+            "image_error_positioning": self.final_image_error(),
+            "speed_positioning": float(np.mean(np.linalg.norm(self.velocity[positioning][-last:], axis=1))),
+            "image_error_secondary": float(np.mean(np.linalg.norm(self.image_error[self.phase == 1], axis=1)))
+            if np.any(self.phase == 1) else math.nan,
+        }
+
+
+def simulate_stereo(config: StereoConfig) -> StereoResult:
+    """Run one law: positioning for ``positioning_iterations``, then the secondary task.
+
+    Free-flying end-effector carrying the rig: ``wMe <- wMe exp(v dt)``. At each iteration the
+    true rig measures s, the law (nominal rig) computes ``v = -gain L^+ (f - f*)``; in the
+    secondary phase ``+ secondary_gain (I - L^+ L) g(t)`` with g the circular translation.
+    """
+    law = LAWS[config.law]
+    interaction: Callable[[ArrayLike, StereoRig], Array] = law.interaction
+    if config.law == "point_2d_z_direct" and config.as_printed:
+        interaction = lambda s, rig: point_depth_direct_interaction(s, rig, as_printed=True)  # noqa: E731
+    if config.secondary not in ("projected", "none"):
+        raise ValueError(f"secondary must be 'projected' or 'none', not {config.secondary!r}")
+    nominal, true = config.nominal, config.error.apply(config.nominal)
+    P_w = np.append(np.asarray(config.point_w, dtype=float), 1.0)
+    s_star = nominal.uncentred(config.desired_centred)
+    f_star = law.feature(s_star, nominal)
+    n = config.positioning_iterations + config.secondary_iterations
+    wMe = np.array(config.wMe_start, dtype=float)
+    rec_wMe, rec_s, rec_e, rec_v, rec_z, rec_sv = [], [], [], [], [], []
+    in_view = True
+    identity = np.eye(6)
+    for k in range(n):
+        P_e = (inverse(wMe) @ P_w)[:3]
+        s = true.project(P_e)
+        in_view = in_view and true.in_images(s)
+        L = interaction(s, nominal)
+        L_pinv = law.inverse(L, config.rank)
+        e = law.feature(s, nominal) - f_star
+        v = -config.gain * L_pinv @ e
+        if k >= config.positioning_iterations and config.secondary == "projected":
+            g = secondary_velocity((k - config.positioning_iterations) * config.dt, config.amplitude, config.omega)
+            v = v + config.secondary_gain * (identity - L_pinv @ L) @ g
+        rec_wMe.append(wMe)
+        rec_s.append(s)
+        rec_e.append(e)
+        rec_v.append(v)
+        rec_z.append(depth_from_disparity(s, nominal))
+        rec_sv.append(np.linalg.svd(L, compute_uv=False))
+        wMe = wMe @ exp_se3(v * config.dt)
+    s_arr, v_arr = np.array(rec_s), np.array(rec_v)
+    return StereoResult(
+        config=config,
+        true_rig=true,
+        t=np.arange(n) * config.dt,
+        wMe=np.array(rec_wMe),
+        s=s_arr,
+        s_star=s_star,
+        image_error=s_arr - s_star,
+        error=np.array(rec_e),
+        velocity=v_arr,
+        omega_z=v_arr[:, 5].copy(),
+        z_hat=np.array(rec_z),
+        phase=(np.arange(n) >= config.positioning_iterations).astype(int),
+        singular_values=np.array(rec_sv),
+        in_view=in_view,
+    )
+
+
+def compare_laws(error: CalibrationError | None = None, **overrides) -> dict[str, StereoResult]:
+    """Every law on the same setup (``overrides`` go to ``StereoConfig``), keyed by law name."""
+    error = CalibrationError() if error is None else error
+    return {name: simulate_stereo(StereoConfig(law=name, error=error, **overrides)) for name in LAWS}
