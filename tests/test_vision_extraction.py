@@ -10,7 +10,7 @@ from vsdemo.geometry import pose_from_vector
 from vsdemo.targets import polygon, square
 from vsdemo.vision.extraction import (Measurement, fit_edge_line, largest_dark_region, match_dots,
                                       measure_blob_moments, measure_dots, moments_to_normalized,
-                                      render_and_measure_benchmark, total_least_squares_line)
+                                      total_least_squares_line)
 from vsdemo.vision.processing import edge_map, gradient_magnitude, sobel
 from vsdemo.vision.render import render_target
 
@@ -171,6 +171,7 @@ def test_fit_edge_line_without_an_edge_is_none():
 
 
 def test_render_and_measure_benchmark_reports_a_frame_cost():
-    figures = render_and_measure_benchmark(calls=1, repeats=1)
+    from vsdemo.bench import render_and_measure_figures
+    figures = render_and_measure_figures(calls=1, repeats=1)
     assert figures["frame_ms"] == pytest.approx(figures["render_ms"] + figures["measure_ms"])
     assert figures["max_error_px"] < 0.3

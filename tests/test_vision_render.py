@@ -10,7 +10,7 @@ from vsdemo.features.moments import polygon_moments
 from vsdemo.geometry import pose_from_vector
 from vsdemo.targets import circle, cylinder, line_set, point_cloud, polygon, sphere, square
 from vsdemo.vision.extraction import dot_centroids, measure_dots
-from vsdemo.vision.render import (BACKGROUND_LEVEL, INK_LEVEL, PLATE_LEVEL, benchmark_render, blob_plate_texture,
+from vsdemo.vision.render import (BACKGROUND_LEVEL, INK_LEVEL, PLATE_LEVEL, blob_plate_texture,
                                   checkerboard_corners, checkerboard_plate_size, checkerboard_texture,
                                   default_dot_radius, distort_normalized, dot_plate_texture, render_mesh,
                                   render_plate, render_target, undistort_normalized)
@@ -238,6 +238,7 @@ def test_texture_makers_put_ink_where_asked():
 
 
 def test_benchmark_render_reports_milliseconds():
-    figures = benchmark_render(calls=1, repeats=1)
+    from vsdemo.bench import render_figures
+    figures = render_figures(calls=1, repeats=1)
     assert {"plate_dots_ms", "plate_dots_distorted_ms", "checkerboard_ms", "sphere_mesh_ms"} <= figures.keys()
     assert all(v > 0 for v in figures.values())

@@ -143,6 +143,70 @@ def family_steps(calls: int = 1000, repeats: int = 5) -> dict[str, dict[str, flo
     return out
 
 
+def render_figures(calls: int = 20, repeats: int = 5) -> dict[str, float]:
+    """Milliseconds per 640x480 rendered frame (vsdemo/vision/render.py; the target is 15 ms for plates).
+
+    Keys: ``plate_dots_ms`` (four-point square, no noise), ``plate_dots_noise_blur_ms``
+    (0.5 px blur, 2 gray-level noise), ``plate_dots_distorted_ms`` (k1 = -0.2,
+    k2 = 0.05), ``checkerboard_ms`` (9x6 board), ``sphere_mesh_ms`` (icosphere, 5120 faces).
+    """
+    from .camera import PinholeCamera
+    from .geometry import pose_from_vector
+    from .targets import sphere, square
+    from .vision.render import (checkerboard_plate_size, checkerboard_texture, render_mesh, render_plate,
+                                render_target, target_mesh)
+
+    camera = PinholeCamera()
+    cMo = pose_from_vector([0.05, -0.03, 0.8, 10.0, -15.0, 30.0])
+    target = square(0.2)
+    board = checkerboard_texture((9, 6), 0.03)
+    board_size = checkerboard_plate_size((9, 6), 0.03)
+    ball = target_mesh(sphere(0.1))
+
+    def ms(fn: Callable[[], Any], n: int = calls) -> float:
+        fn()  # warm the caches (undistortion grid, textures)
+        return _median_time(fn, n, repeats) * 1e3
+
+    return {
+        "plate_dots_ms": ms(lambda: render_target(camera, target, cMo)),
+        "plate_dots_noise_blur_ms": ms(lambda: render_target(camera, target, cMo, noise_sigma=2.0, blur_sigma=0.5)),
+        "plate_dots_distorted_ms": ms(lambda: render_target(camera, target, cMo,
+                                                            distortion=(-0.2, 0.05, 0.0, 0.0, 0.0))),
+        "checkerboard_ms": ms(lambda: render_plate(camera, cMo, board, board_size)),
+        "sphere_mesh_ms": ms(lambda: render_mesh(camera, cMo, ball), max(1, calls // 4)),
+    }
+
+
+def render_and_measure_figures(calls: int = 20, repeats: int = 5, *, noise_sigma: float = 2.0,
+                               blur_sigma: float = 0.5) -> dict[str, float]:
+    """Per-frame cost (ms) of rendering the four-point square at 640x480 and measuring its dots.
+
+    The pose is the start of the ``ibvs-four-points`` lesson. Keys:
+    ``render_ms``, ``measure_ms``, ``frame_ms`` (their sum),
+    ``realtime_factor_dt_0.04`` (40 ms / frame_ms), ``max_error_px`` (measured
+    dots against the projections).
+    """
+    from .camera import PinholeCamera, project_points
+    from .geometry import pose_from_vector
+    from .targets import square
+    from .vision.extraction import measure_dots
+    from .vision.render import render_target
+
+    camera = PinholeCamera()
+    target = square(0.2)
+    cMo = pose_from_vector([0.15, -0.1, 1.0, 10.0, -10.0, 50.0])
+    predicted = project_points(camera, cMo, target.points)[0]
+    options: dict[str, Any] = dict(noise_sigma=noise_sigma, blur_sigma=blur_sigma, seed=1)
+    image = render_target(camera, target, cMo, **options)
+    render_ms = _median_time(lambda: render_target(camera, target, cMo, **options), calls, repeats) * 1e3
+    measure_ms = _median_time(lambda: measure_dots(image, camera, predicted), calls, repeats) * 1e3
+    measured = measure_dots(image, camera, predicted)
+    frame_ms = render_ms + measure_ms
+    return {"render_ms": render_ms, "measure_ms": measure_ms, "frame_ms": frame_ms,
+            "realtime_factor_dt_0.04": 40.0 / frame_ms,
+            "max_error_px": float(np.nanmax(np.hypot(*(measured.pixels - predicted).T)))}
+
+
 def lesson_run_ms(repeats: int = 3) -> dict[str, float]:
     """How long each lesson takes to simulate, whole run (what the app waits for on a change)."""
     out = {}
@@ -172,13 +236,11 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
     report["family_steps"] = family_steps(calls=200 if quick else 1000, repeats=1 if quick else 5)
     report["family_step_target_ratio"] = 3.0
     say("rendering and measuring images")
-    from .vision.extraction import render_and_measure_benchmark
-    from .vision.render import benchmark_render
-    report["render_ms"] = {k: round(v, 2) if isinstance(v, float) else v
-                           for k, v in benchmark_render(calls=5 if quick else 20, repeats=1 if quick else 5).items()}
-    report["render_and_measure"] = {k: round(v, 3) if isinstance(v, float) else v for k, v in
-                                    render_and_measure_benchmark(calls=5 if quick else 20,
-                                                                 repeats=1 if quick else 5).items()}
+    report["render_ms"] = {k: round(v, 2) for k, v in
+                           render_figures(calls=5 if quick else 20, repeats=1 if quick else 5).items()}
+    report["render_and_measure"] = {k: round(v, 3) for k, v in
+                                    render_and_measure_figures(calls=5 if quick else 20,
+                                                               repeats=1 if quick else 5).items()}
     measured = load_scenario(find_lesson("ibvs-on-measured-features"))
     started = time.perf_counter()
     run = simulate(measured)

@@ -27,11 +27,8 @@ tested to give the same regions.
 
 from __future__ import annotations
 
-import statistics
-import time
 from dataclasses import dataclass, field
 from math import comb
-from typing import Any
 
 import cv2
 import numpy as np
@@ -398,44 +395,3 @@ def fit_edge_line(image: ArrayLike, p0: ArrayLike, p1: ArrayLike, *, band_px: fl
 
 
 # --------------------------------------------------------------------------- speed
-
-
-def render_and_measure_benchmark(calls: int = 20, repeats: int = 5, *, noise_sigma: float = 2.0,
-                                 blur_sigma: float = 0.5) -> dict[str, float]:
-    """Per-frame cost (ms) of rendering the four-point square target at 640x480 and measuring its dots.
-
-    The pose is the start of the ``ibvs-four-points`` lesson (cMo = [0.15,
-    -0.1, 1, 10, -10, 50 deg]). Keys: ``render_ms``, ``measure_ms``,
-    ``frame_ms`` (their sum), ``realtime_factor_dt_0.04`` (40 ms / frame_ms:
-    how many times faster than real time a measured-feature run can go at
-    most), ``max_error_px`` (of the measured dots against the projections).
-    """
-    from ..camera import project_points
-    from ..geometry import pose_from_vector
-    from ..targets import square
-    from .render import render_target
-
-    camera = PinholeCamera()
-    target = square(0.2)
-    cMo = pose_from_vector([0.15, -0.1, 1.0, 10.0, -10.0, 50.0])
-    predicted = project_points(camera, cMo, target.points)[0]
-    options: dict[str, Any] = dict(noise_sigma=noise_sigma, blur_sigma=blur_sigma, seed=1)
-    image = render_target(camera, target, cMo, **options)
-
-    def timed(fn: Any) -> float:
-        fn()
-        samples = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            for _ in range(calls):
-                fn()
-            samples.append((time.perf_counter() - start) / calls)
-        return 1e3 * statistics.median(samples)
-
-    render_ms = timed(lambda: render_target(camera, target, cMo, **options))
-    measure_ms = timed(lambda: measure_dots(image, camera, predicted))
-    measured = measure_dots(image, camera, predicted)
-    frame_ms = render_ms + measure_ms
-    error = float(np.nanmax(np.hypot(*(measured.pixels - predicted).T)))
-    return {"render_ms": render_ms, "measure_ms": measure_ms, "frame_ms": frame_ms,
-            "realtime_factor_dt_0.04": 40.0 / frame_ms, "max_error_px": error}

@@ -47,8 +47,6 @@ by remapping an ideal image rendered over the area the distorted view needs.
 
 from __future__ import annotations
 
-import statistics
-import time
 from functools import lru_cache
 from typing import Any, Callable, Sequence
 
@@ -57,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..camera import PinholeCamera, transform_points
-from ..geometry import pose_from_vector
+from ..geometry import pose_from_vector  # noqa: F401  (used by the docstring examples)
 from ..targets import Target, plane_normal
 
 Array = NDArray[np.float64]
@@ -413,8 +411,6 @@ def _rasterize(fine_camera: PinholeCamera, cMo: Array, vertices: Array, faces: N
     Z = tri[:, :, 2]
     u = fine_camera.cx + fine_camera.fx * tri[:, :, 0] / Z
     v = fine_camera.cy + fine_camera.fy * tri[:, :, 1] / Z
-    x0 = np.clip(np.ceil(u.min(axis=1)), 0, W).astype(np.int64)
-    x1 = np.clip(np.floor(u.max(axis=1)), -1, W - 1).astype(np.int64)
     y0 = np.clip(np.ceil(v.min(axis=1)), 0, Hh).astype(np.int64)
     y1 = np.clip(np.floor(v.max(axis=1)), -1, Hh - 1).astype(np.int64)
     # the spans: for every (face, row of samples), the columns whose centres are inside the face
@@ -709,48 +705,9 @@ def render_target(camera: PinholeCamera, target: Target, cMo: ArrayLike, *, styl
 # --------------------------------------------------------------------------- speed
 
 
-def _median_ms(fn: Callable[[], Any], calls: int, repeats: int) -> float:
-    fn()  # warm caches (undistortion grid, textures)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        times.append((time.perf_counter() - start) / calls)
-    return 1e3 * statistics.median(times)
-
-
-def benchmark_render(calls: int = 20, repeats: int = 5) -> dict[str, float]:
-    """Milliseconds per 640x480 frame (median of ``repeats``, each the mean of ``calls``), for ``vsdemo bench``.
-
-    Keys: ``plate_dots_ms`` (four-point square, no noise: the target is 15 ms),
-    ``plate_dots_noise_blur_ms`` (0.5 px blur, 2 gray-level noise),
-    ``plate_dots_distorted_ms`` (k1 = -0.2, k2 = 0.05), ``checkerboard_ms``
-    (9x6 board), ``sphere_mesh_ms`` (icosphere, 5120 faces), ``supersample``.
-    """
-    from ..targets import sphere, square
-
-    camera = PinholeCamera()
-    cMo = pose_from_vector([0.05, -0.03, 0.8, 10.0, -15.0, 30.0])
-    target = square(0.2)
-    board = checkerboard_texture((9, 6), 0.03)
-    board_size = checkerboard_plate_size((9, 6), 0.03)
-    ball = target_mesh(sphere(0.1))
-    return {
-        "plate_dots_ms": _median_ms(lambda: render_target(camera, target, cMo), calls, repeats),
-        "plate_dots_noise_blur_ms": _median_ms(
-            lambda: render_target(camera, target, cMo, noise_sigma=2.0, blur_sigma=0.5), calls, repeats),
-        "plate_dots_distorted_ms": _median_ms(
-            lambda: render_target(camera, target, cMo, distortion=(-0.2, 0.05, 0.0, 0.0, 0.0)), calls, repeats),
-        "checkerboard_ms": _median_ms(lambda: render_plate(camera, cMo, board, board_size), calls, repeats),
-        "sphere_mesh_ms": _median_ms(lambda: render_mesh(camera, cMo, ball), max(1, calls // 4), repeats),
-        "supersample": 2.0,
-    }
-
-
 __all__: Sequence[str] = (
     "PLATE_LEVEL", "INK_LEVEL", "BACKGROUND_LEVEL", "dot_plate_texture", "blob_plate_texture", "disc_texture",
     "checkerboard_texture", "checkerboard_plate_size", "checkerboard_corners", "distort_normalized",
     "undistort_normalized", "plate_homography", "render_plate", "render_mesh", "render_points",
-    "render_target", "target_mesh", "default_dot_radius", "benchmark_render",
+    "render_target", "target_mesh", "default_dot_radius",
 )
