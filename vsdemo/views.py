@@ -18,7 +18,11 @@ library:
   ``Result.desired_features``;
 - ``tracked_points(target)``: the object points whose image trajectories the
   image view draws (the points of a point target; the centre of a circle or
-  sphere; the axis point of a cylinder; a point of each line).
+  sphere; the axis point of a cylinder; a point of each line);
+- ``rendered_image(scenario, target, cMo, seed)``: the camera image itself, as
+  ``vsdemo.vision.render`` renders it with the scenario's ``[measurement]``
+  image noise and blur, in the print ``image_style(scenario)`` chooses (the
+  dots of a point target, the dark blob of a polygon or of moment features).
 
 >>> from vsdemo.targets import square
 >>> from vsdemo.camera import PinholeCamera
@@ -494,3 +498,37 @@ def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[A
     with np.errstate(divide="ignore", invalid="ignore"):
         xy = np.where(in_front[..., None], points_c[..., :2] / points_c[..., 2:3], np.nan)
     return camera.normalized_to_pixel(xy), in_front
+
+
+# --------------------------------------------------------------------------- rendered camera image
+
+#: feature types measured on a region (its moments): the target is printed as a dark blob, not as dots
+REGION_FEATURES = ("moments", "moments_cog_area_alpha")
+
+
+def image_style(scenario) -> str:  # type: ignore[no-untyped-def]
+    """How the target is printed in the rendered image: "blob" (a dark polygon) or "dots" (one dot per point).
+
+    A polygon target is a blob, and so is a square whose features are region moments; other targets
+    (points, a square with point, line or segment features; circles, spheres, ... which have their own
+    look) use "dots", the only print that ``[measurement] source = "image"`` measures.
+    """
+    kind = scenario.target.kind
+    if kind == "polygon" or (kind == "square" and scenario.features in REGION_FEATURES):
+        return "blob" if scenario.measurement.source != "image" else "dots"
+    return "dots"
+
+
+def rendered_image(scenario, target: Target, cMo: Array, seed: int = 0, *,  # type: ignore[no-untyped-def]
+                   style: str | None = None) -> Array:
+    """The camera image (H, W) uint8 at pose cMo, with the scenario's [measurement] image_noise and blur_sigma.
+
+    ``seed`` seeds the noise (the app uses the frame index, so a frame always shows the same noise);
+    ``style`` overrides ``image_style(scenario)``.
+    """
+    from .vision.render import render_target
+
+    m = scenario.measurement
+    return render_target(scenario.camera, target, np.asarray(cMo, dtype=float),
+                         style=style or image_style(scenario), noise_sigma=m.image_noise, blur_sigma=m.blur_sigma,
+                         seed=int(seed))

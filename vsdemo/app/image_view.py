@@ -1,14 +1,23 @@
 """The camera image, drawn with OpenCV from pixel coordinates the core computed.
 
-Two pictures come from here:
+Three pictures come from here:
 
 - ``camera_view``: what the virtual camera sees (the target: plate, body,
   outline, lines, and its points), shown on a camera's frustum in the 3D view;
+  either drawn schematically from the outline, or the rendered camera image
+  (``vsdemo.views.rendered_image``) with a ring around each feature point;
 - ``image_view``: the same picture annotated for the lesson, shown in the
   panel: image border, desired features as crosses, each feature's image
   trajectory, current features as filled dots, a marker at the border for a
   feature outside the image, the iteration / time / error readout, and the
-  legend (two colours when two runs are compared).
+  legend (two colours when two runs are compared);
+- ``layer_view``: a layer of the image-processing chain
+  (``vsdemo.vision.layers``) scaled to the panel, with its legend and the
+  iteration printed on it.
+
+A rendered image arrives as the camera's gray levels (H, W) uint8; it is
+scaled to the canvas here and drawn under the same marks as the schematic one
+(current points as rings, so that the rendered dots stay visible).
 
 Nothing is projected here: every coordinate arrives in pixels of the camera
 image, from ``vsdemo.views`` (outlines, overlays, tracked points); this
@@ -75,6 +84,8 @@ class ViewFrame:
     #: whether the tracked points are the target's own feature points (dots, crosses) or centres (small marks)
     point_target: bool = True
     fill: palette.RGB = palette.PLATE
+    #: the rendered camera image (H, W) gray uint8 under the marks, or None for the schematic outline
+    background: np.ndarray | None = None
 
 
 _BACKGROUNDS: dict[tuple[int, int], np.ndarray] = {}
@@ -90,6 +101,16 @@ def _canvas(width: int, height: int, out_width: int) -> tuple[np.ndarray, float]
         background[:] = palette.IMAGE_BACKGROUND
         _BACKGROUNDS[shape] = background
     return background.copy(), scale
+
+
+def _image_canvas(image: np.ndarray, out_width: int) -> tuple[np.ndarray, float]:
+    """A rendered gray (or RGB) camera image scaled to ``out_width`` pixels wide, as an RGB canvas."""
+    height, width = image.shape[:2]
+    scale = out_width / width
+    size = (out_width, int(round(height * scale)))
+    scaled = cv2.resize(image, size, interpolation=cv2.INTER_AREA) if size != (width, height) else image
+    canvas = cv2.cvtColor(scaled, cv2.COLOR_GRAY2RGB) if scaled.ndim == 2 else np.ascontiguousarray(scaled)
+    return canvas, scale
 
 
 def _px(points: np.ndarray, scale: float) -> np.ndarray:
@@ -142,15 +163,25 @@ def _inside(point: np.ndarray, width: int, height: int) -> bool:
 
 def camera_view(width: int, height: int, outline: ImageOutline | None, points: np.ndarray, in_front: np.ndarray,
                 out_width: int = FRUSTUM_WIDTH, point_target: bool = True,
-                fill: palette.RGB = palette.PLATE) -> np.ndarray:
-    """The virtual camera image: the target and its feature points, as the camera sees them. RGB uint8."""
-    canvas, scale = _canvas(width, height, out_width)
-    _draw_outline(canvas, outline, scale, lines=False, fill=fill)
+                fill: palette.RGB = palette.PLATE, background: np.ndarray | None = None) -> np.ndarray:
+    """The virtual camera image: the target and its feature points, as the camera sees them. RGB uint8.
+
+    With ``background`` (the rendered gray image, ``height`` x ``width``) the picture is that image with a
+    ring in point colour around each feature point; without, the schematic plate with filled dots.
+    """
+    if background is not None:
+        canvas, scale = _image_canvas(background, out_width)
+    else:
+        canvas, scale = _canvas(width, height, out_width)
+        _draw_outline(canvas, outline, scale, lines=False, fill=fill)
     if point_target:
         radius = max(3, int(round(9 * scale)))
         for i, (point, front) in enumerate(zip(points, in_front)):
             if front and np.all(np.isfinite(point)):
-                cv2.circle(canvas, tuple(_px(point, scale)), radius, palette.point_color(i), -1, cv2.LINE_AA)
+                if background is None:
+                    cv2.circle(canvas, tuple(_px(point, scale)), radius, palette.point_color(i), -1, cv2.LINE_AA)
+                else:
+                    cv2.circle(canvas, tuple(_px(point, scale)), radius + 3, palette.point_color(i), 2, cv2.LINE_AA)
     return canvas
 
 
@@ -214,9 +245,14 @@ def _draw_overlay(canvas: np.ndarray, overlay: Overlay, scale: float, color: pal
 
 def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     """The annotated camera image of the panel. RGB uint8, ``out_width`` pixels wide."""
-    canvas, scale = _canvas(frame.width, frame.height, out_width)
+    rendered = frame.background is not None
+    if rendered:
+        canvas, scale = _image_canvas(frame.background, out_width)
+    else:
+        canvas, scale = _canvas(frame.width, frame.height, out_width)
     h, w = canvas.shape[:2]
-    _draw_outline(canvas, frame.outline, scale, fill=frame.fill)
+    if not rendered:
+        _draw_outline(canvas, frame.outline, scale, fill=frame.fill)
     comparing = len(frame.traces) > 1
     if frame.desired_overlay is not None:
         _draw_overlay(canvas, frame.desired_overlay, scale, None, dashed=True)
@@ -244,9 +280,13 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
             if _inside(point, frame.width, frame.height):
                 centre = tuple(_px(point, scale))
                 size = 7 if frame.point_target else 4
-                cv2.circle(canvas, centre, size, color, -1, cv2.LINE_AA)
                 ring = trace.color if comparing and trace.color else (255, 255, 255)
-                cv2.circle(canvas, centre, size + 1, ring, 2, cv2.LINE_AA)
+                if rendered and frame.point_target:  # a ring: the rendered dot stays visible inside
+                    cv2.circle(canvas, centre, size + 5, ring, 1, cv2.LINE_AA)
+                    cv2.circle(canvas, centre, size + 3, color, 2, cv2.LINE_AA)
+                else:
+                    cv2.circle(canvas, centre, size, color, -1, cv2.LINE_AA)
+                    cv2.circle(canvas, centre, size + 1, ring, 2, cv2.LINE_AA)
             else:
                 _outside_marker(canvas, point * scale, trace.color or color)
 
@@ -276,4 +316,16 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     if behind:
         _text(canvas, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),
               (8, h // 2), 0.5, (255, 120, 120))
+    return canvas
+
+
+def layer_view(image: np.ndarray, legend: tuple[str, ...], heading: str, out_width: int = VIEW_WIDTH) -> np.ndarray:
+    """A layer of the image-processing chain (RGB, camera size) scaled to the panel, heading and legend on it."""
+    canvas, _ = _image_canvas(image, out_width)
+    h = canvas.shape[0]
+    _text(canvas, heading, (8, 22))
+    y = h - 10 - 19 * (len(legend) - 1)
+    for line in legend:
+        _text(canvas, line, (8, y), 0.45)
+        y += 19
     return canvas

@@ -5,6 +5,12 @@ plays it back on the timeline at ``FRAME_RATE`` updates per second from its own
 thread; scrubbing just shows another recorded frame. Every change of a
 setting, of the start pose or of the comparison re-simulates at once.
 
+The camera image (frustum and panel) is either the schematic outline or the
+image rendered by the core (``vsdemo.views.rendered_image``); renders are made
+on first use per frame and kept in a bounded cache per run
+(``RENDER_CACHE_FRAMES``), so replaying or scrubbing costs no render. The
+"Image processing" tab shows a layer of the notes' chain on that image.
+
 Threads: viser runs GUI callbacks in a pool, the player runs in its own
 thread; ``lock`` (re-entrant) guards the session's state and its drawing.
 Bursts of changes (a dragged gizmo, a gain slider) are coalesced: while one
@@ -14,13 +20,16 @@ re-simulation runs, later requests only leave the newest value behind.
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 import threading
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import viser
 
@@ -34,12 +43,22 @@ from ..status import describe
 from . import image_view, palette
 from .panel import SPEEDS, DEFAULT_SPEED, Panel, Setup, status_html
 from .plots import Plots
+from .processing_tab import ProcessingTab
 from .scene import SceneView, matrix_from_wxyz_position, wxyz_positions
+
+cv2_error = cv2.error
 
 #: scene and image updates per second during playback
 FRAME_RATE = 25.0
 #: the plots are redrawn every this many frames during playback
 PLOT_EVERY = 3
+#: the image-processing layer is remade every this many frames during playback (always when paused)
+PROCESSING_EVERY = 6
+#: rendered camera images kept per run (640 x 480 gray: 0.3 MB each)
+RENDER_CACHE_FRAMES = 64
+#: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
+CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
+_RUN_IDS = itertools.count()
 
 
 #: kinds whose points are the features themselves (drawn as dots); other kinds show their centres' tracks
@@ -79,6 +98,11 @@ class Run:
         self.fill = palette.PLATE if self.target.kind not in ("sphere", "cylinder") else palette.IMAGE_BODY
         self._outlines: dict[int, views.ImageOutline] = {}
         self._overlays: dict[int, views.Overlay] = {}
+        self.id = next(_RUN_IDS)
+        self.style = views.image_style(scenario)
+        self._renders: OrderedDict[int, np.ndarray | None] = OrderedDict()
+        self.renders_made = 0
+        self.render_seconds = 0.0  # total time spent rendering this run's frames
 
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))
@@ -99,6 +123,24 @@ class Run:
         if f not in self._overlays:
             self._overlays[f] = self._overlay(self.result.features[f])
         return self._overlays[f]
+
+    def rendered(self, f: int) -> np.ndarray | None:
+        """The rendered camera image at frame f (None when the core cannot render it), cached."""
+        if f in self._renders:
+            self._renders.move_to_end(f)
+            return self._renders[f]
+        started = time.perf_counter()
+        try:
+            with np.errstate(all="ignore"):
+                image = views.rendered_image(self.scenario, self.target, self.result.cMo[f], seed=f)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, cv2_error):
+            image = None
+        self.render_seconds += time.perf_counter() - started
+        self.renders_made += 1
+        self._renders[f] = image
+        while len(self._renders) > RENDER_CACHE_FRAMES:
+            self._renders.popitem(last=False)
+        return image
 
 
 def result_target(result: Result) -> Target:
@@ -139,6 +181,8 @@ class Session:
         self.simulations = 0
         self.last_frame_seconds = 0.0  # server time to draw one frame
         self.last_simulate_seconds = 0.0  # server time from a change to its redrawn run
+        self.rendered_view = False  # the camera image: rendered by the core (True) or schematic
+        self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
         self._pending: dict[str, Any] = {}
         self._busy = False
         self._pending_lock = threading.Lock()
@@ -151,10 +195,22 @@ class Session:
             self.image_panel = client.gui.add_panel()
             camera_tab = self.image_panel.add_tab("Camera view", viser.Icon.CAMERA)
             features_tab = self.image_panel.add_tab("Features", viser.Icon.CHART_LINE)
+            processing_tab = self.image_panel.add_tab("Image processing", viser.Icon.PHOTO)
             with camera_tab:
+                self.camera_image = client.gui.add_dropdown(
+                    "Camera image", tuple(CAMERA_IMAGES.values()), initial_value=CAMERA_IMAGES["schematic"],
+                    hint="The image the virtual camera takes (gray levels, with the lesson's image noise and "
+                         "blur), or the target's projected outline drawn in colours")
                 self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
                                                   jpeg_quality=85)
                 self.plots = Plots(client.gui, features_tab)
+            with processing_tab:
+                self.processing = ProcessingTab(client.gui, self._processing_changed)
+
+            @self.camera_image.on_update
+            def _(_: viser.GuiEvent) -> None:
+                self.set_rendered_view(self.camera_image.value == CAMERA_IMAGES["rendered"])
+
             self.scene = SceneView(client.scene, self._start_moved)
             self._open(self.base, self.lesson_path)
         client.gui.main_panel.dock_left()
@@ -185,6 +241,9 @@ class Session:
         self.playing = False
         self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
         self.runs = []  # the old lesson's runs do not belong to the new scene
+        # measured features: the learner sees the image they are measured on; else the coloured outline
+        self.rendered_view = scenario.measurement.source == "image"
+        self.camera_image.value = CAMERA_IMAGES["rendered" if self.rendered_view else "schematic"]
         camera = scenario.camera
         with self.client.atomic():
             wMc_goal = inverse(scenario.cdMo)
@@ -334,6 +393,21 @@ class Session:
         with self.lock:
             self.speed = speed
 
+    def set_rendered_view(self, rendered: bool) -> None:
+        """Show the rendered camera image (True) or the schematic one, on the frustums and in the panel."""
+        with self.lock:
+            self.rendered_view = bool(rendered)
+            label = CAMERA_IMAGES["rendered" if rendered else "schematic"]
+            if self.camera_image.value != label:
+                self.camera_image.value = label
+            if self.runs:
+                self._show(self.k, plots=False)
+
+    def _processing_changed(self) -> None:
+        with self.lock:
+            if self.runs:
+                self._show_processing(self.k)
+
     def _play_loop(self) -> None:
         period = 1.0 / FRAME_RATE
         deadline = time.perf_counter()
@@ -352,7 +426,8 @@ class Session:
                     done = self.position >= self.last
                     if done:
                         self.playing = False
-                    self._show(int(self.position), plots=done or frame % PLOT_EVERY == 0)
+                    self._show(int(self.position), plots=done or frame % PLOT_EVERY == 0,
+                               processing=done or frame % PROCESSING_EVERY == 0)
             deadline += period
             delay = deadline - time.perf_counter()
             if delay < -period:  # fell behind (a busy machine): drop the backlog, keep the pace
@@ -361,8 +436,8 @@ class Session:
 
     # ------------------------------------------------------------------ drawing
 
-    def _show(self, k: int, plots: bool = True) -> None:
-        """Show frame k of every run: cameras, images, timeline, status (and plots)."""
+    def _show(self, k: int, plots: bool = True, processing: bool = True) -> None:
+        """Show frame k of every run: cameras, images, timeline, status (and plots, and the processing layer)."""
         if self.closed.is_set():
             return
         if not self.runs:
@@ -381,13 +456,26 @@ class Session:
             self._show_status()
             if plots:
                 self.plots.show_until(k)
+            if processing:
+                self._show_processing(k)
         self.frames_shown += 1
         self.last_frame_seconds = time.perf_counter() - started
+        self.frame_seconds = self.frame_seconds[-199:] + [self.last_frame_seconds]
+
+    def _show_processing(self, k: int) -> None:
+        """The picked layer of the chain on the first run's rendered image at frame k."""
+        run = self.runs[0]
+        f = run.frame(k)
+        self.processing.show(run.id, f, k, run.rendered(f), run.style)
+
+    def _background(self, run: Run, f: int) -> np.ndarray | None:
+        return run.rendered(f) if self.rendered_view else None
 
     def _camera_image(self, run: Run, f: int) -> np.ndarray:
         camera = run.scenario.camera
         return image_view.camera_view(camera.width, camera.height, run.outline(f), run.track[f], run.track_front[f],
-                                      point_target=run.point_target, fill=run.fill)
+                                      point_target=run.point_target, fill=run.fill,
+                                      background=self._background(run, f))
 
     def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
         first = self.runs[0]
@@ -408,7 +496,8 @@ class Session:
         legend = tuple((run.label, palette.RUN_COLORS[r]) for r, run in enumerate(self.runs)) if comparing else ()
         return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.desired_track,
                                     first.outline(frames[0]), tuple(readout), legend, tuple(overlays),
-                                    first.desired_overlay, first.point_target, first.fill)
+                                    first.desired_overlay, first.point_target, first.fill,
+                                    self._background(first, frames[0]))
 
     def _show_status(self) -> None:
         statuses = []

@@ -154,27 +154,25 @@ def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, 
     restricts the rows computed (the others stay zero).
     """
     size = mu.shape[0]
-    g = mu.tolist()  # Python floats: for a few dozen moments, scalar arithmetic beats numpy's call overhead
-
-    def m(i: int, j: int) -> float:
-        return g[i][j] if 0 <= i < size and 0 <= j < size else 0.0
-
-    a = g[0][0]
-    n20, n11, n02 = g[2][0] / a, g[1][1] / a, g[0][2] / a
+    # Python floats, padded by one zero on every side (P[i + 1][j + 1] = mu_ij): for a few dozen
+    # moments, scalar arithmetic beats numpy's call overhead
+    P = [[0.0] * (size + 2)] + [[0.0] + row + [0.0] for row in mu.tolist()] + [[0.0] * (size + 2)]
+    a = P[1][1]
+    n20, n11, n02 = P[3][1] / a, P[2][2] / a, P[1][3] / a
     out = np.zeros((order + 1, order + 1, 6))
     if pairs is None:
         pairs = tuple((i, j) for i in range(order + 1) for j in range(order + 1 - i))
     for i, j in pairs:  # a loop over moments, not over image points
-        m0, k = m(i, j), i + j + 3
-        wx = (k * m(i, j + 1) + i * xg * m(i - 1, j + 1) + (i + 2 * j + 3) * yg * m0
-              - 4 * i * n11 * m(i - 1, j) - 4 * j * n02 * m(i, j - 1))
-        wy = (-k * m(i + 1, j) - (2 * i + j + 3) * xg * m0 - j * yg * m(i + 1, j - 1)
-              + 4 * i * n20 * m(i - 1, j) + 4 * j * n11 * m(i, j - 1))
-        out[i, j] = (-(i + 1) * A * m0 - i * B * m(i - 1, j + 1),
-                     -j * A * m(i + 1, j - 1) - (j + 1) * B * m0,
+        r, c = i + 1, j + 1
+        m0, k = P[r][c], i + j + 3
+        up, down, left, right = P[r - 1][c + 1], P[r + 1][c - 1], P[r - 1][c], P[r][c - 1]
+        wx = k * P[r][c + 1] + i * xg * up + (i + 2 * j + 3) * yg * m0 - 4 * i * n11 * left - 4 * j * n02 * right
+        wy = -k * P[r + 1][c] - (2 * i + j + 3) * xg * m0 - j * yg * down + 4 * i * n20 * left + 4 * j * n11 * right
+        out[i, j] = (-(i + 1) * A * m0 - i * B * up,
+                     -j * A * down - (j + 1) * B * m0,
                      -A * wy + B * wx + (i + j + 2) * C * m0,
                      wx, wy,
-                     i * m(i - 1, j + 1) - j * m(i + 1, j - 1))
+                     i * up - j * down)
     return out
 
 
@@ -215,6 +213,10 @@ def _orientation(mu: Array, rows: Array | None) -> tuple[float, Array | None]:
     return alpha, (rows[1, 1] * d - mu[1, 1] * (rows[2, 0] - rows[0, 2])) / denominator
 
 
+#: the (i, j) of (mu20, mu11, mu02, mu30, mu21, mu12, mu03), the order of the gradients below
+_MU_I, _MU_J = np.array([2, 1, 0, 3, 2, 1, 0]), np.array([0, 1, 2, 0, 1, 2, 3])
+
+
 def _invariants(mu: Array, rows: Array | None) -> tuple[Array, Array | None]:
     """I1..I4 (rotation invariants of the centred moments) and their rows.
 
@@ -236,8 +238,7 @@ def _invariants(mu: Array, rows: Array | None) -> tuple[Array, Array | None]:
         [0, 0, 0, 2 * p3, 6 * q3, -6 * p3, -2 * q3],
         [0, 0, 0, 2 * p4, 2 * q4, 2 * p4, 2 * q4],
     ])
-    stacked = np.vstack([rows[2, 0], rows[1, 1], rows[0, 2], rows[3, 0], rows[2, 1], rows[1, 2], rows[0, 3]])
-    return values, gradient @ stacked
+    return values, gradient @ rows[_MU_I, _MU_J]
 
 
 def plane_parameters(cMo: Array, normal_o: Array, point_o: Array) -> tuple[float, float, float]:

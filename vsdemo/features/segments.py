@@ -38,8 +38,12 @@ class Segments:
 
     @property
     def _ends(self) -> tuple[Array, Array]:
-        e = np.array(self.edges)
-        return e[:, 0], e[:, 1]
+        """Index arrays of the first and second end points (built once)."""
+        ends = self.__dict__.get("_end_indices")
+        if ends is None:
+            e = np.array(self.edges)
+            ends = self.__dict__["_end_indices"] = (e[:, 0], e[:, 1])
+        return ends
 
     def value(self, obs: Observation) -> Array:
         i, j = self._ends
@@ -66,27 +70,23 @@ class Segments:
 
     def interaction(self, s: Array, params: Array) -> Array:
         p = params.reshape(-1, 6)
-        p1, p2, Z1, Z2 = p[:, 0:2], p[:, 2:4], p[:, 4], p[:, 5]
         n = p.shape[0]
-        L1 = point_interaction(p1, Z1).reshape(n, 2, 6)
-        L2 = point_interaction(p2, Z2).reshape(n, 2, 6)
-        dx, dy = p1[:, 0] - p2[:, 0], p1[:, 1] - p2[:, 1]
-        l2 = dx * dx + dy * dy
-        length = np.sqrt(l2)
-        ends = np.concatenate([L1, L2], axis=1)  # (n, 4, 6): rows x1, y1, x2, y2
-        J = np.zeros((n, 4, 4))
-        J[:, 0, [0, 2]] = 0.5
-        J[:, 1, [1, 3]] = 0.5
-        J[:, 2] = np.column_stack([dx, dy, -dx, -dy]) / length[:, None]
-        J[:, 3] = np.column_stack([-dy, dx, dy, -dx]) / l2[:, None]
-        L = J @ ends  # rows xm, ym, l, alpha
+        # both end points of every segment in one call: rows (x1, y1, x2, y2) per segment
+        ends = point_interaction(p[:, :4].reshape(-1, 2), p[:, 4:].reshape(-1)).reshape(n, 4, 6)
+        delta = p[:, 0:2] - p[:, 2:4]
+        l2 = (delta * delta).sum(axis=1)[:, None]
+        inv_length = 1.0 / np.sqrt(l2)
+        L1x, L1y, L2x, L2y = ends[:, 0], ends[:, 1], ends[:, 2], ends[:, 3]
+        Ldx, Ldy = L1x - L2x, L1y - L2y
+        dx, dy = delta[:, 0:1], delta[:, 1:2]
+        Lxm, Lym = 0.5 * (L1x + L2x), 0.5 * (L1y + L2y)
+        Ll = (dx * Ldx + dy * Ldy) * inv_length
+        Lalpha = (dx * Ldy - dy * Ldx) / l2
         if self.normalized:
-            xm, ym = 0.5 * (p1[:, 0] + p2[:, 0]), 0.5 * (p1[:, 1] + p2[:, 1])
-            Lxm, Lym, Ll = L[:, 0], L[:, 1], L[:, 2]
-            L = np.stack([Lxm / length[:, None] - (xm / l2)[:, None] * Ll,
-                          Lym / length[:, None] - (ym / l2)[:, None] * Ll,
-                          -Ll / l2[:, None], L[:, 3]], axis=1)
-        return L.reshape(-1, 6)
+            middle_over_l2 = 0.5 * (p[:, 0:2] + p[:, 2:4]) / l2
+            Lxm, Lym, Ll = (Lxm * inv_length - middle_over_l2[:, 0:1] * Ll,
+                            Lym * inv_length - middle_over_l2[:, 1:2] * Ll, -Ll / l2)
+        return np.stack([Lxm, Lym, Ll, Lalpha], axis=1).reshape(-1, 6)
 
     def error(self, s: Array, s_star: Array) -> Array:
         e = s - s_star
