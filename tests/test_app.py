@@ -12,6 +12,7 @@ import time
 import urllib.request
 from pathlib import Path
 
+import cv2
 import msgspec
 import numpy as np
 import pytest
@@ -417,3 +418,117 @@ def test_feature_plot_is_labelled_by_the_core():
         "rho1", "theta1", "rho2", "theta2"]
     strokes = [s["stroke"] for s in app_plots.feature_series("points", ("x1", "y1", "x2", "y2"))]
     assert strokes[0] == strokes[1] != strokes[2] == strokes[3]  # one colour per point, as in the image
+
+
+# ---------------------------------------------------------------------------------------------- camera images
+
+from vsdemo import views as core_views  # noqa: E402
+from vsdemo.app import image_view as app_image_view  # noqa: E402
+from vsdemo.app.session import CAMERA_IMAGES  # noqa: E402
+from vsdemo.vision import layers as core_layers  # noqa: E402
+from vsdemo.vision import processing as core_processing  # noqa: E402
+
+MEASURED_TITLE = load_lesson("ibvs-on-measured-features").title
+POLYGON_TITLE = load_lesson("moments").title
+
+
+def test_the_rendered_camera_image_replaces_the_schematic_one_on_the_frustum_and_in_the_panel(app):
+    tab, session = open_tab(app)
+    try:
+        assert not session.rendered_view and session.camera_image.value == CAMERA_IMAGES["schematic"]
+        session.seek(30)
+        frustum_schematic = np.array(session.scene.cameras[0].image)
+        panel_schematic = np.array(session.image.image)
+        tab.set_value(session.camera_image, CAMERA_IMAGES["rendered"])  # as the browser sends the pick
+        wait_for(lambda: session.rendered_view, what="the rendered view")
+        with session.lock:
+            frustum = np.array(session.scene.cameras[0].image)
+            panel = np.array(session.image.image)
+        assert frustum.shape == frustum_schematic.shape and not np.array_equal(frustum, frustum_schematic)
+        assert panel.shape == panel_schematic.shape and not np.array_equal(panel, panel_schematic)
+        run = session.runs[0]
+        rendered = core_views.rendered_image(run.scenario, run.target, run.result.cMo[30], seed=30)
+        camera = run.scenario.camera
+        expected = app_image_view.camera_view(camera.width, camera.height, run.outline(30), run.track[30],
+                                              run.track_front[30], background=rendered)
+        assert np.array_equal(frustum, expected)  # the core's render, with rings on the feature points
+        gray = np.mean(np.all(frustum == frustum[..., :1], axis=2))
+        assert gray > 0.9  # the picture is the gray camera image (the rings are the colour)
+        session.set_rendered_view(False)
+        assert np.array_equal(np.array(session.scene.cameras[0].image), frustum_schematic)
+    finally:
+        tab.close()
+
+
+def test_a_measured_feature_lesson_opens_on_the_rendered_image_and_renders_each_frame_once(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = MEASURED_TITLE
+        assert session.rendered_view and session.camera_image.value == CAMERA_IMAGES["rendered"]
+        run = session.runs[0]
+        for k in (0, 5, 10, 5, 0, 10):
+            session.seek(k)
+        assert run.renders_made <= 3  # frames 0, 5 and 10, each rendered once (the cache may already hold them)
+        session.panel.lesson.value = ROTATION_TITLE
+        assert not session.rendered_view
+    finally:
+        tab.close()
+
+
+@pytest.mark.parametrize("title", ["IBVS with four points", POLYGON_TITLE])
+def test_the_processing_tab_shows_every_layer_with_the_cores_numbers(app, title):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = title
+        session.seek(20)
+        run = session.runs[0]
+        gray = run.rendered(20)
+        assert run.style == ("blob" if run.target.kind == "polygon" else "dots")
+        seen = set()
+        for key, label in core_layers.LAYERS.items():
+            session.processing.picker.value = label
+            layer = session.processing.layer
+            assert layer is not None and layer.key == key, key
+            assert layer.image.shape == (480, 640, 3)
+            picture = np.array(session.processing.image.image)
+            assert picture.shape == (360, 480, 3)
+            seen.add(picture.tobytes())
+            assert "iteration 20" in session.processing.caption.content and "✖" not in session.panel.status.content
+        assert len(seen) == len(core_layers.LAYERS)  # every layer is a picture of its own
+        session.processing.picker.value = core_layers.LAYERS["histogram"]
+        valley = core_processing.valley_threshold(core_processing.histogram(gray))
+        assert session.processing.layer.values["threshold"] == valley.threshold
+        assert f"T = {valley.threshold}" in session.processing.caption.content
+        session.processing.picker.value = core_layers.LAYERS["regions"]
+        n, _ = cv2.connectedComponents((gray <= valley.threshold).astype(np.uint8), connectivity=8)
+        assert session.processing.layer.values["regions"] == n - 1 == (1 if run.style == "blob" else 4)
+        session.processing.picker.value = core_layers.LAYERS["moments"]
+        assert "α" in session.processing.caption.content
+        made = session.processing.layers_made
+        session.seek(20)
+        assert session.processing.layers_made == made  # the same frame and layer: not made again
+        session.seek(21)
+        assert session.processing.layers_made == made + 1
+    finally:
+        tab.close()
+
+
+def test_ten_tabs_play_the_rendered_image_at_once(app):
+    tabs = [Tab(app.port) for _ in range(10)]
+    try:
+        wait_for(lambda: len(app.sessions) == 10 and all(s.runs for s in app.sessions.values()), timeout=30,
+                 what="ten sessions")
+        sessions = list(app.sessions.values())
+        for s in sessions:
+            s.set_rendered_view(True)
+        frames = [s.frames_shown for s in sessions]
+        start = time.monotonic()
+        for s in sessions:
+            s.play()
+        time.sleep(1.0)
+        elapsed = time.monotonic() - start
+        rates = [(s.frames_shown - f) / elapsed for s, f in zip(sessions, frames)]
+        assert min(rates) > 4, rates  # each tab keeps moving (2 cores; vsdemo bench-like numbers in the report)
+    finally:
+        for tab in tabs:
+            tab.close()

@@ -152,10 +152,41 @@ def canvas_variety(page, path: Path) -> float:
     return float(np.mean(np.any(np.abs(image.astype(int) - background) > 12, axis=2)))
 
 
-def pick_lesson(page, title: str) -> None:
-    current = input_value(page, "Lesson")
+def pick(page, label: str, option: str) -> None:
+    """Choose ``option`` in the dropdown of the GUI row labelled ``label``."""
+    current = input_value(page, label)
     page.locator(f"input[value='{current}']:not([type=hidden])").first.click()
-    page.get_by_role("option", name=title).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def pick_lesson(page, title: str) -> None:
+    pick(page, "Lesson", title)
+
+
+# the source of the visible <img> of the right-hand panel (the image of the open tab)
+PANEL_IMAGE_JS = """() => {
+    const images = [...document.querySelectorAll('img')].filter(i => i.offsetParent !== null && i.width > 200);
+    return images.length ? images[images.length - 1].src : '';
+}"""
+PROCESSING_JS = "() => document.querySelector('#vs-processing')?.innerText ?? ''"
+
+
+def check_image_processing_tab(page, shots: Path) -> None:
+    """Open the Image processing tab, pick two layers: each changes the picture and says its numbers."""
+    page.get_by_role("tab", name="Image processing").click()
+    page.wait_for_function(f"() => ({PROCESSING_JS[6:]}).includes('gray-level image')", timeout=10_000)
+    before = page.evaluate(PANEL_IMAGE_JS)
+    assert before, "no image in the Image processing tab"
+    for layer, words in (("histogram and thresholds", "valley between them gives the threshold"),
+                         ("labelled regions", "4 regions")):
+        pick(page, "Layer", layer)
+        page.wait_for_function(f"(words) => ({PROCESSING_JS[6:]}).includes(words)", arg=words, timeout=10_000)
+        page.wait_for_function(f"(before) => ({PANEL_IMAGE_JS})() !== before", arg=before, timeout=10_000)
+        before = page.evaluate(PANEL_IMAGE_JS)
+        status = page.evaluate(STATUS_JS)
+        assert "✖" not in status and "cannot" not in status, status
+        page.screenshot(path=str(shots / f"2b-processing-{layer.split()[0]}.png"))
+    page.get_by_role("tab", name="Camera view").click()
 
 
 def test_the_app_in_chromium(tmp_path):
@@ -173,12 +204,16 @@ def test_the_app_in_chromium(tmp_path):
         status_before = page.evaluate(STATUS_JS)
         assert "converging" in status_before and "iteration 0 of 419" in status_before
 
+        schematic = page.evaluate(PANEL_IMAGE_JS)
+        pick(page, "Camera image", "rendered (vsdemo.vision.render)")  # the camera's own gray-level image
+        page.wait_for_function(f"(before) => ({PANEL_IMAGE_JS})() !== before", arg=schematic, timeout=10_000)
         page.get_by_role("button", name="Play", exact=True).click()
         page.wait_for_function(f"() => Number(({INPUT_VALUE_JS})('Iteration')) >= 40", timeout=20_000)
         status_playing = page.evaluate(STATUS_JS)
         assert status_playing != status_before and "iteration 0 of" not in status_playing
         page.get_by_role("button", name="Pause", exact=True).click()
         page.screenshot(path=str(tmp_path / "2-playing.png"))
+        check_image_processing_tab(page, tmp_path)
 
         pick_lesson(page, ROTATION_TITLE)
         page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('retreating along the optical axis')",

@@ -281,3 +281,32 @@ def test_cylinder_overlay_is_the_limbs_of_the_target():
 
 def test_point_features_have_no_overlay_of_their_own():
     assert views.feature_overlay("points", ("x1", "y1"), np.zeros(2), CAMERA).empty
+
+
+# --------------------------------------------------------------------------- rendered camera image
+
+
+def test_rendered_image_is_the_core_render_with_the_lessons_noise_and_blur():
+    from vsdemo.lessons import find_lesson
+    from vsdemo.vision.render import render_target
+
+    scenario = load_scenario(find_lesson("ibvs-on-measured-features"))
+    target = scenario.target.build()
+    image = views.rendered_image(scenario, target, scenario.cMo, seed=7)
+    m = scenario.measurement
+    assert m.image_noise > 0 and m.blur_sigma > 0
+    expected = render_target(scenario.camera, target, scenario.cMo, noise_sigma=m.image_noise,
+                             blur_sigma=m.blur_sigma, seed=7)
+    assert image.shape == (480, 640) and image.dtype == np.uint8 and np.array_equal(image, expected)
+    assert not np.array_equal(image, views.rendered_image(scenario, target, scenario.cMo, seed=8))  # the noise
+
+
+def test_image_style_prints_regions_as_blobs_and_points_as_dots():
+    polygon_moments = _scenario({"kind": "polygon", "points": L_SHAPE}, "moments")
+    square_moments = _scenario({"kind": "square", "size": 0.2}, "moments")
+    square_points = _scenario({"kind": "square", "size": 0.2}, "points")
+    assert views.image_style(polygon_moments) == views.image_style(square_moments) == "blob"
+    assert views.image_style(square_points) == "dots"
+    blob = views.rendered_image(square_moments, square_moments.target.build(), square_moments.cMo)
+    dots = views.rendered_image(square_points, square_points.target.build(), square_points.cMo)
+    assert (blob < 100).sum() > 20 * (dots < 100).sum()  # the whole square is dark, not four dots

@@ -7,8 +7,10 @@ setting, of the start pose or of the comparison re-simulates at once.
 
 The camera image (frustum and panel) is either the schematic outline or the
 image rendered by the core (``vsdemo.views.rendered_image``); renders are made
-on first use per frame and kept in a bounded cache per run
-(``RENDER_CACHE_FRAMES``), so replaying or scrubbing costs no render. The
+on first use per frame and kept in a bounded cache shared by all tabs
+(``RENDER_CACHE_FRAMES``, keyed by what the image depends on: camera, target,
+print, noise, blur, pose and seed), so replaying, scrubbing, or a class
+playing the same lesson in many tabs costs one render per frame. The
 "Image processing" tab shows a layer of the notes' chain on that image.
 
 Threads: viser runs GUI callbacks in a pool, the player runs in its own
@@ -54,11 +56,43 @@ FRAME_RATE = 25.0
 PLOT_EVERY = 3
 #: the image-processing layer is remade every this many frames during playback (always when paused)
 PROCESSING_EVERY = 6
-#: rendered camera images kept per run (640 x 480 gray: 0.3 MB each)
-RENDER_CACHE_FRAMES = 64
+#: rendered camera images kept for all the tabs together (640 x 480 gray: 0.3 MB each)
+RENDER_CACHE_FRAMES = 320
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
 _RUN_IDS = itertools.count()
+
+
+class RenderCache:
+    """The rendered camera images of every tab, least recently used dropped first; thread-safe."""
+
+    def __init__(self, capacity: int = RENDER_CACHE_FRAMES):
+        self.capacity = capacity
+        self._images: OrderedDict[tuple, np.ndarray | None] = OrderedDict()
+        self._lock = threading.Lock()
+        self.hits = self.misses = 0
+
+    def get(self, key: tuple) -> tuple[bool, np.ndarray | None]:
+        with self._lock:
+            if key in self._images:
+                self._images.move_to_end(key)
+                self.hits += 1
+                return True, self._images[key]
+            self.misses += 1
+            return False, None
+
+    def put(self, key: tuple, image: np.ndarray | None) -> None:
+        with self._lock:
+            self._images[key] = image
+            while len(self._images) > self.capacity:
+                self._images.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._images.clear()
+
+
+RENDERS = RenderCache()
 
 
 #: kinds whose points are the features themselves (drawn as dots); other kinds show their centres' tracks
@@ -100,7 +134,9 @@ class Run:
         self._overlays: dict[int, views.Overlay] = {}
         self.id = next(_RUN_IDS)
         self.style = views.image_style(scenario)
-        self._renders: OrderedDict[int, np.ndarray | None] = OrderedDict()
+        m = scenario.measurement
+        # what a rendered image depends on, besides the pose and the seed (the frame index)
+        self._render_key = (repr(scenario.camera), repr(scenario.target), self.style, m.image_noise, m.blur_sigma)
         self.renders_made = 0
         self.render_seconds = 0.0  # total time spent rendering this run's frames
 
@@ -126,9 +162,10 @@ class Run:
 
     def rendered(self, f: int) -> np.ndarray | None:
         """The rendered camera image at frame f (None when the core cannot render it), cached."""
-        if f in self._renders:
-            self._renders.move_to_end(f)
-            return self._renders[f]
+        key = (*self._render_key, self.result.cMo[f].tobytes(), f)
+        found, image = RENDERS.get(key)
+        if found:
+            return image
         started = time.perf_counter()
         try:
             with np.errstate(all="ignore"):
@@ -137,9 +174,7 @@ class Run:
             image = None
         self.render_seconds += time.perf_counter() - started
         self.renders_made += 1
-        self._renders[f] = image
-        while len(self._renders) > RENDER_CACHE_FRAMES:
-            self._renders.popitem(last=False)
+        RENDERS.put(key, image)
         return image
 
 
