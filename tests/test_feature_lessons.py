@@ -182,3 +182,44 @@ def test_ibvs_on_measured_features_text_numbers():
     assert lost.extra["lost_reason"].startswith("dot 3 not found")
     assert "features_lost" in vsdemo.simulate(load_lesson("ibvs-on-measured-features").with_overrides(
         {"measurement.image_noise": 20.0})).to_dict()["stop_reason"]
+
+
+def test_image_processing_chain_text_numbers():
+    import math
+
+    import cv2
+
+    from vsdemo.features import observe
+    from vsdemo.features.moments import polygon_moments
+    from vsdemo.vision import processing
+    from vsdemo.vision.render import render_target
+
+    scenario = load_lesson("image-processing-chain")
+    target, camera, cMo = scenario.target.build(), scenario.camera, scenario.cMo
+
+    def image(noise):
+        return render_target(camera, target, cMo, style="blob", noise_sigma=noise, blur_sigma=0.8, seed=0)
+
+    picture = image(4.0)
+    valley = processing.valley_threshold(picture)
+    assert valley.modes == (30, 170) and valley.threshold == 103
+    assert cv2.threshold(picture, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)[0] == 102
+    n, labels = processing.label_regions(processing.binarize(picture, valley.threshold, dark=True), 8)
+    assert n - 1 == 1
+    region = (labels == 1).astype(np.uint8)
+    exact = polygon_moments(camera.normalized_to_pixel(observe(cMo, cMo, target.points, camera).xy), 2)
+    area = int(region.sum())
+    assert area == 20749 and round(exact[0, 0]) == 20885
+    assert (area - exact[0, 0]) / exact[0, 0] == pytest.approx(-0.0065, abs=0.0001)
+    centroid = np.array(processing.centroid(processing.region_moments(region, 1)))
+    assert np.abs(centroid - exact[[1, 0], [0, 1]] / exact[0, 0]).max() < 0.02
+    alpha = math.degrees(processing.orientation(processing.central_moments(region, 2)))
+    a, xg, yg = exact[0, 0], exact[1, 0] / exact[0, 0], exact[0, 1] / exact[0, 0]
+    exact_alpha = math.degrees(0.5 * math.atan2(2 * (exact[1, 1] - a * xg * yg),
+                                                (exact[2, 0] - a * xg * xg) - (exact[0, 2] - a * yg * yg)))
+    assert alpha == pytest.approx(-27.51, abs=0.005) and abs(alpha - exact_alpha) < 0.001
+    noisy = image(20.0)
+    assert processing.valley_threshold(noisy).threshold == 72
+    assert cv2.threshold(noisy, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)[0] == 103
+    n_noisy, _ = processing.label_regions(processing.binarize(noisy, 72, dark=True), 8)
+    assert n_noisy - 1 == 1
