@@ -223,3 +223,37 @@ def test_image_processing_chain_text_numbers():
     assert cv2.threshold(noisy, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)[0] == 103
     n_noisy, _ = processing.label_regions(processing.binarize(noisy, 72, dark=True), 8)
     assert n_noisy - 1 == 1
+
+
+def test_calibration_text_numbers():
+    import cv2
+
+    from vsdemo.vision.calibration import calibrate, error_vs_views, synthetic_views
+
+    camera = load_lesson("calibration").camera
+    objects, images, _ = synthetic_views(camera.K, [-0.1, 0.02], (640, 480), (18, 13), 0.014, 10, 0.3, 0)
+    result = calibrate(objects, images, (640, 480))
+    closed = result.closed_form.K
+    assert (round(closed[0, 0], 1), round(closed[1, 1], 1)) == (789.2, 776.8)
+    assert np.hypot(closed[0, 2] - 322.0, closed[1, 2] - 238.0) == pytest.approx(6.4, abs=0.05)
+    assert (round(result.fx, 1), round(result.fy, 1)) == (801.7, 791.9)
+    assert np.hypot(result.cx - 322.0, result.cy - 238.0) == pytest.approx(2.05, abs=0.01)
+    assert result.rms == pytest.approx(0.42, abs=0.005)
+    _, K, _, _, _ = cv2.calibrateCamera([o.astype(np.float32) for o in objects],
+                                        [i.astype(np.float32).reshape(-1, 1, 2) for i in images], (640, 480),
+                                        None, None, flags=cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3)
+    assert np.abs(K - result.K).max() < 1e-4
+    three = error_vs_views(objects, images, (640, 480), camera.K, views=[3])[0]
+    assert three.closed_form_focal_error == pytest.approx(0.31, abs=0.005)
+    assert three.closed_form_principal_error == pytest.approx(278, abs=1)
+    assert three.focal_error < 0.002 and three.principal_error == pytest.approx(1.9, abs=0.05)
+    # the calibration error of the lesson is the closed form's
+    c = load_lesson("calibration").calibration
+    assert c.fx_scale == pytest.approx(closed[0, 0] / 800.0, abs=1e-4)
+    assert c.cx_offset == pytest.approx(closed[0, 2] - 322.0, abs=0.01)
+    ibvs = run("calibration")
+    assert ibvs.final_pose_error[0] == pytest.approx(0.14e-3, abs=0.01e-3)
+    pbvs = run("calibration", {"control.law": "pbvs", "measurement.pose": "estimated"})
+    assert pbvs.converged and pbvs.final_pose_error[0] == pytest.approx(0.013, abs=0.0005)
+    exact = run("calibration", {"calibration": None, "control.law": "pbvs", "measurement.pose": "estimated"})
+    assert exact.final_pose_error[0] < 1e-4

@@ -410,6 +410,45 @@ def error_vs_views(object_points_per_view: PointsPerView, image_points_per_view:
     return out
 
 
+def board_corners(squares: tuple[int, int], square_m: float) -> Array:
+    """Inner corners of a board of (cols, rows) squares, row by row, centred on the object origin, z = 0."""
+    X = (np.arange(1, squares[0]) - 0.5 * squares[0]) * square_m
+    Y = (np.arange(1, squares[1]) - 0.5 * squares[1]) * square_m
+    gx, gy = np.meshgrid(X, Y)
+    return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+
+
+def synthetic_views(K: ArrayLike, radial: ArrayLike, image_size: tuple[int, int], squares: tuple[int, int],
+                    square_m: float, views: int = 10, noise_px: float = 0.3,
+                    seed: int = 0) -> tuple[list[Array], list[Array], list[Array]]:
+    """Seeded views of a checkerboard: (object points, noisy pixels, poses) per view, for lessons and tests.
+
+    Each pose tilts the board 20-45 degrees in a random direction, 0.42-0.6 m
+    away, with the whole board (plus a one-square margin) inside the image.
+    """
+    rng = np.random.default_rng(seed)
+    K = np.asarray(K, dtype=float)
+    width, height = image_size
+    corners = board_corners(squares, square_m)
+    margin = np.array([[sx * (squares[0] + 1), sy * (squares[1] + 1), 0.0]
+                       for sx in (-0.5, 0.5) for sy in (-0.5, 0.5)]) * square_m
+    from ..geometry import rotation_from_thetau
+
+    poses: list[Array] = []
+    while len(poses) < views:
+        direction = rng.uniform(0.0, 2.0 * np.pi)
+        tilt = np.radians(rng.uniform(20.0, 45.0)) * np.array([np.cos(direction), np.sin(direction), 0.0])
+        cMo = np.eye(4)
+        cMo[:3, :3] = rotation_from_thetau(tilt) @ rotation_from_thetau([0.0, 0.0, rng.uniform(-0.4, 0.4)])
+        cMo[:3, 3] = rng.uniform(0.42, 0.6) * np.array([rng.uniform(-0.15, 0.15), rng.uniform(-0.12, 0.12), 1.0])
+        uv = project_pixels(K, radial, cMo, margin)
+        if (uv > 5).all() and (uv[:, 0] < width - 5).all() and (uv[:, 1] < height - 5).all():
+            poses.append(cMo)
+    images = [project_pixels(K, radial, cMo, corners) + rng.normal(scale=noise_px, size=(len(corners), 2))
+              for cMo in poses]
+    return [corners] * views, images, poses
+
+
 # --------------------------------------------------------------------------- extrinsic calibration of a fixed camera
 
 def camera_pose_from_object(wMo: ArrayLike, cMo: ArrayLike) -> Array:
