@@ -200,45 +200,45 @@ def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float
     return rows, base
 
 
-def _orientation(mu: Array, rows: Array | None) -> tuple[float, Array | None]:
-    """alpha = atan2(2 mu11, mu20 - mu02) / 2 and its row; NaN for an isotropic region (no principal axis)."""
+def _orientation(mu: Array) -> tuple[float, Array | None]:
+    """alpha = atan2(2 mu11, mu20 - mu02) / 2 and its gradient with respect to (mu20, mu11, mu02).
+
+    d alpha = (d mu11 (mu20 - mu02) - mu11 (d mu20 - d mu02)) / ((mu20 - mu02)^2 + 4 mu11^2);
+    NaN and None for an isotropic region (no principal axis).
+    """
     d, s2 = mu[2, 0] - mu[0, 2], 2 * mu[1, 1]
     spread = mu[2, 0] + mu[0, 2]
     denominator = d * d + s2 * s2
     if denominator <= UNDEFINED * spread * spread:
-        return math.nan, None if rows is None else np.full(6, np.nan)
-    alpha = 0.5 * math.atan2(s2, d)
-    if rows is None:
-        return alpha, None
-    return alpha, (rows[1, 1] * d - mu[1, 1] * (rows[2, 0] - rows[0, 2])) / denominator
+        return math.nan, None
+    m11 = mu[1, 1]
+    return 0.5 * math.atan2(s2, d), np.array([-m11, d, m11]) / denominator
 
 
 #: the (i, j) of (mu20, mu11, mu02, mu30, mu21, mu12, mu03), the order of the gradients below
 _MU_I, _MU_J = np.array([2, 1, 0, 3, 2, 1, 0]), np.array([0, 1, 2, 0, 1, 2, 3])
 
 
-def _invariants(mu: Array, rows: Array | None) -> tuple[Array, Array | None]:
-    """I1..I4 (rotation invariants of the centred moments) and their rows.
+def _invariants(mu: Array) -> tuple[Array, Array]:
+    """I1..I4 (rotation invariants of the centred moments) and their gradients (4, 7).
 
     I1 = mu20 mu02 - mu11^2, I2 = (mu20 - mu02)^2 + 4 mu11^2,
     I3 = |c30|^2 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2,
-    I4 = |c21|^2 = (mu30 + mu12)^2 + (mu21 + mu03)^2.
+    I4 = |c21|^2 = (mu30 + mu12)^2 + (mu21 + mu03)^2;
+    the gradients are with respect to (mu20, mu11, mu02, mu30, mu21, mu12, mu03).
     """
     m20, m11, m02 = mu[2, 0], mu[1, 1], mu[0, 2]
     m30, m21, m12, m03 = mu[3, 0], mu[2, 1], mu[1, 2], mu[0, 3]
     p3, q3 = m30 - 3 * m12, 3 * m21 - m03
     p4, q4 = m30 + m12, m21 + m03
     values = np.array([m20 * m02 - m11 * m11, (m20 - m02) ** 2 + 4 * m11 * m11, p3 * p3 + q3 * q3, p4 * p4 + q4 * q4])
-    if rows is None:
-        return values, None
-    # gradients with respect to (mu20, mu11, mu02, mu30, mu21, mu12, mu03)
     gradient = np.array([
         [m02, -2 * m11, m20, 0, 0, 0, 0],
         [2 * (m20 - m02), 8 * m11, -2 * (m20 - m02), 0, 0, 0, 0],
         [0, 0, 0, 2 * p3, 6 * q3, -6 * p3, -2 * q3],
         [0, 0, 0, 2 * p4, 2 * q4, 2 * p4, 2 * q4],
     ])
-    return values, gradient @ rows[_MU_I, _MU_J]
+    return values, gradient
 
 
 def plane_parameters(cMo: Array, normal_o: Array, point_o: Array) -> tuple[float, float, float]:
@@ -324,28 +324,44 @@ class PolygonMoments:
 
     def _features(self, region: tuple, A: float, B: float, C: float, rates: bool = True
                   ) -> tuple[Array, Array | None]:
+        """(s, L): L is one product W R, with R the rows of (a, xg, yg) and of the centred moments
+        and W the chain-rule coefficients of each feature (its gradient)."""
         _, a, xg, yg, mu = region
         rows, base = _region_rows(a, xg, yg, mu, self.order, A, B, C) if rates else (None, None)
-        alpha, d_alpha = _orientation(mu, rows)
+        alpha, d_alpha = _orientation(mu)
         if self.kind != "moments":
             value = np.array([xg, yg, a, alpha])
-            return value, None if rows is None else np.vstack([base[1], base[2], base[0], d_alpha])
-        invariants, d_invariants = _invariants(mu, rows)
+            if rows is None:
+                return value, None
+            if d_alpha is None:
+                return value, np.full((4, 6), np.nan)
+            R = np.vstack([base, rows[_MU_I[:3], _MU_J[:3]]])
+            W = np.zeros((4, 6))
+            W[0, 1] = W[1, 2] = W[2, 0] = 1.0
+            W[3, 3:] = d_alpha
+            return value, W @ R
+        invariants, gradient = _invariants(mu)
         spread = mu[2, 0] + mu[0, 2]
         I1, I2, I3, I4 = invariants
-        if min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED:
-            # a symmetric region: I2 or the odd-order moments vanish, r1 and r2 are undefined
+        if d_alpha is None or min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED:
+            # a symmetric region: I2 or the odd-order moments vanish, r1, r2 (and alpha) are undefined
             return np.full(6, np.nan), None if rows is None else np.full((6, 6), np.nan)
         # r1 = ln(I1 / I2), r2 = ln(I3 / I4): logarithms, so that both rows are relative changes of similar size
         an = self.desired_depth * math.sqrt(self.desired_area / a)
         value = np.array([an * xg, an * yg, an, math.log(I1 / I2), math.log(I3 / I4), alpha])
         if rows is None:
             return value, None
-        d_an = -0.5 * an * base[0] / a
-        dI = d_invariants / invariants[:, None]
-        L = np.vstack([d_an * xg + an * base[1], d_an * yg + an * base[2], d_an, dI[0] - dI[1], dI[2] - dI[3],
-                       d_alpha])
-        return value, L
+        # d an = -an / (2 a) d a;  d xn = xg d an + an d xg;  d r1 = dI1 / I1 - dI2 / I2 ...
+        R = np.vstack([base, rows[_MU_I, _MU_J]])  # rows of a, xg, yg, mu20, mu11, mu02, mu30, mu21, mu12, mu03
+        W = np.zeros((6, 10))
+        k = -0.5 * an / a
+        W[0, 0], W[0, 1] = k * xg, an
+        W[1, 0], W[1, 2] = k * yg, an
+        W[2, 0] = k
+        W[3, 3:] = gradient[0] / I1 - gradient[1] / I2
+        W[4, 3:] = gradient[2] / I3 - gradient[3] / I4
+        W[5, 3:6] = d_alpha
+        return value, W @ R
 
     def error(self, s: Array, s_star: Array) -> Array:
         e = s - s_star
