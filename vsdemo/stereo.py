@@ -33,6 +33,25 @@ The paper's desired image points are "(-40, 0) and (40, 0) for the left and righ
 behind the rig, so the paper's sign convention for u differs from its eq. (5) somewhere.
 We keep eq. (5) and the magnitudes: ``u_l* = +40, u_r* = -40, v* = 0`` (centred pixels), a
 point on the rig's axis at ``Z* = b Fu / 80 = 0.4425 m``.
+
+The study's finding, as this simulation shows it (``compare_laws(CalibrationError(...))``;
+left camera misaligned by (0.5, -0.5, 1) deg, right by (-0.5, 0.5, -0.5) deg, focal lengths
+off by 3 %, baseline by +3 mm; mean |omega_z| in rad/s over the last 50 positioning
+iterations / over the secondary task; tests/test_stereo.py asserts it):
+
+    law 1 stereo 2D point (rank 3)        2e-6  / 3e-5
+    law 2 simplified stereo 2D point      0.062 / 0.062   (keeps turning: 73 deg over the run)
+    law 3 3D point                        0     / 3e-5
+    law 4 linearised 2D point and Z       0     / 3e-5
+    law 5 2D point and Z, end-effector    2e-6  / 1e-4
+    law 6 2D point and Z, camera          2e-6  / 2e-3    (oscillates with zero mean)
+    law 7 2D point and Z, direct          2e-7  / 2e-3    (oscillates with zero mean)
+
+The misaligned cameras break the nominal epipolar constraint v_l = v_r, so s* is
+unreachable; law 2's rank-4 matrix models both cameras at F_e, where a rotation about z
+would separate v_l and v_r, so L^+ e never vanishes and the rig spins. What decides law 1
+is the rank of its inverse: at its structural rank 3 it stops; a plain pseudo-inverse
+inverts a singular value 650 times smaller than the largest and law 1 spins at 15.6 rad/s.
 """
 
 from __future__ import annotations
