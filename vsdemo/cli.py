@@ -73,9 +73,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    for entry in catalogue():
+    entries = catalogue()
+    width = max((len(e.name) for e in entries), default=0) + 2
+    for entry in entries:
         default = " (default)" if entry.name == DEFAULT_LESSON else ""
-        print(f"{entry.name:24s} {entry.title}{default}")
+        print(f"{entry.name:{width}s}{entry.title}{default}")
     return 0
 
 
