@@ -124,3 +124,15 @@ def test_a_lost_feature_is_a_stop_reason_not_an_error():
     assert p.returncode == 0 and "Traceback" not in p.stderr
     d = json.loads(p.stdout)
     assert d["stop_reason"] == "features_lost" and d["lost_reason"].startswith("dot 3 not found")
+
+
+def test_stereo_reports_the_studys_finding():
+    p = vsdemo("stereo", "--json", "-")
+    assert p.returncode == 0, p.stderr
+    laws = json.loads(p.stdout)["laws"]
+    assert len(laws) == 7
+    assert laws["simplified_stereo_2d_point"]["omega_z_positioning"] == pytest.approx(0.062, abs=0.001)
+    others = [v["omega_z_positioning"] for k, v in laws.items() if k != "simplified_stereo_2d_point"]
+    assert max(others) < 1e-4
+    calibrated = json.loads(vsdemo("stereo", "--no-error", "--json", "-").stdout)["laws"]
+    assert max(v["omega_z_positioning"] for v in calibrated.values()) < 1e-5

@@ -1,4 +1,4 @@
-"""The ``vsdemo`` command: serve | run | list | check | bench | find-local-minimum.
+"""The ``vsdemo`` command: serve | run | list | check | bench | find-local-minimum | stereo.
 
 Exit codes: 0 when the command did its job (a run that ends ``diverged`` has
 still run), 2 with a one-line message when the input is invalid, 1 when the
@@ -146,6 +146,22 @@ def _run_progress(max_iterations: int):
     return progress
 
 
+def cmd_stereo(args: argparse.Namespace) -> int:
+    from .stereo import LAWS, REPRESENTATIVE_ERROR, CalibrationError, compare_laws
+
+    error = CalibrationError() if args.no_error else REPRESENTATIVE_ERROR
+    print(f"running the {len(LAWS)} laws of the stereo study...", file=sys.stderr, flush=True)
+    results = compare_laws(error)
+    table = {name: {k: (round(v, 9) if v == v else None) for k, v in result.summary().items()}
+             for name, result in results.items()}
+    report = {"calibration_error": not args.no_error, "laws": table}
+    text = json.dumps(report, indent=2)
+    if args.json and args.json != "-":
+        Path(args.json).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
 def _progress_printer(total: int):
     every = max(1, total // 20)
 
@@ -183,6 +199,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="OUT", help="also write the report to a file")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (for a smoke test)")
     p.set_defaults(run=cmd_bench)
+
+    p = sub.add_parser("stereo", help="the stereo study: seven single-point laws, final |omega_z| of each")
+    p.add_argument("--no-error", action="store_true", help="a perfectly calibrated rig (default: the study's error)")
+    p.add_argument("--json", metavar="OUT", help="also write the report to a file")
+    p.set_defaults(run=cmd_stereo)
 
     p = sub.add_parser("find-local-minimum",
                        help="search start poses where IBVS with L(s) stops in a local minimum")
