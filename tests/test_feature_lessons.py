@@ -257,3 +257,31 @@ def test_calibration_text_numbers():
     assert pbvs.converged and pbvs.final_pose_error[0] == pytest.approx(0.013, abs=0.0005)
     exact = run("calibration", {"calibration": None, "control.law": "pbvs", "measurement.pose": "estimated"})
     assert exact.final_pose_error[0] < 1e-4
+
+
+def test_omnidirectional_camera_text_numbers():
+    from vsdemo.geometry import pose_from_vector
+    omni = run("omnidirectional-camera")
+    assert omni.converged and omni.in_view.min() == 4
+    translation, rotation = omni.final_pose_error
+    assert translation == pytest.approx(0.3e-3, abs=0.05e-3) and rotation == pytest.approx(0.03, abs=0.005)
+    assert omni.condition[0] == pytest.approx(22, abs=0.5) and omni.condition[-1] == pytest.approx(64, abs=0.5)
+    scenario = load_lesson("omnidirectional-camera")
+    points_c = scenario.target.build().points @ scenario.cMo[:3, :3].T + scenario.cMo[:3, 3]
+    off_axis = np.degrees(np.arccos(points_c[:, 2] / np.linalg.norm(points_c, axis=1)))
+    assert off_axis.min() == pytest.approx(66.0, abs=0.1) and off_axis.max() == pytest.approx(81.2, abs=0.1)
+    pinhole = run("omnidirectional-camera", {"camera.model": "pinhole", "camera.xi": None})
+    assert pinhole.stop_reason == "out_of_view" and pinhole.iterations == 0
+    assert np.degrees(np.arctan(320 / 300)) == pytest.approx(47, abs=0.5)
+
+
+def test_unified_camera_settings_are_validated():
+    base = load_lesson("omnidirectional-camera")
+    with pytest.raises(vsdemo.ScenarioError, match="camera.xi"):
+        base.with_overrides({"camera.xi": None})
+    with pytest.raises(vsdemo.ScenarioError, match="camera.xi"):
+        base.with_overrides({"camera.xi": 1.5})
+    with pytest.raises(vsdemo.ScenarioError, match='camera.model = "unified"'):
+        base.with_overrides({"features.type": "lines"})
+    with pytest.raises(vsdemo.ScenarioError, match="measurement.source"):
+        base.with_overrides({"measurement.source": "image"})

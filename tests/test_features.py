@@ -331,3 +331,41 @@ def test_raw_moment_rows_of_the_course_match_finite_differences():
             minus = polygon_moments(observe(exp_se3(twist) @ cMo, cMo, POLYGON, CAMERA).xy, 4)[i, j]
             numeric.append((plus - minus) / (2 * STEP))
         assert np.abs(analytic_row - numeric).max() < RELATIVE_TOLERANCE * max(1.0, np.abs(analytic_row).max())
+
+
+@pytest.mark.parametrize("xi", [0.0, 0.4, 0.8, 1.0])
+def test_unified_point_interaction_matches_finite_differences(xi):
+    from vsdemo.features.points import UnifiedPoints
+    camera = PinholeCamera(fx=300.0, fy=300.0, xi=xi)
+    feature = UnifiedPoints(len(TARGET), xi)
+    for i, cMo in enumerate(random_poses(50, 14)):
+        L = analytic(feature, cMo, cMo, camera)
+        L_fd = finite_difference(feature, cMo, cMo, camera)
+        assert np.abs(L - L_fd).max() / max(1.0, np.abs(L).max()) < RELATIVE_TOLERANCE, (xi, i)
+
+
+def test_unified_point_interaction_is_the_course_formula():
+    """Course 001 (Barreto 2002), with eta = 1: the matrix in terms of (x0, y0) and rho."""
+    from vsdemo.features.points import unified_point_interaction
+    rng = np.random.default_rng(15)
+    for xi in (0.0, 0.3, 0.7):
+        xy = rng.uniform(-0.6, 0.6, size=(6, 2))
+        rho = rng.uniform(0.5, 2.0, size=6)
+        L = unified_point_interaction(xy, rho, xi).reshape(6, 2, 6)
+        nu = 1.0 - xi * xi
+        for (x, y), r, Lp in zip(xy, rho, L):
+            g = np.sqrt(1.0 + nu * (x * x + y * y))
+            a, b = (g - xi) / nu, (1.0 - xi * g) / nu
+            course = np.array([
+                [-(a - xi * x * x) / r, xi * x * y / r, x * g / r, x * y, -b - x * x, y],
+                [xi * x * y / r, -(a - xi * y * y) / r, y * g / r, b + y * y, -x * y, -x],
+            ])
+            assert np.allclose(Lp, course, atol=1e-12)
+
+
+def test_unified_camera_with_xi_zero_is_the_pinhole():
+    from vsdemo.features.points import unified_point_interaction
+    xy = np.array([[0.1, -0.2], [0.3, 0.05]])
+    Z = np.array([1.2, 0.8])
+    rho = np.linalg.norm(np.column_stack([xy * Z[:, None], Z]), axis=1)
+    assert np.allclose(unified_point_interaction(xy, rho, 0.0), ImagePoints(2).interaction(xy.reshape(-1), Z))

@@ -1,4 +1,4 @@
-"""Camera models: the pinhole camera and its intrinsic parameters.
+"""Camera models: the pinhole camera, the unified (omnidirectional) camera, their intrinsics.
 
 A 3D point ``X = (X, Y, Z)`` in the camera frame projects to the normalised
 image point ``x = X / Z, y = Y / Z`` and to the pixel
@@ -6,6 +6,13 @@ image point ``x = X / Z, y = Y / Z`` and to the pixel
     u = cx + fx x,    v = cy + fy y          (course 001, "Image point expressed in pixels")
 
 so pixel features have the interaction matrix ``diag(fx, fy) L_x``.
+
+With ``xi > 0`` the camera follows the unified model of central catadioptric
+cameras (course 001, "Modeling for omnidirectional vision", eta = 1): the
+point is first projected on the unit sphere, then from a centre ``xi`` above
+it, ``x = X / (Z + xi rho)``, ``y = Y / (Z + xi rho)`` with ``rho = ||X||``
+(xi = 0: pinhole; xi = 1: parabolic mirror). Points with Z <= 0 can then be
+seen, as long as ``Z + xi rho > 0``.
 """
 
 from __future__ import annotations
@@ -28,6 +35,26 @@ class PinholeCamera:
     cy: float = 240.0
     width: int = 640
     height: int = 480
+    #: the unified model's mirror parameter; 0 for a pinhole camera
+    xi: float = 0.0
+
+    @property
+    def model(self) -> str:
+        return "pinhole" if self.xi == 0.0 else "unified"
+
+    def projection_depth(self, points_c: ArrayLike) -> Array:
+        """The denominator of the projection: Z (pinhole) or Z + xi ||X|| (unified); a point is seen when > 0."""
+        points_c = np.asarray(points_c, dtype=float)
+        if self.xi == 0.0:
+            return points_c[..., 2]
+        return points_c[..., 2] + self.xi * np.linalg.norm(points_c, axis=-1)
+
+    def project_normalized(self, points_c: ArrayLike) -> Array:
+        """(..., 2) normalised image coordinates of (..., 3) camera-frame points (NaN where not seen)."""
+        points_c = np.asarray(points_c, dtype=float)
+        depth = self.projection_depth(points_c)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where((depth > 0)[..., None], points_c[..., :2] / depth[..., None], np.nan)
 
     @property
     def K(self) -> Array:
@@ -83,12 +110,10 @@ def project(points_c: ArrayLike) -> tuple[Array, Array]:
 
 
 def project_points(camera: PinholeCamera, cMo: ArrayLike, points_o: ArrayLike) -> tuple[Array, NDArray[np.bool_]]:
-    """Pixels of (N, 3) object-frame points seen from pose cMo, and which of them are in front (Z > 0).
+    """Pixels of (N, 3) object-frame points seen from pose cMo, and which of them are seen.
 
-    Points behind the camera get NaN pixels rather than a mirrored image.
+    Points behind the camera (projection depth <= 0) get NaN pixels rather than a mirrored image.
     """
     points_c = transform_points(cMo, points_o)
-    in_front = points_c[:, 2] > 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xy = np.where(in_front[:, None], points_c[:, :2] / points_c[:, 2:3], np.nan)
-    return camera.normalized_to_pixel(xy), in_front
+    in_front = camera.projection_depth(points_c) > 0.0
+    return camera.normalized_to_pixel(camera.project_normalized(points_c)), in_front

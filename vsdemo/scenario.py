@@ -29,6 +29,7 @@ from . import targets
 from .targets import Target
 
 LAWS = ("ibvs", "pbvs", "2.5d")
+CAMERA_MODELS = ("pinhole", "unified")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines")
 _POINT_TARGETS = ("square", "points", "polygon")
 #: the IBVS feature types and the target kinds each one can be computed from
@@ -341,10 +342,21 @@ class _Table:
 def _camera(t: _Table) -> PinholeCamera:
     width = t.integer("width", 640, low=16, high=8192)
     height = t.integer("height", 480, low=16, high=8192)
+    model = t.choice("model", "pinhole", CAMERA_MODELS)
+    if model == "unified":
+        if not t.has("xi"):
+            raise ScenarioError(t.source, t.key("xi"), 'is required with model = "unified": the mirror parameter, '
+                                                      "> 0 and <= 1 (1: parabolic mirror)")
+        xi = t.number("xi", None, check=lambda v: 0 < v <= 1, allowed="> 0 and <= 1")
+    else:
+        if t.has("xi"):
+            raise t.fail("xi", 'applies to model = "unified" only')
+        xi = 0.0
     camera = PinholeCamera(
         width=width, height=height,
         fx=t.positive("fx", 800.0, "pixels"), fy=t.positive("fy", 800.0, "pixels"),
         cx=t.number("cx", 0.5 * width, unit="pixels"), cy=t.number("cy", 0.5 * height, unit="pixels"),
+        xi=xi,
     )
     t.finish()
     return camera
@@ -504,7 +516,8 @@ def _lesson(t: _Table) -> LessonConfig:
     return LessonConfig(summary=summary, text=text, observe=observe, expect=expect)
 
 
-def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig) -> MeasurementConfig:
+def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig,
+                 camera: PinholeCamera) -> MeasurementConfig:
     m = MeasurementConfig()
     config = MeasurementConfig(
         source=t.choice("source", m.source, MEASUREMENT_SOURCES),
@@ -525,6 +538,9 @@ def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: 
         if config.pose_method in ("homography", "opencv_ippe") and target.kind == "points":
             raise t.fail("pose_method", "needs coplanar points in the object's z = 0 plane: use a square or a "
                                         'polygon, or pose_method = "dlt" / "iterative"')
+    if config.source == "image" and camera.model != "pinhole":
+        raise t.fail("source", '"image" renders through a pinhole camera; camera.model = "unified" measures '
+                               'by projection only')
     if config.source == "image":
         if target.kind not in ("square", "points", "polygon"):
             raise t.fail("source", f'"image" measures the dots of a target of points (kind "square", "points" or '
@@ -565,9 +581,11 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
     return tuple(notes)
 
 
-def _check_in_front(source: str, key: str, vector: tuple[float, ...], target: Target) -> None:
+def _check_in_front(source: str, key: str, vector: tuple[float, ...], target: Target,
+                    camera: PinholeCamera | None = None) -> None:
     points_c = transform_points(pose_from_vector(vector), target.points)
-    behind = np.flatnonzero(points_c[:, 2] <= MIN_DEPTH)
+    depth = points_c[:, 2] if camera is None else camera.projection_depth(points_c)
+    behind = np.flatnonzero(depth <= MIN_DEPTH)
     if behind.size:
         i = int(behind[0])
         raise ScenarioError(source, f"{key} = {_show(list(vector))}",
@@ -656,8 +674,8 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     goal_table = root.table("goal") or _Table({}, "goal", source)
     goal = goal_table.vector("cdMo", None, 6, "[tx, ty, tz, tux, tuy, tuz] in metres and degrees")
     goal_table.finish()
-    _check_in_front(source, "start.cMo", start, target)
-    _check_in_front(source, "goal.cdMo", goal, target)
+    _check_in_front(source, "start.cMo", start, target, camera)
+    _check_in_front(source, "goal.cdMo", goal, target, camera)
 
     control = _control(root.table("control") or _Table({}, "control", source))
 
@@ -669,6 +687,10 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
                             f'cannot be computed from a target of kind "{target_config.kind}"; it needs target.kind '
                             f"{allowed}")
     features = ibvs_features if control.law == "ibvs" else control.law
+    if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and ibvs_features != "points")):
+        what = f'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
+        raise ScenarioError(source, 'camera.model = "unified"',
+                            f'works with law "ibvs" and features "points", or law "pbvs"; {what} assumes a pinhole')
     features_table.finish()
 
     noise_table = root.table("noise") or _Table({}, "noise", source)
@@ -687,7 +709,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     calibration_table.finish()
 
     measurement = _measurement(root.table("measurement") or _Table({}, "measurement", source), control,
-                               ibvs_features, target_config)
+                               ibvs_features, target_config, camera)
     notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
     lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source))

@@ -35,7 +35,7 @@ from .features import (ImagePoints, LogDepth, Observation, OriginPoint, PixelPoi
                        Translation, observe)
 from .features.lines import CylinderLimbs, Lines
 from .features.moments import EllipseMoments, PolygonMoments, plane_parameters, polygon_moments
-from .features.points import PolarPoints, SphericalPoints
+from .features.points import PolarPoints, SphericalPoints, UnifiedPoints
 from .features.segments import Segments
 from .geometry import inverse, thetau_from_rotation
 from .robots import FreeFlyingCamera
@@ -66,6 +66,8 @@ def build_task(scenario: Scenario, target: Target) -> Task:
     if control.law == "2.5d":
         return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
     kind = scenario.features
+    if kind == "points" and scenario.camera.xi != 0.0:
+        return Task([UnifiedPoints(n, scenario.camera.xi)])
     if kind == "points":
         return Task([ImagePoints(n)])
     if kind == "points_pixels":
@@ -177,15 +179,15 @@ class Result:
         """(K+1, N, 2) pixel coordinates of the target points in the true image (what the camera sees)."""
         points_c = np.einsum("kij,nj->kni", self.cMo[:, :3, :3], self.scenario.target.build().points)
         points_c += self.cMo[:, None, :3, 3]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xy = points_c[..., :2] / points_c[..., 2:3]
-        return self.scenario.camera.normalized_to_pixel(xy)
+        camera = self.scenario.camera
+        return camera.normalized_to_pixel(camera.project_normalized(points_c))
 
     @cached_property
     def desired_image_points(self) -> Array:
         """(N, 2) pixel coordinates of the target points seen from the goal pose."""
         points_c = transform_points(self.scenario.cdMo, self.scenario.target.build().points)
-        return self.scenario.camera.normalized_to_pixel(points_c[:, :2] / points_c[:, 2:3])
+        camera = self.scenario.camera
+        return camera.normalized_to_pixel(camera.project_normalized(points_c))
 
     @property
     def camera_path(self) -> Array:
@@ -374,9 +376,9 @@ class Simulation:
     def count_in_view(self, cMo: Array) -> Array:
         """(K,) how many target points project inside the image at each of the (K, 4, 4) poses."""
         points_c = np.einsum("kij,nj->kni", cMo[:, :3, :3], self.points_o) + cMo[:, None, :3, 3]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xy = points_c[..., :2] / points_c[..., 2:3]
-        inside = (points_c[..., 2] > 0) & ((xy >= self._view_low) & (xy <= self._view_high)).all(axis=-1)
+        xy = self.camera.project_normalized(points_c)
+        with np.errstate(invalid="ignore"):
+            inside = ((xy >= self._view_low) & (xy <= self._view_high)).all(axis=-1)
         return inside.sum(axis=1)
 
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
@@ -395,6 +397,8 @@ class Simulation:
         max_distance = DIVERGENCE_FACTOR * start_distance
         poses, values, errors, norms, speeds, conds, estimate_errors = [], [], [], [], [], [], []
         track_estimate = law.interaction in ("learned", "broyden")
+        # a unified camera sees what lies in front of its mirror: Z + xi rho > 0, not Z > 0
+        unified = self.camera.projection_depth if self.camera.xi != 0.0 else None
         stop_reason = "max_iterations"
         k = 0
         while True:
@@ -412,7 +416,7 @@ class Simulation:
                     estimate_errors.append(math.nan)
                 stop_reason, self.lost_reason = "features_lost", obs.lost
                 break
-            if obs.points_c[:, 2].min() <= MIN_DEPTH:
+            if (obs.points_c[:, 2].min() if unified is None else unified(obs.points_c).min()) <= MIN_DEPTH:
                 conds.append(math.nan)
                 if track_estimate:
                     estimate_errors.append(math.nan)

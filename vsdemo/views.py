@@ -494,10 +494,8 @@ def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[A
     """
     cMo = np.asarray(cMo, dtype=float)
     points_c = np.einsum("kij,nj->kni", cMo[:, :3, :3], points_o) + cMo[:, None, :3, 3]
-    in_front = points_c[..., 2] > 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xy = np.where(in_front[..., None], points_c[..., :2] / points_c[..., 2:3], np.nan)
-    return camera.normalized_to_pixel(xy), in_front
+    in_front = camera.projection_depth(points_c) > 0.0
+    return camera.normalized_to_pixel(camera.project_normalized(points_c)), in_front
 
 
 # --------------------------------------------------------------------------- rendered camera image

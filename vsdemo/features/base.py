@@ -131,12 +131,18 @@ def observe(cMo: Array, cdMo: Array, points_o: Array, camera: PinholeCamera,
     points and of the object origin.
     """
     points_c = points_o @ cMo[:3, :3].T + cMo[:3, 3]
-    xy = points_c[:, :2] / points_c[:, 2:3]
+    if camera.xi == 0.0:
+        xy = points_c[:, :2] / points_c[:, 2:3]
+    else:  # the unified model
+        xy = camera.project_normalized(points_c)
     if believed is None and pixel_noise is None:
-        return Observation(cMo, cdMo, points_c, xy)
+        obs = Observation(cMo, cdMo, points_c, xy)
+        if camera.xi != 0.0:
+            obs._origin_xy = camera.project_normalized(cMo[:3, 3])
+        return obs
     believed = camera if believed is None else believed
-    t = cMo[:3, 3]
-    uv = np.vstack([xy, t[:2] / t[2]]) * (camera.fx, camera.fy) + (camera.cx, camera.cy)
+    origin = camera.project_normalized(cMo[:3, 3])
+    uv = np.vstack([xy, origin]) * (camera.fx, camera.fy) + (camera.cx, camera.cy)
     if pixel_noise is not None:
         uv = uv + pixel_noise
     measured = (uv - (believed.cx, believed.cy)) / (believed.fx, believed.fy)

@@ -220,3 +220,71 @@ class SphericalPoints:
 
     def error(self, s: Array, s_star: Array) -> Array:
         return s - s_star
+
+
+def lift_to_sphere(xy: Array, xi: float) -> Array:
+    """(N, 3) unit-sphere points whose unified projection with parameter xi is ``xy`` (N, 2).
+
+    Inverting x = X / (Z + xi rho): x_s = (eta x, eta y, eta - xi) with
+    eta = (xi + sqrt(1 + (1 - xi^2)(x^2 + y^2))) / (x^2 + y^2 + 1).
+    """
+    r2 = (xy * xy).sum(axis=1)
+    eta = (xi + np.sqrt(1.0 + (1.0 - xi * xi) * r2)) / (r2 + 1.0)
+    return np.column_stack([eta * xy[:, 0], eta * xy[:, 1], eta - xi])
+
+
+def unified_point_interaction(xy: Array, rho: Array, xi: float) -> Array:
+    """The (2N, 6) interaction matrix of N image points of a unified camera (course 001, Barreto 2002).
+
+    With the point X = rho x_s lifted from its image point, the chain rule on
+    x = X / D, D = Z + xi rho, gives d(x, y)/dX = (1/D) [I2 | 0] - (x, y)^T (dD/dX) / D,
+    dD/dX = xi X^T / rho + (0, 0, 1), and dX/dt = [-I3  [X]x] v. For xi = 0 it is the
+    pinhole point matrix; the tests compare it with the course's closed form and with
+    finite differences.
+    """
+    X = lift_to_sphere(xy, xi) * rho[:, None]
+    D = X[:, 2] + xi * rho
+    dD = xi * X / rho[:, None]
+    dD[:, 2] += 1.0
+    n = xy.shape[0]
+    J = np.zeros((n, 2, 3))
+    J[:, 0, 0] = J[:, 1, 1] = 1.0
+    J -= xy[:, :, None] * dD[:, None, :]
+    J /= D[:, None, None]
+    point_rows = np.zeros((n, 3, 6))  # dX/dt = [-I3  [X]x] v
+    point_rows[:, 0, 0] = point_rows[:, 1, 1] = point_rows[:, 2, 2] = -1.0
+    x, y, z = X[:, 0], X[:, 1], X[:, 2]
+    point_rows[:, 0, 4], point_rows[:, 0, 5] = -z, y
+    point_rows[:, 1, 3], point_rows[:, 1, 5] = z, -x
+    point_rows[:, 2, 3], point_rows[:, 2, 4] = -y, x
+    return (J @ point_rows).reshape(-1, 6)
+
+
+@dataclass(frozen=True, eq=False)
+class UnifiedPoints:
+    """s = (x1, y1, ...): the target's points in the normalised image of a unified (omnidirectional) camera.
+
+    Its matrix needs each point's distance rho = ||X|| (the unified model's
+    "depth"), which the depth choices may replace by desired or constant ones.
+    """
+
+    n_points: int
+    xi: float
+    labels: tuple[str, ...] = field(init=False)
+    uses_image = True
+    params_are_depths = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "labels", _point_labels(self.n_points, "x", "y"))
+
+    def value(self, obs: Observation) -> Array:
+        return obs.xy.reshape(-1)
+
+    def params(self, obs: Observation) -> Array:
+        return np.linalg.norm(obs.points_c, axis=1)
+
+    def interaction(self, s: Array, params: Array) -> Array:
+        return unified_point_interaction(s.reshape(-1, 2), params, self.xi)
+
+    def error(self, s: Array, s_star: Array) -> Array:
+        return s - s_star

@@ -665,6 +665,9 @@ def render_target(camera: PinholeCamera, target: Target, cMo: ArrayLike, *, styl
     (30, 220)
     """
     cMo = np.asarray(cMo, dtype=float)
+    if camera.xi != 0.0:
+        raise ValueError("the renderer draws through a pinhole camera; a unified (omnidirectional) camera "
+                         "has no rendered image yet")
     if mesh is not None or target.kind in ("sphere", "cylinder"):
         return render_mesh(camera, cMo, mesh if mesh is not None else target_mesh(target), **options)
     if target.kind == "lines":
