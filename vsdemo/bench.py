@@ -119,7 +119,7 @@ FAMILY_LESSONS = {
     "points": "ibvs-four-points", "points_polar": "polar-points", "points_spherical": "spherical-points",
     "segments_normalized": "segments", "lines": "lines", "ellipse (circle)": "ellipse-circle",
     "ellipse (sphere)": "ellipse-sphere", "cylinder": "cylinder", "moments": "moments",
-    "broyden": "broyden",
+    "broyden": "broyden", "points (unified camera)": "omnidirectional-camera",
 }
 
 
@@ -133,6 +133,7 @@ def family_steps(calls: int = 1000, repeats: int = 5) -> dict[str, dict[str, flo
         n_points = max(3, (rows + 1) // 2)
         cloud = np.column_stack([rng.uniform(-0.1, 0.1, (n_points, 2)), rng.uniform(-0.05, 0.05, n_points)])
         points = scenario.with_overrides({"features.type": "points",
+                                          "camera.model": "pinhole", "camera.xi": None,
                                           "target": {"kind": "points", "points": cloud.tolist()}, "start.cMo": [0.0, 0.0, 1.0, 5.0, 5.0, 30.0],
                                           "goal.cdMo": [0.0, 0.0, 0.8, 0.0, 0.0, 0.0],
                                           "control.interaction": "current", "control.depth": "true"})

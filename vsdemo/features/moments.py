@@ -289,11 +289,11 @@ class PolygonMoments:
         return 3 if self.kind == "moments" else 2
 
     def moments(self, obs: Observation) -> Array:
-        """Raw moments m_ij of the image polygon (to order 4 or 3), as ``polygon_moments`` gives them."""
-        return self._moments_of(obs.xy)[0]
+        """Centred moments mu_ij of the image polygon (to order 4 or 3)."""
+        return self._moments_of(obs.xy)[3]
 
     def _moments_of(self, xy: Array) -> Array:
-        """(raw moments, a, xg, yg, centred moments) of the image polygon, remembered for the last vertices seen.
+        """(a, xg, yg, centred moments) of the image polygon, remembered for the last vertices seen.
 
         A control step asks for them twice (the value, then L from the same
         measurement); the memo halves the cost.
@@ -301,11 +301,17 @@ class PolygonMoments:
         key = xy.tobytes()
         memo = self.__dict__.setdefault("_memo", {})
         if memo.get("key") != key:
-            M = polygon_moments(xy, self.order + 1)
-            a = float(M[0, 0])
-            xg, yg = float(M[1, 0]) / a, float(M[0, 1]) / a
-            memo["key"], memo["M"] = key, (M, a, xg, yg, raw_from_centred(M, -xg, -yg, M.shape[0] - 1))
-        return memo["M"]
+            # area and centroid by the shoelace formulas, then the centred moments as the moments of
+            # the polygon moved to its centroid (exact, and cheaper than the binomial shift)
+            x0, y0 = xy[:, 0], xy[:, 1]
+            x1, y1 = np.concatenate((x0[1:], x0[:1])), np.concatenate((y0[1:], y0[:1]))
+            cross = x0 * y1 - x1 * y0
+            signed = 0.5 * float(cross.sum())
+            xg = float(((x0 + x1) * cross).sum()) / (6.0 * signed)
+            yg = float(((y0 + y1) * cross).sum()) / (6.0 * signed)
+            mu = polygon_moments(xy - (xg, yg), self.order + 1)
+            memo["key"], memo["region"] = key, (abs(signed), xg, yg, mu)
+        return memo["region"]
 
     def value(self, obs: Observation) -> Array:
         return self._features(self._moments_of(obs.xy), 0.0, 0.0, 1.0, rates=False)[0]
@@ -326,7 +332,7 @@ class PolygonMoments:
                   ) -> tuple[Array, Array | None]:
         """(s, L): L is one product W R, with R the rows of (a, xg, yg) and of the centred moments
         and W the chain-rule coefficients of each feature (its gradient)."""
-        _, a, xg, yg, mu = region
+        a, xg, yg, mu = region
         rows, base = _region_rows(a, xg, yg, mu, self.order, A, B, C) if rates else (None, None)
         alpha, d_alpha = _orientation(mu)
         if self.kind != "moments":
