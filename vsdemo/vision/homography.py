@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vsdemo.geometry import skew
-from vsdemo.vision.epipolar import hartley_normalisation, homogeneous
+from vsdemo.vision.epipolar import homogeneous
+from vsdemo.vision.pose import estimate_homography, homography_equations
 
 Array = NDArray[np.float64]
 
@@ -40,22 +40,19 @@ def homography_design_matrix(points_from: ArrayLike, points_to: ArrayLike) -> Ar
 
         A_i = [ x_i S(s~_to,i)   y_i S(s~_to,i)   S(s~_to,i) ],     (x_i, y_i) = s_from,i,
 
-    three equations of rank 2 per point, hence at least 4 points.
+    three equations of rank 2 per point, hence at least 4 points. It is the system of the
+    homography PnP, ``pose.homography_equations``.
     """
-    src = homogeneous(points_from)
-    dst = homogeneous(points_to)
-    blocks = [np.hstack([x * skew(m) for x in s]) for s, m in zip(src, dst)]
-    return np.vstack(blocks)
+    return homography_equations(points_from, points_to)
 
 
 def homography_dlt(points_from: ArrayLike, points_to: ArrayLike) -> Array:
     """DLT estimate of H with ``p~_to ~ H p~_from`` from N >= 4 correspondences (pixels or normalised).
 
-    Hartley-normalise both point sets (``T_from``, ``T_to``), take the unit
-    ``h`` minimising ``||A h||`` (last right singular vector of the notes'
-    ``A``), then undo the normalisation ``H = T_to^-1 H_n T_from``. Scaled so that
-    ``H[2, 2] = 1`` when it is not zero, as ``cv2.findHomography`` returns it.
-    Argument order is OpenCV's (``src``, ``dst``).
+    The estimate of ``pose.estimate_homography`` (Hartley normalisation, the
+    notes' ``A h = 0`` solved by SVD), scaled so that ``H[2, 2] = 1`` when it is
+    not zero, as ``cv2.findHomography`` returns it. Argument order is OpenCV's
+    (``src``, ``dst``).
 
     >>> square = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
     >>> moved = [[2.0, 3.0], [4.0, 3.0], [4.0, 5.0], [2.0, 5.0]]       # scale 2, shift (2, 3)
@@ -68,10 +65,7 @@ def homography_dlt(points_from: ArrayLike, points_to: ArrayLike) -> Array:
     dst = np.asarray(points_to, dtype=float).reshape(-1, 2)
     if len(src) < 4 or len(src) != len(dst):
         raise ValueError(f"need N >= 4 matching points in each image, got {len(src)} and {len(dst)}")
-    src_n, T_from = hartley_normalisation(src)
-    dst_n, T_to = hartley_normalisation(dst)
-    h = np.linalg.svd(homography_design_matrix(src_n, dst_n))[2][-1]
-    H = np.linalg.inv(T_to) @ h.reshape(3, 3, order="F") @ T_from
+    H = estimate_homography(src, dst)
     return H / H[2, 2] if abs(H[2, 2]) > 1e-12 * np.linalg.norm(H) else H / np.linalg.norm(H)
 
 
