@@ -260,7 +260,6 @@ def test_calibration_text_numbers():
 
 
 def test_omnidirectional_camera_text_numbers():
-    from vsdemo.geometry import pose_from_vector
     omni = run("omnidirectional-camera")
     assert omni.converged and omni.in_view.min() == 4
     translation, rotation = omni.final_pose_error

@@ -688,7 +688,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
                             f"{allowed}")
     features = ibvs_features if control.law == "ibvs" else control.law
     if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and ibvs_features != "points")):
-        what = f'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
+        what = 'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
         raise ScenarioError(source, 'camera.model = "unified"',
                             f'works with law "ibvs" and features "points", or law "pbvs"; {what} assumes a pinhole')
     features_table.finish()
