@@ -261,30 +261,17 @@ def unified_point_interaction(xy: Array, rho: Array, xi: float) -> Array:
 
 
 @dataclass(frozen=True, eq=False)
-class UnifiedPoints:
+class UnifiedPoints(ImagePoints):
     """s = (x1, y1, ...): the target's points in the normalised image of a unified (omnidirectional) camera.
 
     Its matrix needs each point's distance rho = ||X|| (the unified model's
     "depth"), which the depth choices may replace by desired or constant ones.
     """
 
-    n_points: int
-    xi: float
-    labels: tuple[str, ...] = field(init=False)
-    uses_image = True
-    params_are_depths = True
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "labels", _point_labels(self.n_points, "x", "y"))
-
-    def value(self, obs: Observation) -> Array:
-        return obs.xy.reshape(-1)
+    xi: float = 0.0
 
     def params(self, obs: Observation) -> Array:
         return np.linalg.norm(obs.points_c, axis=1)
 
     def interaction(self, s: Array, params: Array) -> Array:
         return unified_point_interaction(s.reshape(-1, 2), params, self.xi)
-
-    def error(self, s: Array, s_star: Array) -> Array:
-        return s - s_star
