@@ -284,3 +284,24 @@ def test_unified_camera_settings_are_validated():
         base.with_overrides({"features.type": "lines"})
     with pytest.raises(vsdemo.ScenarioError, match="measurement.source"):
         base.with_overrides({"measurement.source": "image"})
+
+
+def test_eye_to_hand_text_numbers():
+    from vsdemo.geometry import inverse, twist_transform
+    exact = run("eye-to-hand", {"camera.extrinsic_error_deg": [0.0, 0.0, 0.0]})
+    in_hand = run("ibvs-four-points")
+    assert exact.iterations == in_hand.iterations == 419
+    assert np.abs(exact.features - in_hand.features).max() < 1e-12
+    # the recorded twist is the end-effector's: v_e = -eVc v
+    for k in (0, 100):
+        expected = -(twist_transform(inverse(in_hand.cMo[k])) @ in_hand.velocity[k])
+        assert np.allclose(exact.velocity[k], expected, atol=1e-12)
+    assert run("eye-to-hand").iterations == 453
+    assert run("eye-to-hand", {"camera.extrinsic_error_deg": [0.0, 0.0, 60.0]}).iterations == 920
+    failed = run("eye-to-hand", {"camera.extrinsic_error_deg": [0.0, 0.0, 100.0]})
+    assert failed.stop_reason == "behind_camera"
+
+
+def test_extrinsic_error_needs_eye_to_hand():
+    with pytest.raises(vsdemo.ScenarioError, match="camera.extrinsic_error_deg"):
+        load_lesson("ibvs-four-points").with_overrides({"camera.extrinsic_error_deg": [0.0, 0.0, 5.0]})

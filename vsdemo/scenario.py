@@ -30,6 +30,7 @@ from .targets import Target
 
 LAWS = ("ibvs", "pbvs", "2.5d")
 CAMERA_MODELS = ("pinhole", "unified")
+CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines")
 _POINT_TARGETS = ("square", "points", "polygon")
 #: the IBVS feature types and the target kinds each one can be computed from
@@ -198,6 +199,10 @@ class Scenario:
     calibration: CalibrationConfig
     lesson: LessonConfig
     measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
+    #: "eye_in_hand" (the camera moves) or "eye_to_hand" (a fixed camera, the target on the end-effector)
+    camera_mount: str = "eye_in_hand"
+    #: eye-to-hand: the error (theta-u, deg) of the camera orientation the controller believes in
+    extrinsic_error_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
     #: settings that the chosen law does not use, in words (printed by `vsdemo run`, shown by the app)
     notes: tuple[str, ...] = ()
     raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
@@ -339,7 +344,12 @@ class _Table:
                 raise ScenarioError(self.source, self.key(key), f"unknown key{hint}; allowed here: {allowed}")
 
 
-def _camera(t: _Table) -> PinholeCamera:
+def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...]]:
+    mount = t.choice("mount", "eye_in_hand", CAMERA_MOUNTS)
+    extrinsic_error = t.vector("extrinsic_error_deg", [0.0, 0.0, 0.0], 3, "theta-u of the camera orientation "
+                               "error, degrees")
+    if mount != "eye_to_hand" and t.has("extrinsic_error_deg"):
+        raise t.fail("extrinsic_error_deg", 'applies to mount = "eye_to_hand" only')
     width = t.integer("width", 640, low=16, high=8192)
     height = t.integer("height", 480, low=16, high=8192)
     model = t.choice("model", "pinhole", CAMERA_MODELS)
@@ -359,7 +369,7 @@ def _camera(t: _Table) -> PinholeCamera:
         xi=xi,
     )
     t.finish()
-    return camera
+    return camera, mount, extrinsic_error
 
 
 def _point_list(t: _Table, key: str, width: int, what: str) -> list[list[float]]:
@@ -664,7 +674,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     root = _Table(data, "", source)
 
     title = root.text("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
-    camera = _camera(root.table("camera") or _Table({}, "camera", source))
+    camera, camera_mount, extrinsic_error = _camera(root.table("camera") or _Table({}, "camera", source))
     target_config = _target(root.table("target") or _Table({}, "target", source))
     target = target_config.build()
 
@@ -716,4 +726,5 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
-                    measurement=measurement, notes=notes, raw=data)
+                    measurement=measurement, camera_mount=camera_mount, extrinsic_error_deg=extrinsic_error,
+                    notes=notes, raw=data)

@@ -13,7 +13,11 @@ Loop semantics (DESIGN.md), at iteration k = 0, 1, ...:
    cond(L-hat_k) > max_condition (``singular``);
 4. otherwise the law computes v_k and the platform (the free-flying camera,
    ``robots/free_camera.py``) applies it for dt as a constant twist:
-   ``cMo <- exp(-v_k dt) @ cMo`` (= inverse(exp(v dt)) cMo).
+   ``cMo <- exp(-v_k dt) @ cMo`` (= inverse(exp(v dt)) cMo). With
+   ``camera.mount = "eye_to_hand"`` the camera is fixed and the target rides on
+   a free-flying end-effector: its twist is ``v_e = -eVc v_k`` (computed with
+   the camera pose the controller believes in) and ``cMo <- cMo exp(v_e dt)``;
+   the recorded velocities are then the end-effector's.
 
 So a result holds iterations + 1 measurements and iterations velocities.
 """
@@ -37,7 +41,7 @@ from .features.lines import CylinderLimbs, Lines
 from .features.moments import EllipseMoments, PolygonMoments, plane_parameters, polygon_moments
 from .features.points import PolarPoints, SphericalPoints, UnifiedPoints
 from .features.segments import Segments
-from .geometry import inverse, thetau_from_rotation
+from .geometry import exp_se3, inverse, pose, thetau_from_rotation, twist_transform
 from .robots import FreeFlyingCamera
 from .scenario import MIN_DEPTH, Scenario, ScenarioError
 from .targets import Target
@@ -226,6 +230,7 @@ class Result:
             "source": self.scenario.source,
             "law": self.scenario.control.law,
             "features_type": self.scenario.features,
+            "camera_mount": self.scenario.camera_mount,
             "stop_reason": self.stop_reason,
             "converged": self.converged,
             "local_minimum": self.local_minimum,
@@ -391,6 +396,8 @@ class Simulation:
         n_points = self.points_o.shape[0]
 
         move = self.platform.move
+        eye_to_hand = self.scenario.camera_mount == "eye_to_hand"
+        extrinsic_error = pose((0.0, 0.0, 0.0), np.radians(self.scenario.extrinsic_error_deg))
         cMo = self.scenario.cMo
         centroid_h = np.append(self._centroid_o, 1.0)
         start_distance = float(np.linalg.norm((cMo @ centroid_h)[:3]))
@@ -448,8 +455,14 @@ class Simulation:
             if not cond <= max_condition:
                 stop_reason = "singular"
                 break
+            if eye_to_hand:
+                # the camera is fixed; the end-effector carrying the target gets v_e = -eVc v (course 001:
+                # v_q = -v_o), computed with the camera pose the controller believes in
+                v = -(twist_transform(inverse(extrinsic_error @ cMo)) @ v)
+                cMo = cMo @ exp_se3(v * dt)
+            else:
+                cMo = move(cMo, v, dt)
             speeds.append(v)
-            cMo = move(cMo, v, dt)
             k += 1
             if progress is not None and k % 256 == 0:
                 progress(k)
