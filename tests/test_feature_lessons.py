@@ -305,3 +305,78 @@ def test_eye_to_hand_text_numbers():
 def test_extrinsic_error_needs_eye_to_hand():
     with pytest.raises(vsdemo.ScenarioError, match="camera.extrinsic_error_deg"):
         load_lesson("ibvs-four-points").with_overrides({"camera.extrinsic_error_deg": [0.0, 0.0, 5.0]})
+
+
+def _two_views(points):
+    """Normalised images of object points in view 1 (the goal camera) and view 2 (the start camera)."""
+    from vsdemo.geometry import inverse
+    scenario = load_lesson("ibvs-four-points")
+    def image(M):
+        pc = points @ M[:3, :3].T + M[:3, 3]
+        return pc[:, :2] / pc[:, 2:3]
+    return image(scenario.cdMo), image(scenario.cMo), scenario.cMo @ inverse(scenario.cdMo), scenario
+
+
+def _angle_deg(R):
+    from vsdemo.geometry import thetau_from_rotation
+    return float(np.degrees(np.linalg.norm(thetau_from_rotation(R))))
+
+
+def test_homography_decomposition_text_numbers():
+    from vsdemo.vision import homography
+    x1, x2, c2Mc1, scenario = _two_views(scenario_points := load_lesson("homography-decomposition").target.build().points)
+    solutions = homography.decompose_homography(homography.homography_dlt(x1, x2))
+    assert len(solutions) == 4
+    visible = homography.visible_solutions(solutions, x1, x2)
+    assert len(visible) == 2
+    true = min(visible, key=lambda s: _angle_deg(s.R @ c2Mc1[:3, :3].T))
+    impostor = max(visible, key=lambda s: _angle_deg(s.R @ c2Mc1[:3, :3].T))
+    assert _angle_deg(true.R @ c2Mc1[:3, :3].T) < 1e-9
+    assert np.allclose(true.t_over_d, c2Mc1[:3, 3] / 0.75, atol=1e-9)
+    assert np.allclose(true.t_over_d, [0.2805, 0.0893, 0.3618], atol=5e-5) and np.allclose(true.normal, [0, 0, 1])
+    assert _angle_deg(impostor.R @ c2Mc1[:3, :3].T) == pytest.approx(17.2, abs=0.05)
+    assert np.degrees(np.arccos(impostor.normal[2])) == pytest.approx(40, abs=0.5)
+    # a third view (the camera half-way through the run) confirms the true normal only
+    middle = run("homography-decomposition").cMo[200]
+    pc = scenario_points @ middle[:3, :3].T + middle[:3, 3]
+    xa = pc[:, :2] / pc[:, 2:3]
+    auxiliary = homography.visible_solutions(homography.decompose_homography(homography.homography_dlt(x1, xa)), x1, xa)
+    chosen, angle = homography.disambiguate_with_third_view(visible, auxiliary)
+    assert np.allclose(chosen.normal, true.normal) and angle < 1e-6
+
+
+def test_epipolar_geometry_text_numbers():
+    from vsdemo.vision import epipolar
+    square = load_lesson("epipolar-geometry").target.build().points
+    x1, x2, c2Mc1, scenario = _two_views(square)
+    E = epipolar.essential_from_pose(c2Mc1)
+    assert np.abs(epipolar.epipolar_residuals(E, x1, x2)).max() < 1e-15
+    e1, e2 = epipolar.epipoles(epipolar.fundamental_from_essential(E, scenario.camera.K))
+    assert np.allclose(e1[:2], [1158, -100], atol=1) and np.allclose(e2[:2], [940, 438], atol=1)
+    assert np.linalg.norm(c2Mc1[:3, 3]) == pytest.approx(0.35, abs=0.005)
+    rng = np.random.default_rng(0)
+    cloud = np.column_stack([rng.uniform(-0.1, 0.1, (12, 2)), rng.uniform(-0.05, 0.05, 12)])
+    X1, X2, _, _ = _two_views(cloud)
+    recovered, in_front = epipolar.pose_from_essential(epipolar.essential_eight_point(X1, X2), X1, X2)
+    assert in_front == 12 and _angle_deg(recovered[:3, :3] @ c2Mc1[:3, :3].T) < 1e-9
+    direction = c2Mc1[:3, 3] / np.linalg.norm(c2Mc1[:3, 3])
+    assert np.allclose(recovered[:3, 3] / np.linalg.norm(recovered[:3, 3]), direction, atol=1e-9)
+
+
+def test_triangulation_text_numbers():
+    from vsdemo.geometry import inverse
+    from vsdemo.vision.triangulation import triangulate
+    rng = np.random.default_rng(0)
+    cloud = np.column_stack([rng.uniform(-0.1, 0.1, (12, 2)), rng.uniform(-0.05, 0.05, 12)])
+    X1, X2, c2Mc1, scenario = _two_views(cloud)
+    truth = cloud @ scenario.cdMo[:3, :3].T + scenario.cdMo[:3, 3]
+    assert np.abs(triangulate(X1, X2, inverse(c2Mc1)) - truth).max() < 1e-14
+    errors = []
+    for seed in range(20):
+        noise = np.random.default_rng(seed)
+        noisy = triangulate(X1 + noise.normal(0, 0.5 / 800, X1.shape), X2 + noise.normal(0, 0.5 / 800, X2.shape),
+                            inverse(c2Mc1))
+        errors.append(np.linalg.norm(noisy - truth, axis=1))
+    errors = np.concatenate(errors)
+    assert errors.mean() == pytest.approx(2.6e-3, abs=0.05e-3) and errors.max() == pytest.approx(8.8e-3, abs=0.05e-3)
+    assert truth[:, 2].mean() == pytest.approx(0.75, abs=0.01)
