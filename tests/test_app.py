@@ -314,17 +314,11 @@ from vsdemo.lessons import catalogue  # noqa: E402
 from vsdemo.scenario import FEATURE_TARGETS, load_scenario  # noqa: E402
 
 
-def lessons_by_kind() -> dict[str, str]:
-    found: dict[str, str] = {}
-    for entry in catalogue():
-        found.setdefault(load_scenario(entry.path).target.kind, entry.title)
-    return found
-
-
-def test_every_lesson_target_kind_opens_draws_and_plays_without_error(app):
+def test_every_lesson_opens_draws_and_plays_without_error(app):
     tab, session = open_tab(app)
     try:
-        for kind, title in lessons_by_kind().items():
+        for entry in catalogue():
+            title, kind = entry.title, load_scenario(entry.path).target.kind
             session.panel.lesson.value = title
             assert session.error is None, (kind, session.error)
             run = session.runs[0]
