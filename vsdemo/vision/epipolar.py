@@ -210,6 +210,17 @@ def normalise_up_to_scale(M: ArrayLike) -> Array:
     return M * np.sign(M.flat[np.argmax(np.abs(M))])
 
 
+def _normalised_eight_point(points1: ArrayLike, points2: ArrayLike) -> tuple[Array, Array, Array]:
+    """The eight-point system on Hartley-normalised points: (its least-squares matrix M_n, T1, T2)."""
+    p1 = np.asarray(points1, dtype=float).reshape(-1, 2)
+    p2 = np.asarray(points2, dtype=float).reshape(-1, 2)
+    if len(p1) < 8 or len(p1) != len(p2):
+        raise ValueError(f"need N >= 8 matching points in each image, got {len(p1)} and {len(p2)}")
+    n1, T1 = hartley_normalisation(p1)
+    n2, T2 = hartley_normalisation(p2)
+    return _null_vector_3x3(_epipolar_design_matrix(n1, n2)), T1, T2
+
+
 def fundamental_eight_point(pixels1: ArrayLike, pixels2: ArrayLike) -> Array:
     """The normalised eight-point estimate of F from N >= 8 pixel correspondences.
 
@@ -221,13 +232,8 @@ def fundamental_eight_point(pixels1: ArrayLike, pixels2: ArrayLike) -> Array:
     4. undo the normalisation ``F = T2^T F_n T1``, scaled to ``F[2, 2] = 1`` when it
        is not zero (as OpenCV's ``FM_8POINT`` returns it), else to unit norm.
     """
-    p1 = np.asarray(pixels1, dtype=float).reshape(-1, 2)
-    p2 = np.asarray(pixels2, dtype=float).reshape(-1, 2)
-    if len(p1) < 8 or len(p1) != len(p2):
-        raise ValueError(f"need N >= 8 matching points in each image, got {len(p1)} and {len(p2)}")
-    n1, T1 = hartley_normalisation(p1)
-    n2, T2 = hartley_normalisation(p2)
-    F = T2.T @ enforce_rank_two(_null_vector_3x3(_epipolar_design_matrix(n1, n2))) @ T1
+    M_n, T1, T2 = _normalised_eight_point(pixels1, pixels2)
+    F = T2.T @ enforce_rank_two(M_n) @ T1
     return F / F[2, 2] if abs(F[2, 2]) > 1e-12 * np.linalg.norm(F) else F / np.linalg.norm(F)
 
 
@@ -239,13 +245,8 @@ def essential_eight_point(points1: ArrayLike, points2: ArrayLike) -> Array:
     essential matrices: singular values ``(s, s, 0)``. Returned with unit
     Frobenius norm (so ``s = 1/sqrt(2)``); E is defined up to scale and sign.
     """
-    x1 = np.asarray(points1, dtype=float).reshape(-1, 2)
-    x2 = np.asarray(points2, dtype=float).reshape(-1, 2)
-    if len(x1) < 8 or len(x1) != len(x2):
-        raise ValueError(f"need N >= 8 matching points in each image, got {len(x1)} and {len(x2)}")
-    n1, T1 = hartley_normalisation(x1)
-    n2, T2 = hartley_normalisation(x2)
-    E = project_to_essential(T2.T @ _null_vector_3x3(_epipolar_design_matrix(n1, n2)) @ T1)
+    M_n, T1, T2 = _normalised_eight_point(points1, points2)
+    E = project_to_essential(T2.T @ M_n @ T1)
     return E / np.linalg.norm(E)
 
 

@@ -127,6 +127,18 @@ def pose_matrix(R: ArrayLike, t: ArrayLike) -> Array:
 
 # --------------------------------------------------------------------------- coplanar points: the homography
 
+def _normalised_dlt(object_points: Array, image_xy: Array, equations, shape: tuple[int, int]) -> Array:
+    """A DLT with Hartley's conditioning: normalise both point sets (U, T_s), solve ``equations`` for the
+    normalised matrix M_n by SVD, return ``T_s^-1 M_n U`` with unit Frobenius norm."""
+    U = hartley_normalisation(object_points)
+    T_s = hartley_normalisation(image_xy)
+    object_n = homogeneous(object_points) @ U.T
+    image_n = homogeneous(image_xy) @ T_s.T
+    M_n = null_vector(equations(object_n[:, :-1], image_n[:, :2])).reshape(shape, order="F")
+    M = np.linalg.solve(T_s, M_n) @ U
+    return M / np.linalg.norm(M)
+
+
 def homography_equations(plane_xy: ArrayLike, image_xy: ArrayLike) -> Array:
     """The (3N, 9) matrix A(s) of the notes' planar-homography system ``A(s) h = 0``.
 
@@ -168,13 +180,7 @@ def estimate_homography(plane_xy: ArrayLike, image_xy: ArrayLike) -> Array:
     image_xy = np.asarray(image_xy, dtype=float)
     if plane_xy.shape[0] < 4 or plane_xy.shape != image_xy.shape:
         raise ValueError(f"a homography needs N >= 4 matched (N, 2) points, got {plane_xy.shape} and {image_xy.shape}")
-    T_o = hartley_normalisation(plane_xy)
-    T_s = hartley_normalisation(image_xy)
-    plane_n = homogeneous(plane_xy) @ T_o.T
-    image_n = homogeneous(image_xy) @ T_s.T
-    H_n = null_vector(homography_equations(plane_n[:, :2], image_n[:, :2])).reshape(3, 3, order="F")
-    H = np.linalg.solve(T_s, H_n) @ T_o
-    H /= np.linalg.norm(H)
+    H = _normalised_dlt(plane_xy, image_xy, homography_equations, (3, 3))
     return -H if H[2, 2] < 0.0 else H
 
 
@@ -253,13 +259,7 @@ def estimate_projection(object_points: ArrayLike, image_xy: ArrayLike) -> Array:
     image_xy = np.asarray(image_xy, dtype=float)
     if object_points.shape[0] < 6 or object_points.shape[0] != image_xy.shape[0]:
         raise ValueError(f"the DLT needs N >= 6 matched points, got {object_points.shape} and {image_xy.shape}")
-    U = hartley_normalisation(object_points)
-    T_s = hartley_normalisation(image_xy)
-    object_n = homogeneous(object_points) @ U.T
-    image_n = homogeneous(image_xy) @ T_s.T
-    P_n = null_vector(projection_equations(object_n[:, :3], image_n[:, :2])).reshape(3, 4, order="F")
-    P = np.linalg.solve(T_s, P_n) @ U
-    return P / np.linalg.norm(P)
+    return _normalised_dlt(object_points, image_xy, projection_equations, (3, 4))
 
 
 def pose_from_projection(P: ArrayLike, object_points: ArrayLike) -> Array:
