@@ -235,11 +235,12 @@ def miscalibrated():
 
 def test_simulation_records_one_entry_per_iteration(calibrated):
     r = calibrated["stereo_2d_point"]
-    assert r.iterations == 600
-    assert r.wMe.shape == (600, 4, 4) and r.s.shape == (600, 4) and r.velocity.shape == (600, 6)
-    assert r.error.shape == (600, 4) and calibrated["point_3d"].error.shape == (600, 3)
+    assert r.iterations == 600 and r.stop_reason == "max_iterations"
+    # DESIGN.md's loop: measurements 0..600, steps 0..599
+    assert r.wMe.shape == (601, 4, 4) and r.s.shape == (601, 4) and r.velocity.shape == (600, 6)
+    assert r.error.shape == (601, 4) and calibrated["point_3d"].error.shape == (601, 3)
     assert np.allclose(np.diff(r.t), 0.033) and np.array_equal(r.omega_z, r.velocity[:, 5])
-    assert r.phase.sum() == 300 and r.in_view
+    assert r.phase.sum() == 301 and r.step_phase.sum() == 300 and r.in_view
     wMl, wMr = r.camera_poses()
     assert np.allclose(np.linalg.norm(wMl[:, :3, 3] - wMr[:, :3, 3], axis=1), 0.118)
     # the first step applies v_0 exactly: wMe_1 = wMe_0 exp(v_0 dt)

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
 from .scenario import ScenarioError, load_scenario, parse_override
-from .sim import Simulation, simulate
+from .sim import Simulation, StereoRun, simulate
 
 
 def _fail(message: str, code: int = 2) -> int:
@@ -43,8 +43,13 @@ def _summary(result) -> str:
         words += f" ({result.extra['lost_reason']})"
     if result.local_minimum:
         words += " (local minimum: the camera stopped while the error did not vanish)"
-    return (f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
-            f"final ||e|| = {result.final_error_norm:.3g}; final pose error {translation * 1000:.3g} mm, "
+    head = f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
+    if isinstance(result, StereoRun) and result.study is not None:
+        figures = result.study.summary()
+        return (head + f"final ||s - s*|| = {result.final_error_norm:.3g} px; the point {translation * 1000:.3g} mm "
+                f"from its goal position; mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of "
+                f"the positioning, {figures['omega_z_secondary']:.2g} rad/s during the secondary task")
+    return (head + f"final ||e|| = {result.final_error_norm:.3g}; final pose error {translation * 1000:.3g} mm, "
             f"{rotation:.3g} deg")
 
 
@@ -86,7 +91,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     for name in args.files:
         try:
             scenario = load_scenario(name)
-            Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
+            if scenario.stereo is None:
+                Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
         except ScenarioError as error:
             print(f"vsdemo: {error}", file=sys.stderr)
             bad += 1
@@ -128,6 +134,9 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
         base = load_scenario(args.file, overrides=_overrides(args.set))
     except ValueError as error:
         return _fail(str(error))
+    if base.stereo is not None:
+        return _fail(f'{base.source}: camera.model = "stereo": find-local-minimum searches the starts of a '
+                     "single-camera IBVS run; use vsdemo stereo for the stereo laws")
     found = find_local_minima(base, trials=args.trials, seed=args.seed, progress=_progress_printer(args.trials))
     print(json.dumps(found, indent=2))
     return 0

@@ -25,13 +25,18 @@ import numpy as np
 from .camera import PinholeCamera, transform_points
 from .control.laws import DEPTHS, INTERACTIONS
 from .geometry import pose_from_vector
-from . import targets
+from . import stereo, targets
 from .targets import Target
 
 LAWS = ("ibvs", "pbvs", "2.5d")
-CAMERA_MODELS = ("pinhole", "unified")
+CAMERA_MODELS = ("pinhole", "unified", "stereo")
+#: the seven laws of the stereo study (vsdemo/stereo.py), the control.law values of camera.model = "stereo"
+STEREO_LAWS = tuple(stereo.LAWS)
+#: how a stereo law inverts its L: at the rank L has by construction, or the plain Moore-Penrose L^+
+STEREO_INVERSES = ("design_rank", "plain")
+SECONDARY_KINDS = ("none", "circle")
 CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
-TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines")
+TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
 _POINT_TARGETS = ("square", "points", "polygon")
 #: the IBVS feature types and the target kinds each one can be computed from
 FEATURE_TARGETS = {
@@ -51,7 +56,9 @@ FEATURE_TARGETS = {
 IBVS_FEATURES = tuple(FEATURE_TARGETS)
 #: the default feature type of each target kind
 DEFAULT_FEATURES = {"square": "points", "points": "points", "polygon": "points", "circle": "ellipse",
-                    "sphere": "ellipse", "cylinder": "cylinder", "lines": "lines"}
+                    "sphere": "ellipse", "cylinder": "cylinder", "lines": "lines", "point": "stereo_point"}
+#: the feature of camera.model = "stereo": the raw pixel pair (u_l, v_l, u_r, v_r) of one point (stereo study)
+STEREO_FEATURES = ("stereo_point",)
 BROYDEN_STARTS = ("desired", "learned")
 #: feature types measured from the target's image points (pixel noise and calibration error act on them)
 IMAGE_MEASURED = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized",
@@ -88,6 +95,8 @@ Vector3 = tuple[float, float, float]
 @dataclass(frozen=True)
 class TargetConfig:
     kind: str = "square"
+    #: the single point of kind "point" (m, object frame)
+    position: Vector3 = (0.0, 0.0, 0.0)
     size: float = 0.2
     points: tuple[Vector3, ...] | None = None
     radius: float | None = None
@@ -104,6 +113,8 @@ class TargetConfig:
             return targets.point_cloud(self.points)
         if self.kind == "polygon":
             return targets.polygon(self.points)
+        if self.kind == "point":
+            return targets.Target(kind="point", points=np.array([self.position], dtype=float))
         if self.kind == "circle":
             return targets.circle(self.radius, self.center, self.normal)
         if self.kind == "sphere":
@@ -145,6 +156,10 @@ class ControlConfig:
     learned_seed: int = 0
     broyden_alpha: float = 0.1
     broyden_start: str = "desired"
+    #: stereo laws: "design_rank" inverts L at the rank it has by construction, "plain" is the Moore-Penrose L^+
+    inverse: str = "design_rank"
+    #: stereo law point_2d_z_direct: read eq. (18) exactly as printed (vsdemo/stereo.py)
+    as_printed: bool = False
 
 
 @dataclass(frozen=True)
@@ -172,6 +187,26 @@ class MeasurementConfig:
     pose_method: str = "iterative"
     image_noise: float = 0.0
     blur_sigma: float = 0.0
+
+
+@dataclass(frozen=True)
+class SecondaryConfig:
+    """[secondary]: the stereo study's secondary task, projected on the null space of the positioning task."""
+
+    kind: str = "none"
+    start_iteration: int = stereo.PAPER_POSITIONING_ITERATIONS
+    amplitude: float = stereo.PAPER_AMPLITUDE
+    omega_deg: float = math.degrees(stereo.PAPER_OMEGA)
+    gain: float = stereo.PAPER_SECONDARY_GAIN
+
+
+@dataclass(frozen=True)
+class StereoSetup:
+    """camera.model = "stereo": the nominal rig the laws use, how the true rig differs, the secondary task."""
+
+    rig: stereo.StereoRig
+    error: stereo.CalibrationError
+    secondary: SecondaryConfig = field(default_factory=SecondaryConfig)
 
 
 @dataclass(frozen=True)
@@ -203,6 +238,9 @@ class Scenario:
     camera_mount: str = "eye_in_hand"
     #: eye-to-hand: the error (theta-u, deg) of the camera orientation the controller believes in
     extrinsic_error_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: camera.model = "stereo": the rig, its calibration error and the secondary task (else None);
+    #: ``camera`` is then the nominal left camera, ``cMo`` the object in the end-effector frame
+    stereo: StereoSetup | None = None
     #: settings that the chosen law does not use, in words (printed by `vsdemo run`, shown by the app)
     notes: tuple[str, ...] = ()
     raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
@@ -344,7 +382,8 @@ class _Table:
                 raise ScenarioError(self.source, self.key(key), f"unknown key{hint}; allowed here: {allowed}")
 
 
-def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...]]:
+def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...], stereo.StereoRig | None]:
+    """[camera]: the camera (the nominal left one of a stereo rig), its mount, its extrinsic error, the rig."""
     mount = t.choice("mount", "eye_in_hand", CAMERA_MOUNTS)
     extrinsic_error = t.vector("extrinsic_error_deg", [0.0, 0.0, 0.0], 3, "theta-u of the camera orientation "
                                "error, degrees")
@@ -368,8 +407,99 @@ def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...]]:
         cx=t.number("cx", 0.5 * width, unit="pixels"), cy=t.number("cy", 0.5 * height, unit="pixels"),
         xi=xi,
     )
+    rig = None
+    if model == "stereo":
+        if mount == "eye_to_hand":
+            raise t.fail("mount", 'the stereo rig is carried by the end-effector: "eye_in_hand" only')
+        rig = _stereo_rig(t, camera)
+        camera = rig.left
+    else:
+        for key in ("baseline", "eMrig", "left", "right"):
+            if t.has(key):
+                raise t.fail(key, 'applies to model = "stereo" only')
     t.finish()
-    return camera, mount, extrinsic_error
+    return camera, mount, extrinsic_error, rig
+
+
+def _stereo_rig(t: _Table, shared: PinholeCamera) -> stereo.StereoRig:
+    """The nominal rig: the shared intrinsics, [camera.left] / [camera.right] overrides, baseline, eMrig."""
+    if not t.has("baseline"):
+        raise ScenarioError(t.source, t.key("baseline"), 'is required with model = "stereo": the distance between '
+                                                        "the optical centres, m (the stereo study: 0.118)")
+    baseline = t.positive("baseline", None, "m", upper=10.0)
+    eMrig = t.vector("eMrig", [0.0] * 6, 6, "the rig in the end-effector frame, [tx, ty, tz, tux, tuy, tuz] in metres "
+                     "and degrees")
+    cameras = []
+    for side in ("left", "right"):
+        table = t.table(side)
+        if table is None:
+            cameras.append(shared)
+            continue
+        cameras.append(PinholeCamera(
+            width=shared.width, height=shared.height,
+            fx=table.positive("fx", shared.fx, "pixels"), fy=table.positive("fy", shared.fy, "pixels"),
+            cx=table.number("cx", shared.cx, unit="pixels"), cy=table.number("cy", shared.cy, unit="pixels")))
+        table.finish()
+    return stereo.StereoRig(left=cameras[0], right=cameras[1], baseline=baseline, eMrig=pose_from_vector(eMrig))
+
+
+def _stereo_error(t: _Table, rig: stereo.StereoRig) -> stereo.CalibrationError:
+    """[calibration] of a stereo rig: how the true rig differs from the nominal one of [camera]."""
+    for key in ("fx_scale", "fy_scale", "cx_offset", "cy_offset"):
+        if t.has(key):
+            raise t.fail(key, 'is for a single camera; a stereo rig takes left_focal_scale, right_focal_scale, '
+                              "left_principal_offset, right_principal_offset, left_misalignment_deg, "
+                              "right_misalignment_deg, baseline_error")
+    misalignment = "theta-u rotation of the camera about its optical centre, degrees"
+
+    def scales(key: str) -> tuple[float, float]:
+        value = t.vector(key, [1.0, 1.0], 2, "[Fu, Fv] scale factors of the true focal lengths")
+        if not all(0.1 <= v <= 10 for v in value):
+            raise t.fail(key, "each scale must be from 0.1 to 10")
+        return value  # type: ignore[return-value]
+
+    baseline_error = t.number("baseline_error", 0.0, unit="m")
+    if rig.baseline + baseline_error <= 0:
+        raise t.fail("baseline_error", f"must be > -{rig.baseline:g} (the true baseline must stay positive)")
+    error = stereo.CalibrationError(
+        left_misalignment=stereo.degrees(t.vector("left_misalignment_deg", [0.0] * 3, 3, misalignment)),
+        right_misalignment=stereo.degrees(t.vector("right_misalignment_deg", [0.0] * 3, 3, misalignment)),
+        left_focal_scale=scales("left_focal_scale"), right_focal_scale=scales("right_focal_scale"),
+        left_principal_offset=t.vector("left_principal_offset", [0.0, 0.0], 2, "[du0, dv0] pixels"),
+        right_principal_offset=t.vector("right_principal_offset", [0.0, 0.0], 2, "[du0, dv0] pixels"),
+        baseline_error=baseline_error,
+    )
+    t.finish()
+    return error
+
+
+def _secondary(t: _Table, control: ControlConfig) -> SecondaryConfig:
+    """[secondary]: the circular motion of the stereo study, from ``start_iteration`` to the end of the run."""
+    s = SecondaryConfig()
+    kind = t.choice("kind", "circle", SECONDARY_KINDS)
+    start = t.integer("start_iteration", s.start_iteration, low=0, high=1_000_000)
+    if kind == "circle" and start >= control.max_iterations:
+        raise t.fail("start_iteration", f"must be below control.max_iterations = {control.max_iterations} "
+                                        "(the run lasts max_iterations steps)")
+    config = SecondaryConfig(
+        kind=kind, start_iteration=start,
+        amplitude=t.positive("amplitude", s.amplitude, "m", upper=100.0),
+        omega_deg=t.number("omega_deg", s.omega_deg, check=lambda v: 0 < abs(v) <= 3600,
+                           allowed="non-zero and at most 3600 in size", unit="deg/s"),
+        gain=t.positive("gain", s.gain, "1/s", upper=100.0),
+    )
+    t.finish()
+    return config
+
+
+def _check_stereo_in_front(source: str, key: str, vector: tuple[float, ...], target: Target,
+                           rig: stereo.StereoRig) -> None:
+    """The point must lie in front of both cameras of the rig."""
+    P_e = transform_points(pose_from_vector(vector), target.points)[0]
+    for side, P in zip(("left", "right"), rig.points_in_cameras(P_e)):
+        if P[2] <= MIN_DEPTH:
+            raise ScenarioError(source, key, f"puts the point behind the {side} camera (depth {P[2]:.3g} m; it must be "
+                                             f"> {MIN_DEPTH:g} m)")
 
 
 def _point_list(t: _Table, key: str, width: int, what: str) -> list[list[float]]:
@@ -401,6 +531,10 @@ def _nonzero(t: _Table, key: str, default: Vector3) -> Vector3:
 
 def _target(t: _Table) -> TargetConfig:
     kind = t.choice("kind", "square", TARGET_KINDS)
+    if kind == "point":
+        position = t.vector("position", [0.0, 0.0, 0.0], 3, "[x, y, z] metres")
+        t.finish()
+        return TargetConfig(kind=kind, position=position)
     if kind == "square":
         size = t.positive("size", 0.2, "m", upper=100.0)
         t.finish()
@@ -456,9 +590,16 @@ def _polygon_area(pts: np.ndarray, normal: np.ndarray) -> float:
     return 0.5 * abs(float(total @ normal))
 
 
-def _control(t: _Table) -> ControlConfig:
+def _control(t: _Table, stereo_rig: bool = False) -> ControlConfig:
     c = ControlConfig()
-    law = t.choice("law", c.law, LAWS)
+    law = t.choice("law", STEREO_LAWS[0], STEREO_LAWS) if stereo_rig else t.choice("law", c.law, LAWS)
+    if stereo_rig and t.has("gain") and t.data["gain"] == "adaptive":
+        raise t.fail("gain", "the stereo laws take a constant gain: a number > 0 and <= 100 (1/s)")
+    for key in ("inverse", "as_printed"):
+        if t.has(key) and not stereo_rig:
+            raise t.fail(key, 'applies to camera.model = "stereo" only')
+    if t.has("as_printed") and law != "point_2d_z_direct":
+        raise t.fail("as_printed", f'applies to law "point_2d_z_direct" only; law is "{law}"')
     interaction = t.choice("interaction", c.interaction, INTERACTIONS)
     depth = t.choice("depth", c.depth, DEPTHS)
     depth_value = t.positive("depth_value", c.depth_value, "m", upper=1000.0)
@@ -505,6 +646,8 @@ def _control(t: _Table) -> ControlConfig:
         broyden_alpha=t.number("broyden_alpha", c.broyden_alpha, check=lambda v: 0 < v <= 1,
                                allowed="> 0 and <= 1"),
         broyden_start=t.choice("broyden_start", c.broyden_start, BROYDEN_STARTS),
+        inverse=t.choice("inverse", c.inverse, STEREO_INVERSES),
+        as_printed=t.boolean("as_printed", c.as_printed),
     )
     t.finish()
     return config
@@ -591,6 +734,26 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
     return tuple(notes)
 
 
+#: [control] keys of the single-camera laws, which the stereo laws do not use
+_MONO_CONTROL_KEYS = ("interaction", "depth", "depth_value", "adaptive_gain", "continuous", "mu", "pbvs_translation",
+                      "pbvs_rotation", "max_linear_speed", "max_angular_speed_deg", "max_condition", "learned_samples",
+                      "learned_step", "learned_matrix", "learned_seed", "broyden_alpha", "broyden_start")
+
+
+def _stereo_unused_settings(control_table: Mapping[str, Any], control: ControlConfig,
+                            setup: StereoSetup) -> tuple[str, ...]:
+    """Settings of a stereo scenario that do not act on its run, in words."""
+    notes = []
+    unused = [key for key in _MONO_CONTROL_KEYS if key in control_table]
+    if unused:
+        verb = "acts" if len(unused) == 1 else "act"
+        notes.append(f"control.{', control.'.join(unused)} {verb} on the single-camera laws only; the stereo law "
+                     f'"{control.law}" does not use them')
+    if setup.secondary.kind == "circle" and "tolerance" in control_table:
+        notes.append("control.tolerance does not stop a run with a secondary task: it lasts max_iterations steps")
+    return tuple(notes)
+
+
 def _check_in_front(source: str, key: str, vector: tuple[float, ...], target: Target,
                     camera: PinholeCamera | None = None) -> None:
     points_c = transform_points(pose_from_vector(vector), target.points)
@@ -674,8 +837,14 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     root = _Table(data, "", source)
 
     title = root.text("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
-    camera, camera_mount, extrinsic_error = _camera(root.table("camera") or _Table({}, "camera", source))
+    camera, camera_mount, extrinsic_error, rig = _camera(root.table("camera") or _Table({}, "camera", source))
     target_config = _target(root.table("target") or _Table({}, "target", source))
+    if (target_config.kind == "point") != (rig is not None):
+        if rig is None:
+            raise ScenarioError(source, 'target.kind = "point"', 'is the single point of camera.model = "stereo"; a '
+                                                                 'single camera needs kind "points" (three or more)')
+        raise ScenarioError(source, f'target.kind = "{target_config.kind}"', 'camera.model = "stereo" servoes on one '
+                                                                            'point: use kind = "point" with position')
     target = target_config.build()
 
     start_table = root.table("start") or _Table({}, "start", source)
@@ -684,19 +853,27 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     goal_table = root.table("goal") or _Table({}, "goal", source)
     goal = goal_table.vector("cdMo", None, 6, "[tx, ty, tz, tux, tuy, tuz] in metres and degrees")
     goal_table.finish()
-    _check_in_front(source, "start.cMo", start, target, camera)
-    _check_in_front(source, "goal.cdMo", goal, target, camera)
+    if rig is not None:
+        _check_stereo_in_front(source, "start.cMo", start, target, rig)
+        _check_stereo_in_front(source, "goal.cdMo", goal, target, rig)
+    else:
+        _check_in_front(source, "start.cMo", start, target, camera)
+        _check_in_front(source, "goal.cdMo", goal, target, camera)
 
-    control = _control(root.table("control") or _Table({}, "control", source))
+    control = _control(root.table("control") or _Table({}, "control", source), stereo_rig=rig is not None)
 
     features_table = root.table("features") or _Table({}, "features", source)
-    ibvs_features = features_table.choice("type", DEFAULT_FEATURES[target_config.kind], IBVS_FEATURES)
-    if target_config.kind not in FEATURE_TARGETS[ibvs_features]:
+    ibvs_features = features_table.choice("type", DEFAULT_FEATURES[target_config.kind],
+                                          STEREO_FEATURES if rig is not None else IBVS_FEATURES)
+    if rig is not None:
+        features = ibvs_features
+    elif target_config.kind not in FEATURE_TARGETS[ibvs_features]:
         allowed = ", ".join(f'"{k}"' for k in FEATURE_TARGETS[ibvs_features])
         raise ScenarioError(source, f'features.type = "{ibvs_features}"',
                             f'cannot be computed from a target of kind "{target_config.kind}"; it needs target.kind '
                             f"{allowed}")
-    features = ibvs_features if control.law == "ibvs" else control.law
+    else:
+        features = ibvs_features if control.law == "ibvs" else control.law
     if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and ibvs_features != "points")):
         what = 'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
         raise ScenarioError(source, 'camera.model = "unified"',
@@ -710,7 +887,10 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     noise_table.finish()
 
     calibration_table = root.table("calibration") or _Table({}, "calibration", source)
-    calibration = CalibrationConfig(
+    stereo_setup = None
+    if rig is not None:
+        stereo_setup = StereoSetup(rig=rig, error=_stereo_error(calibration_table, rig))
+    calibration = CalibrationConfig() if rig is not None else CalibrationConfig(
         fx_scale=calibration_table.number("fx_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
         fy_scale=calibration_table.number("fy_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
         cx_offset=calibration_table.number("cx_offset", 0.0, unit="pixels"),
@@ -718,13 +898,25 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     )
     calibration_table.finish()
 
-    measurement = _measurement(root.table("measurement") or _Table({}, "measurement", source), control,
-                               ibvs_features, target_config, camera)
-    notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
+    measurement_table = root.table("measurement") or _Table({}, "measurement", source)
+    if rig is not None and measurement_table.data:
+        raise measurement_table.fail(next(iter(measurement_table.data)), 'camera.model = "stereo" measures by '
+                                     "projection through the true rig; [measurement] is for a single camera")
+    measurement = _measurement(measurement_table, control, ibvs_features, target_config, camera)
+    secondary_table = root.table("secondary")
+    if secondary_table is not None:
+        if stereo_setup is None:
+            raise ScenarioError(source, "secondary", 'the secondary task is built for camera.model = "stereo" only')
+        stereo_setup = StereoSetup(rig=stereo_setup.rig, error=stereo_setup.error,
+                                   secondary=_secondary(secondary_table, control))
+    if stereo_setup is not None:
+        notes = _stereo_unused_settings(root.data.get("control", {}), control, stereo_setup)
+    else:
+        notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
     lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source))
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
                     measurement=measurement, camera_mount=camera_mount, extrinsic_error_deg=extrinsic_error,
-                    notes=notes, raw=data)
+                    stereo=stereo_setup, notes=notes, raw=data)

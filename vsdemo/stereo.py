@@ -579,6 +579,13 @@ class StereoConfig:
     translation (the rest becomes rotation about the point), so the orbit has a radius of
     about 0.2 A 0.16 = 2 cm, not A.
 
+    The loop follows DESIGN.md: s_k is measured at pose k, the stop tests run, then v_k is
+    applied; the run makes ``positioning_iterations + secondary_iterations`` steps unless a
+    test stops it first. ``tolerance`` (pixels, on ||s - s*||) stops a run that has no
+    secondary phase when it is reached ("converged"); with a secondary phase the run lasts its
+    whole length. ``pixel_sigma`` adds seeded Gaussian noise (pixels) to the measurements;
+    ``stop_out_of_view`` stops when the point leaves either image.
+
     The start pose and the point are ours (the paper gives neither); ``secondary_iterations``
     (300 = one period 2 pi / omega of the circle, 9.9 s) is ours too.
     """
@@ -599,6 +606,14 @@ class StereoConfig:
     rank: int | str | None = "design"
     secondary: str = "projected"
     as_printed: bool = False
+    tolerance: float | None = None
+    pixel_sigma: float = 0.0
+    seed: int = 0
+    stop_out_of_view: bool = False
+
+    @property
+    def total_iterations(self) -> int:
+        return self.positioning_iterations + self.secondary_iterations
 
 
 def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: float = PAPER_OMEGA) -> Array:
@@ -615,19 +630,28 @@ def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: floa
                      0.0, 0.0, 0.0, 0.0])
 
 
+#: the stereo run stops as ``diverged`` when the point gets this many times farther than at the start
+DIVERGENCE_FACTOR = 100.0
+#: the nearest a point may come to a camera centre along its axis (m), as vsdemo.scenario.MIN_DEPTH
+MIN_DEPTH = 1e-3
+
+
 @dataclass(frozen=True, eq=False)
 class StereoResult:
-    """Per iteration k (measured at pose k, then v_k applied): arrays of length ``iterations``.
+    """A recorded run, with DESIGN.md's loop semantics: K = ``iterations`` steps.
 
-    ``t`` (s), ``wMe`` (N, 4, 4), ``s`` (N, 4) raw pixels (u_l, v_l, u_r, v_r), ``image_error``
-    (N, 4) = s - s* in pixels, ``error`` (N, m) the law's feature error f - f*, ``velocity``
-    (N, 6) the applied e twist, ``omega_z`` (N,), ``z_hat`` (N,) the disparity depth, ``phase``
-    (N,) 0 = positioning, 1 = secondary, ``singular_values`` (N, min(m, 6)) of L; ``true_rig``
-    is the rig that produced the measurements (``camera_poses`` draws its two cameras).
+    Per measurement k = 0..K (K + 1 rows): ``t`` (s), ``wMe`` (4, 4), ``s`` (4,) raw pixels
+    (u_l, v_l, u_r, v_r), ``image_error`` = s - s* (pixels), ``error`` (m,) the law's feature
+    error f - f*, ``z_hat`` the disparity depth, ``phase`` 0 = positioning, 1 = secondary,
+    ``singular_values`` (min(m, 6),) of L, ``condition`` of the inverted part of L,
+    ``in_view`` (both images see the point). Per step k = 0..K-1 (K rows): ``velocity`` (6,) the
+    applied e twist and ``omega_z``. ``true_rig`` is the rig that produced the measurements
+    (``camera_poses`` draws its two cameras); ``stop_reason`` is one of vsdemo.scenario's.
     """
 
     config: StereoConfig
     true_rig: StereoRig
+    stop_reason: str
     t: Array
     wMe: Array
     s: Array
@@ -639,43 +663,65 @@ class StereoResult:
     z_hat: Array
     phase: Array
     singular_values: Array
-    in_view: bool
+    condition: Array
+    in_view_each: Array
 
     @property
     def iterations(self) -> int:
-        return len(self.t)
+        """K, the number of applied steps (the last measurement is at t = K dt)."""
+        return len(self.velocity)
+
+    @property
+    def in_view(self) -> bool:
+        """Did both images see the point at every measurement?"""
+        return bool(self.in_view_each.all())
+
+    @property
+    def step_phase(self) -> Array:
+        """(K,) the phase of each applied step."""
+        return self.phase[: self.iterations]
 
     def camera_poses(self) -> tuple[Array, Array]:
-        """(wMl, wMr), (N, 4, 4) each: the true cameras along the run (for drawing both frustums)."""
+        """(wMl, wMr), (K + 1, 4, 4) each: the true cameras along the run (for drawing both frustums)."""
         return self.wMe @ self.true_rig.eMl, self.wMe @ self.true_rig.eMr
 
     def mean_abs_omega_z(self, phase: int, last: int | None = None) -> float:
-        """Mean |omega_z| (rad/s) over a phase, or over its ``last`` iterations."""
-        w = np.abs(self.omega_z[self.phase == phase])
+        """Mean |omega_z| (rad/s) over the steps of a phase, or over its ``last`` steps."""
+        w = np.abs(self.omega_z[self.step_phase == phase])
         return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
 
     def final_image_error(self) -> float:
-        """||s - s*|| (pixels) at the last iteration of the positioning phase."""
+        """||s - s*|| (pixels) at the last measurement of the positioning phase."""
         return float(np.linalg.norm(self.image_error[self.phase == 0][-1]))
 
     def summary(self, last: int = 50) -> dict[str, float]:
         """The study's figures: final |omega_z| in each phase, image error, speed at the end."""
-        positioning = self.phase == 0
+        positioning = self.step_phase == 0
+        speeds = np.linalg.norm(self.velocity[positioning][-last:], axis=1)
+        secondary = self.phase == 1
         return {
             "omega_z_positioning": self.mean_abs_omega_z(0, last),
             "omega_z_secondary": self.mean_abs_omega_z(1),
             "image_error_positioning": self.final_image_error(),
-            "speed_positioning": float(np.mean(np.linalg.norm(self.velocity[positioning][-last:], axis=1))),
-            "image_error_secondary": float(np.mean(np.linalg.norm(self.image_error[self.phase == 1], axis=1)))
-            if np.any(self.phase == 1) else math.nan,
+            "speed_positioning": float(np.mean(speeds)) if len(speeds) else math.nan,
+            "image_error_secondary": float(np.mean(np.linalg.norm(self.image_error[secondary], axis=1)))
+            if np.any(secondary) else math.nan,
         }
 
 
+def _condition(singular_values: Array, rank: int) -> float:
+    """Largest over smallest of the singular values the law inverts (inf when that one is 0)."""
+    smallest = singular_values[rank - 1]
+    return float(singular_values[0] / smallest) if smallest > 0 else math.inf
+
+
 def simulate_stereo(config: StereoConfig) -> StereoResult:
-    """Run one law: positioning for ``positioning_iterations``, then the secondary task.
+    """Run one law: positioning for ``positioning_iterations`` steps, then the secondary task.
 
     Free-flying end-effector carrying the rig: ``wMe <- wMe exp(v dt)``. At each iteration the
-    true rig measures s, the law (nominal rig) computes ``v = -gain L^+ (f - f*)``; in the
+    true rig measures s, the stop tests run (the point behind a camera, diverged, out of view
+    if asked, converged if a tolerance is set and there is no secondary phase, a non-finite
+    law: singular), then the law (nominal rig) computes ``v = -gain L^+ (f - f*)``; in the
     secondary phase ``+ secondary_gain (I - L^+ L) g(t)`` with g the circular translation.
     """
     law = LAWS[config.law]
@@ -688,45 +734,83 @@ def simulate_stereo(config: StereoConfig) -> StereoResult:
     P_w = np.append(np.asarray(config.point_w, dtype=float), 1.0)
     s_star = nominal.uncentred(config.desired_centred)
     f_star = law.feature(s_star, nominal)
-    n = config.positioning_iterations + config.secondary_iterations
+    n = config.total_iterations
+    secondary = config.secondary == "projected" and config.secondary_iterations > 0
+    tolerance = None if secondary else config.tolerance
+    rank = law.design_rank if config.rank == "design" else config.rank
+    rng = np.random.default_rng(config.seed)
     wMe = np.array(config.wMe_start, dtype=float)
-    rec_wMe, rec_s, rec_e, rec_v, rec_z, rec_sv = [], [], [], [], [], []
-    in_view = True
+    max_distance = DIVERGENCE_FACTOR * float(np.linalg.norm((inverse(wMe) @ P_w)[:3]))
     identity = np.eye(6)
-    for k in range(n):
+    rec: dict[str, list] = {key: [] for key in ("wMe", "s", "e", "v", "z", "sv", "cond", "view")}
+    stop_reason = "max_iterations"
+    k = 0
+    while True:
         P_e = (inverse(wMe) @ P_w)[:3]
-        s = true.project(P_e)
-        in_view = in_view and true.in_images(s)
-        L = interaction(s, nominal)
+        P_l, P_r = true.points_in_cameras(P_e)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = true.project(P_e)
+        if config.pixel_sigma > 0.0:
+            s = s + rng.normal(0.0, config.pixel_sigma, 4)
+        rec["wMe"].append(wMe)
+        rec["s"].append(s)
+        rec["view"].append(true.in_images(s))
+        if min(P_l[2], P_r[2]) <= MIN_DEPTH:
+            stop_reason = "behind_camera"
+        elif not np.linalg.norm(P_e) <= max_distance:
+            stop_reason = "diverged"
+        with np.errstate(divide="ignore", invalid="ignore"):
+            L = interaction(s, nominal)
+            e = law.feature(s, nominal) - f_star
+            finite = bool(np.isfinite(L).all() and np.isfinite(e).all())
+            sv = np.linalg.svd(L, compute_uv=False) if finite else np.full(min(L.shape), math.nan)
+        rec["e"].append(e)
+        rec["z"].append(depth_from_disparity(s, nominal) if finite else math.nan)
+        rec["sv"].append(sv)
+        rec["cond"].append(_condition(sv, rank or len(sv)) if finite else math.nan)
+        if stop_reason != "max_iterations":
+            break
+        if not finite:
+            stop_reason = "singular"
+            break
+        if tolerance is not None and np.linalg.norm(s - s_star) < tolerance:
+            stop_reason = "converged"
+            break
+        if config.stop_out_of_view and not rec["view"][-1]:
+            stop_reason = "out_of_view"
+            break
+        if k >= n:
+            break
         L_pinv = law.inverse(L, config.rank)
-        e = law.feature(s, nominal) - f_star
         v = -config.gain * L_pinv @ e
-        if k >= config.positioning_iterations and config.secondary == "projected":
+        if secondary and k >= config.positioning_iterations:
             g = secondary_velocity((k - config.positioning_iterations) * config.dt, config.amplitude, config.omega)
             v = v + config.secondary_gain * (identity - L_pinv @ L) @ g
-        rec_wMe.append(wMe)
-        rec_s.append(s)
-        rec_e.append(e)
-        rec_v.append(v)
-        rec_z.append(depth_from_disparity(s, nominal))
-        rec_sv.append(np.linalg.svd(L, compute_uv=False))
+        if not np.isfinite(v).all():
+            stop_reason = "singular"
+            break
+        rec["v"].append(v)
         wMe = wMe @ exp_se3(v * config.dt)
-    s_arr, v_arr = np.array(rec_s), np.array(rec_v)
+        k += 1
+    s_arr, v_arr = np.array(rec["s"]), np.array(rec["v"]).reshape(-1, 6)
+    measured = len(s_arr)
     return StereoResult(
         config=config,
         true_rig=true,
-        t=np.arange(n) * config.dt,
-        wMe=np.array(rec_wMe),
+        stop_reason=stop_reason,
+        t=np.arange(measured) * config.dt,
+        wMe=np.array(rec["wMe"]),
         s=s_arr,
         s_star=s_star,
         image_error=s_arr - s_star,
-        error=np.array(rec_e),
+        error=np.array(rec["e"]),
         velocity=v_arr,
         omega_z=v_arr[:, 5].copy(),
-        z_hat=np.array(rec_z),
-        phase=(np.arange(n) >= config.positioning_iterations).astype(int),
-        singular_values=np.array(rec_sv),
-        in_view=in_view,
+        z_hat=np.array(rec["z"]),
+        phase=(np.arange(measured) >= config.positioning_iterations).astype(int),
+        singular_values=np.array(rec["sv"]),
+        condition=np.array(rec["cond"]),
+        in_view_each=np.array(rec["view"], dtype=bool),
     )
 
 
