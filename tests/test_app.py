@@ -323,8 +323,12 @@ def test_every_lesson_opens_draws_and_plays_without_error(app):
             assert session.error is None, (kind, session.error)
             run = session.runs[0]
             assert run.target.kind == kind
-            allowed = set(session.panel.features.options)
-            assert allowed == {label for f, label in FEATURES.items() if kind in FEATURE_TARGETS[f]}, kind
+            if kind == "point":  # a stereo rig: its seven laws, no single-camera feature picker
+                assert not session.panel.features.visible and session.panel.stereo
+            else:
+                allowed = set(session.panel.features.options)
+                assert allowed == {label for f, label in FEATURES.items() if kind in FEATURE_TARGETS[f]}, kind
+                assert session.panel.features.visible and not session.panel.stereo
             session.seek(run.result.iterations // 2)
             assert "iteration" in session.panel.status.content and "✖" not in session.panel.status.content
     finally:
@@ -526,3 +530,115 @@ def test_ten_tabs_play_the_rendered_image_at_once(app):
     finally:
         for tab in tabs:
             tab.close()
+
+
+# ---------------------------------------------------------------------------------------------- two views, stereo
+
+STEREO_TITLE = load_lesson("stereo-seven-laws").title
+EPIPOLAR_TITLE = load_lesson("epipolar-geometry").title
+HOMOGRAPHY_TITLE = load_lesson("homography-decomposition").title
+
+
+def test_a_stereo_lesson_shows_both_cameras_both_images_and_the_seven_laws(app):
+    from vsdemo.app.panel import STEREO_LAWS
+    from vsdemo.geometry import inverse
+
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = STEREO_TITLE
+        panel, run = session.panel, session.runs[0]
+        assert tuple(panel.law.options) == tuple(STEREO_LAWS.values()) and panel.inverse.visible
+        assert not panel.features.visible and not panel.interaction.visible and panel.rig_error.visible
+        assert run.label == "2. Simplified stereo 2D point"
+        # the run's frustum is the true left camera, its child the right one, a baseline apart
+        assert session.scene.right_cameras[0] is not None
+        wMl, wMr = run.stereo.camera_poses()
+        np.testing.assert_allclose(run.wMc, wMl)
+        np.testing.assert_allclose(wMl[0] @ run.lMr, wMr[0], atol=1e-12)
+        np.testing.assert_allclose(session.scene.right_cameras[0].position, run.lMr[:3, 3])
+        # the start gizmo is the end-effector frame
+        np.testing.assert_allclose(session.scene.start.position, inverse(run.scenario.cMo)[:3, 3], atol=1e-9)
+        session.seek(450)
+        image = session.image.image
+        assert image.shape[1] == 480 and image.shape[0] > 180  # two 240 x 180 images and the text strip
+        left, right = image[:180, :240], image[:180, 240:]
+        assert left.std() > 5 and right.std() > 5
+        assert "keeps turning about its optical axis" in panel.status.content
+        assert "Stereo rig." in session.two_view_text.content and session.two_view_text.visible
+        rays = session.scene.rays[0].points
+        np.testing.assert_allclose(rays[0, 0], wMl[450, :3, 3]) and np.testing.assert_allclose(rays[0, 1], 0.0)
+    finally:
+        tab.close()
+
+
+def test_stereo_compare_and_the_rig_error_switch(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = STEREO_TITLE
+        session.panel.compare.value = True
+        assert session.panel.compare_with.value == "law 1. Stereo 2D point"
+        first, second = (run.result.study.summary() for run in session.runs)
+        assert first["omega_z_secondary"] > 0.05 > 1e-3 > second["omega_z_secondary"]
+        session.panel.compare_with.value = "rig: perfectly calibrated"
+        assert session.runs[1].label.endswith("perfect rig")
+        assert session.runs[1].result.study.summary()["image_error_positioning"] < 0.01
+        session.panel.compare.value = False
+        session.panel.rig_error.value = False
+        assert session.runs[0].result.study.summary()["omega_z_positioning"] < 1e-6
+        session.panel.inverse.value = "plain pseudo-inverse L⁺"
+        session.panel.rig_error.value = True
+        session.panel.law.value = "1. Stereo 2D point"
+        assert session.runs[0].result.stop_reason == "diverged" and "plain L⁺" in session.runs[0].label
+    finally:
+        tab.close()
+
+
+def test_the_epipolar_lesson_draws_the_lines_and_follows_the_dragged_camera(app):
+    from vsdemo import views
+
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = EPIPOLAR_TITLE
+        assert session.two_view_text.visible and "Essential matrix" in session.two_view_text.content
+        run = session.runs[0]
+        frame = session._view_frame(0, [0])
+        assert len(frame.lines) == 4 and all(segment is not None for segment, _, _ in frame.lines)
+        # each drawn line passes through the current image of its point
+        for (segment, _, _), point in zip(frame.lines, run.track[0]):
+            direction = segment[1] - segment[0]
+            offset = point - segment[0]
+            assert abs(direction[0] * offset[1] - direction[1] * offset[0]) / np.linalg.norm(direction) < 1e-6
+        before = session.two_view_text.content
+        gizmo = session.scene.start
+        session._start_moved(np.array(gizmo.wxyz), np.array(gizmo.position) + (0.1, 0.0, 0.0), "update")
+        assert session.two_view_text.content != before
+        moved = views.epipolar_view(run.scenario.camera, run.scenario.cdMo, run.scenario.camera,
+                                    session.runs[0].result.cMo[0], run.target.points)
+        assert f"{moved.baseline * 1000:.1f} mm" in session.two_view_text.content
+    finally:
+        tab.close()
+
+
+def test_the_homography_lesson_shows_its_candidates_as_ghost_cameras(app):
+    from vsdemo.app.session import CANDIDATE_COLORS
+    from vsdemo.geometry import inverse
+
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = HOMOGRAPHY_TITLE
+        ghosts = session.scene.ghosts
+        assert len(ghosts) == 4
+        colors = [tuple(int(c) for c in frustum.color) for frustum, _ in ghosts]
+        assert colors.count(CANDIDATE_COLORS["true"]) == 1 and colors.count(CANDIDATE_COLORS["visible"]) == 1
+        true = ghosts[colors.index(CANDIDATE_COLORS["true"])][0]
+        np.testing.assert_allclose(true.position, inverse(session.runs[0].result.cMo[0])[:3, 3], atol=1e-9)
+        assert "2 pass the visibility test" in session.two_view_text.content
+        session.seek(200)  # the ghosts follow the frame
+        ghosts = session.scene.ghosts
+        colors = [tuple(int(c) for c in frustum.color) for frustum, _ in ghosts]
+        true = ghosts[colors.index(CANDIDATE_COLORS["true"])][0]
+        np.testing.assert_allclose(true.position, inverse(session.runs[0].result.cMo[200])[:3, 3], atol=1e-9)
+        session.panel.lesson.value = ROTATION_TITLE
+        assert session.scene.ghosts == [] and not session.two_view_text.visible
+    finally:
+        tab.close()

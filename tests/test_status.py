@@ -129,3 +129,20 @@ def test_a_shape_partly_outside_the_image_is_not_counted_as_lost_features():
         pytest.skip("the cylinder stays wholly in view")
     text = describe(result, int(partly[0])).text
     assert "part of the cylinder outside the image" in text and "features outside" not in text
+
+
+def test_a_stereo_run_says_when_the_rig_keeps_turning_about_its_optical_axis():
+    lesson = load_lesson("stereo-seven-laws")
+    simplified = vsdemo.simulate(lesson)
+    kept = vsdemo.simulate(lesson.with_overrides({"control.law": "stereo_2d_point"}))
+    turning = describe(simplified, 299)
+    assert any("keeps turning about its optical axis (ωz = +0.0618 rad/s)" in w for w in turning.warnings)
+    assert turning.severity == "warning"
+    at_rest = describe(kept, 299)
+    assert at_rest.kind == "local_minimum" and "cannot reach the desired pair" in at_rest.headline
+    assert not any("turning" in w for w in at_rest.warnings)
+    assert describe(kept, 400).kind == "secondary" and "circling the point" in describe(kept, 400).headline
+    final = describe(kept, kept.iterations)
+    assert final.kind == "completed" and final.headline.startswith("ran its 600 iterations")
+    perfect = vsdemo.simulate(lesson.with_overrides({"calibration": None}))
+    assert not any("turning" in w for k in (100, 299, 500) for w in describe(perfect, k).warnings)

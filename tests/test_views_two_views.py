@@ -253,7 +253,8 @@ def test_tracks_poses_and_clamping(misaligned_run):
     assert np.array_equal(frame.point_w, [0.0, 0.0, 0.0])
     assert np.array_equal(frame.left_desired, misaligned_run.s_star[:2])
     last = views.stereo_frame(misaligned_run, 10_000)
-    assert last.k == 39 and last.left_track.shape == (40, 2)
+    # 40 steps: measurements 0..40 (DESIGN.md's loop), the last frame is k = 40
+    assert last.k == 40 and last.left_track.shape == (41, 2)
     assert views.stereo_frame(misaligned_run, -3).k == 0
     # the point seen through the true left camera projects at the measured pixel
     P = (inverse(frame.wMl) @ np.append(frame.point_w, 1.0))[:3]

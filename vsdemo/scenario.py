@@ -35,6 +35,9 @@ STEREO_LAWS = tuple(stereo.LAWS)
 #: how a stereo law inverts its L: at the rank L has by construction, or the plain Moore-Penrose L^+
 STEREO_INVERSES = ("design_rank", "plain")
 SECONDARY_KINDS = ("none", "circle")
+#: what a two-view lesson shows besides the run ([lesson] show): the epipolar geometry of the goal and the
+#: current views, or the candidate decompositions of their homography as ghost cameras
+LESSON_VIEWS = ("epipolar", "homography")
 CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
 _POINT_TARGETS = ("square", "points", "polygon")
@@ -214,6 +217,8 @@ class LessonConfig:
     summary: str = ""
     text: str = ""
     observe: tuple[str, ...] = ()
+    #: two-view displays of the app (LESSON_VIEWS), drawn for the goal view and the current view
+    show: tuple[str, ...] = ()
     #: what the lesson's text promises, checked by the test suite: stop_reason, iterations, local_minimum
     expect: Mapping[str, Any] = field(default_factory=dict)
 
@@ -653,8 +658,17 @@ def _control(t: _Table, stereo_rig: bool = False) -> ControlConfig:
     return config
 
 
-def _lesson(t: _Table) -> LessonConfig:
+def _lesson(t: _Table, target: TargetConfig) -> LessonConfig:
     summary, text, observe = t.text("summary", ""), t.text("text", ""), t.strings("observe")
+    show = t.strings("show")
+    for view in show:
+        if view not in LESSON_VIEWS:
+            raise t.fail("show", f'"{view}" is not a view; allowed: ' + ", ".join(f'"{v}"' for v in LESSON_VIEWS))
+    if show and target.kind not in _POINT_TARGETS:
+        raise t.fail("show", f'two-view displays need a target of points (kind "square", "points" or "polygon"); '
+                             f'got "{target.kind}"')
+    if "homography" in show and target.kind == "points":
+        raise t.fail("show", '"homography" needs a planar target: kind "square" or "polygon"')
     expect: dict[str, Any] = {}
     e = t.table("expect")
     if e is not None:
@@ -666,7 +680,7 @@ def _lesson(t: _Table) -> LessonConfig:
             expect["local_minimum"] = e.boolean("local_minimum", False)
         e.finish()
     t.finish()
-    return LessonConfig(summary=summary, text=text, observe=observe, expect=expect)
+    return LessonConfig(summary=summary, text=text, observe=observe, show=show, expect=expect)
 
 
 def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig,
@@ -914,7 +928,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     else:
         notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
-    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source))
+    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config)
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,

@@ -281,6 +281,8 @@ class Simulation:
     """One run of a scenario: the camera, the target, the task, the law and the loop."""
 
     def __init__(self, scenario: Scenario):
+        if scenario.stereo is not None:
+            raise ValueError('a camera.model = "stereo" scenario runs the stereo loop: use vsdemo.simulate(scenario)')
         self.scenario = scenario
         self.target = scenario.target.build()
         self.points_o = self.target.points

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sim import Result
+from .sim import Result, StereoRun
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
 NEAR_SINGULAR_CONDITION = 1e3
@@ -32,6 +32,11 @@ AXIAL_DOMINANCE = 10.0
 POINT_TARGETS = ("square", "points", "polygon")
 #: speeds below this (m/s, rad/s) count as no motion at all
 STILL_SPEED = 1e-9
+#: a stereo rig "keeps turning about its optical axis" above this |omega_z| (rad/s) ...
+TURNING_OMEGA_Z = 1e-2
+#: ... while ||s - s*|| changed by less than this fraction over the last TURNING_WINDOW steps
+TURNING_ERROR_CHANGE = 0.01
+TURNING_WINDOW = 10
 
 
 @dataclass(frozen=True)
@@ -130,8 +135,14 @@ def warnings_at(result: Result, k: int) -> tuple[str, ...]:
     cond = float(result.condition[k])
     if math.isfinite(cond) and cond > NEAR_SINGULAR_CONDITION:
         out.append(f"interaction matrix near-singular (condition number {format_condition(cond)})")
+    if isinstance(result, StereoRun) and i is not None:
+        turning = turning_about_optical_axis(result, k)
+        if turning is not None:
+            out.append(turning)
     outside = result.n_points - int(result.in_view[k])
-    if outside > 0:
+    if outside > 0 and isinstance(result, StereoRun):
+        out.append("the point is outside an image of the rig")
+    elif outside > 0:
         if result.scenario.target.kind in POINT_TARGETS:
             noun = "feature" if outside == 1 else "features"
             out.append(f"{outside} of {result.n_points} {noun} outside the image")
@@ -139,6 +150,28 @@ def warnings_at(result: Result, k: int) -> tuple[str, ...]:
             out.append(f"part of the {result.scenario.target.kind} outside the image "
                        f"({outside} of {result.n_points} sample points)")
     return tuple(out)
+
+
+def turning_about_optical_axis(result: StereoRun, k: int) -> str | None:
+    """The stereo study's symptom at iteration k: omega_z stays while the image error does not change."""
+    i = velocity_index(result, k)
+    if i is None or k < TURNING_WINDOW:
+        return None
+    omega_z = float(result.velocity[i, 5])
+    norms = result.error_norm[k - TURNING_WINDOW:k + 1]
+    if abs(omega_z) < TURNING_OMEGA_Z or not norms.max() > 0:
+        return None
+    if (norms.max() - norms.min()) / norms.max() > TURNING_ERROR_CHANGE:
+        return None
+    return (f"the rig keeps turning about its optical axis (ωz = {omega_z:+.3g} rad/s) while ||s - s*|| stays at "
+            f"{float(result.error_norm[k]):.3g} px")
+
+
+def _stereo_phase(result: Result, k: int) -> int:
+    """0 positioning, 1 the secondary task (a stereo run with one), else 0."""
+    if isinstance(result, StereoRun) and result.study is not None:
+        return int(result.study.phase[min(k, len(result.study.phase) - 1)])
+    return 0
 
 
 def _final(result: Result) -> tuple[str, str, str]:
@@ -160,6 +193,11 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "features_lost":
         why = result.extra.get("lost_reason", "a measurement failed")
         return "features_lost", f"stopped: features lost ({why}) {after}", "failure"
+    secondary = isinstance(result, StereoRun) and result.scenario.stereo is not None and \
+        result.scenario.stereo.secondary.kind == "circle"
+    if secondary and reason == "max_iterations":
+        return ("completed", f"ran its {n} iterations (positioning, then the secondary task; t = {t:.2f} s): "
+                f"||s - s*|| = {result.final_error_norm:.3g} px", "ok")
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
                 f"{after}", "failure")
@@ -182,6 +220,12 @@ def describe(result: Result, k: int) -> Status:
         kind, headline, severity = _final(result)
         return Status(kind, headline, warnings, severity)
     norm = float(result.error_norm[k])
+    if _stereo_phase(result, k) == 1:
+        return Status("secondary", f"secondary task: circling the point, ||s - s*|| = {norm:.3g} px", warnings,
+                      "warning" if warnings else "ok")
+    if stalled(result, k) and isinstance(result, StereoRun):
+        return Status("local_minimum", f"at rest with ||s - s*|| = {norm:.3g} px: the true rig cannot reach the "
+                      "desired pair (its calibration error)", warnings, "warning")
     if stalled(result, k):
         return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")
     growing = k > 0 and norm > float(result.error_norm[k - 1])

@@ -300,6 +300,8 @@ def scene_geometry(target: Target, viewer: Array | None = None) -> SceneGeometry
     pts = np.asarray(target.points, dtype=float)
     scale = target.size if target.size is not None else (2 * target.radius if target.radius else float(np.ptp(pts)))
     marker_radius = max(0.004, min(0.012, 0.06 * scale)) if scale else 0.012
+    if kind == "point":  # the stereo study's single point
+        return SceneGeometry(kind, markers=pts, marker_radius=0.008)
     if kind in ("square", "points"):
         corners = plate_corners(target)
         plate = None
@@ -410,6 +412,8 @@ def image_outline(target: Target, camera: PinholeCamera, cMo: Array) -> ImageOut
         d = target.lines[:, 3:] @ cMo[:3, :3].T
         rho_theta = image_lines(np.cross(P, d))
         return ImageOutline(lines=clip_normalized_lines(rho_theta, camera), segments=pixels.reshape(-1, 2, 2))
+    if kind == "point":  # nothing but the point itself, which the image view draws as the tracked point
+        return ImageOutline()
     raise ValueError(f"unknown target kind {kind!r}")
 
 
@@ -491,7 +495,7 @@ def overlay_camera(scenario) -> PinholeCamera:  # type: ignore[no-untyped-def]
 
 def tracked_points(target: Target) -> Array:
     """(P, 3) object points whose image trajectories are drawn: a point target's points, else its centre(s)."""
-    if target.kind in ("square", "points", "polygon"):
+    if target.kind in ("square", "points", "polygon", "point"):
         return np.asarray(target.points, dtype=float)
     if target.kind in ("circle", "sphere", "cylinder"):
         return np.asarray(target.center, dtype=float)[None, :]
@@ -821,7 +825,7 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
     """The stereo lesson's drawing at iteration k (clamped to the run) of ``result`` (a ``StereoResult``)."""
     from .stereo import depth_from_disparity, rig_fundamental
 
-    k = int(min(max(k, 0), result.iterations - 1))
+    k = int(min(max(k, 0), len(result.s) - 1))
     s, s_star = np.asarray(result.s[k], dtype=float), np.asarray(result.s_star, dtype=float)
     true, nominal = result.true_rig, result.config.nominal
     wMl, wMr = (poses[k] for poses in result.camera_poses())

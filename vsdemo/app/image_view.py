@@ -11,6 +11,9 @@ Three pictures come from here:
   trajectory, current features as filled dots, a marker at the border for a
   feature outside the image, the iteration / time / error readout, and the
   legend (two colours when two runs are compared);
+- ``stereo_view``: the two images of a stereo rig side by side, each with its
+  point, desired cross and trajectory, and the epipolar line of the other
+  image's point (from the true rig, solid; from the nominal rig, dashed);
 - ``layer_view``: a layer of the image-processing chain
   (``vsdemo.vision.layers``) scaled to the panel, with its legend and the
   iteration printed on it.
@@ -86,6 +89,10 @@ class ViewFrame:
     fill: palette.RGB = palette.PLATE
     #: the rendered camera image (H, W) gray uint8 under the marks, or None for the schematic outline
     background: np.ndarray | None = None
+    #: extra image lines (two-view lessons): ((2, 2) pixel segment or None, colour, dashed)
+    lines: tuple[tuple[np.ndarray | None, palette.RGB, bool], ...] = ()
+    #: labelled marks (an epipole): ((2,) pixels, label, colour)
+    marks: tuple[tuple[np.ndarray, str, palette.RGB], ...] = ()
 
 
 _BACKGROUNDS: dict[tuple[int, int], np.ndarray] = {}
@@ -259,6 +266,12 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     for overlay, color in frame.overlays:
         _draw_overlay(canvas, overlay, scale, color, dashed=False)
 
+    for segment, color, dashed in frame.lines:
+        if segment is not None:
+            _polyline(canvas, segment, scale, color, 1, dashed=dashed)
+    for point, label, color in frame.marks:
+        _mark(canvas, point, scale, label, color)
+
     for i, point in enumerate(frame.desired):
         if np.all(np.isfinite(point)):
             _cross(canvas, tuple(_px(point, scale)), 8 if frame.point_target else 6, palette.point_color(i), 2)
@@ -317,6 +330,90 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
         _text(canvas, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),
               (8, h // 2), 0.5, (255, 120, 120))
     return canvas
+
+
+def _mark(canvas: np.ndarray, point: np.ndarray, scale: float, label: str, color: palette.RGB) -> None:
+    """A labelled diamond (an epipole), or a border arrow with the label when the point is off the canvas."""
+    h, w = canvas.shape[:2]
+    if not np.all(np.isfinite(point)):
+        return
+    x, y = (float(c) for c in np.clip(np.asarray(point, dtype=float) * scale, -FAR, FAR))
+    if 0 <= x <= w and 0 <= y <= h:
+        diamond = np.array([[x, y - 7], [x + 7, y], [x, y + 7], [x - 7, y]])
+        cv2.polylines(canvas, [np.round(diamond).astype(np.int32).reshape(-1, 1, 2)], True, color, 2, cv2.LINE_AA)
+        _text(canvas, label, (int(min(x + 10, w - 90)), int(max(y - 8, 14))), 0.42, color)
+    else:
+        _outside_marker(canvas, np.array([x, y]), color)
+
+
+@dataclass(frozen=True)
+class StereoTrace:
+    """One stereo run at one frame (``vsdemo.views.StereoFrame``), its label and its colour (None: point colour)."""
+
+    label: str
+    frame: object  # vsdemo.views.StereoFrame
+    color: palette.RGB | None = None
+
+
+def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readout: tuple[str, ...] = (),
+                out_width: int = VIEW_WIDTH) -> np.ndarray:
+    """The left and right images side by side, with a text strip below. RGB uint8, ``out_width`` wide.
+
+    In each image: the desired point (cross), the image trajectory, the current point, and the epipolar
+    line of the other image's current point: solid from the true rig (it passes through the point), dashed
+    from the nominal rig the laws believe in. The lines are the first run's.
+    """
+    half = out_width // 2
+    strip = 22 + 19 * max(len(readout), 1) + (19 * len(traces) if len(traces) > 1 else 0)
+    images = []
+    for side in ("left", "right"):
+        canvas, scale = _canvas(width, height, half)
+        first = traces[0].frame if traces else None
+        if first is not None:
+            true_line = getattr(first, f"true_line_in_{side}")
+            nominal_line = getattr(first, f"nominal_line_in_{side}")
+            if nominal_line is not None:
+                _polyline(canvas, nominal_line, scale, (170, 170, 170), 1, dashed=True)
+            if true_line is not None:
+                _polyline(canvas, true_line, scale, (255, 220, 90), 1)
+            desired = getattr(first, f"{side}_desired")
+            if np.all(np.isfinite(desired)):
+                _cross(canvas, tuple(_px(desired, scale)), 6, palette.point_color(0), 2)
+        for trace in traces:
+            frame = trace.frame
+            color = trace.color or palette.point_color(0)
+            path = getattr(frame, f"{side}_track")
+            path = path[np.all(np.isfinite(path), axis=1)]
+            if len(path) > 1:
+                cv2.polylines(canvas, [_px(path, scale).reshape(-1, 1, 2)], False, color, 2, cv2.LINE_AA)
+            point = getattr(frame, side)
+            if not np.all(np.isfinite(point)):
+                continue
+            if _inside(point, width, height):
+                centre = tuple(_px(point, scale))
+                cv2.circle(canvas, centre, 5, color, -1, cv2.LINE_AA)
+                cv2.circle(canvas, centre, 6, (255, 255, 255), 1, cv2.LINE_AA)
+            else:
+                _outside_marker(canvas, point * scale, color)
+        h, w = canvas.shape[:2]
+        cv2.rectangle(canvas, (1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 1)
+        _text(canvas, f"{side} camera", (6, 16), 0.42)
+        images.append(canvas)
+    top = np.hstack(images)
+    bottom = np.empty((strip, top.shape[1], 3), np.uint8)
+    bottom[:] = (36, 36, 40)
+    y = 18
+    _text(bottom, "x desired  o current  - trajectory  - epipolar line (true rig)  -- (nominal rig)", (6, y), 0.38)
+    y += 19
+    for line in readout:
+        _text(bottom, line, (6, y), 0.42)
+        y += 19
+    if len(traces) > 1:
+        for trace in traces:
+            cv2.line(bottom, (8, y - 5), (30, y - 5), trace.color or palette.point_color(0), 3, cv2.LINE_AA)
+            _text(bottom, trace.label, (36, y), 0.42)
+            y += 19
+    return np.vstack([top, bottom])
 
 
 def layer_view(image: np.ndarray, legend: tuple[str, ...], heading: str, out_width: int = VIEW_WIDTH) -> np.ndarray:

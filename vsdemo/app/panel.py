@@ -18,6 +18,7 @@ import viser
 
 from ..lessons import LessonEntry
 from ..scenario import DEFAULT_FEATURES, FEATURE_TARGETS, IBVS_FEATURES, Scenario
+from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
 
@@ -33,7 +34,12 @@ FEATURES = {"points": "points x, y (normalised)", "points_pixels": "points u, v 
             "moments": "moments xn, yn, an, r1, r2, α", "moments_cog_area_alpha": "moments xg, yg, a, α"}
 for _feature in IBVS_FEATURES:  # a feature type the core adds later still appears, by its name
     FEATURES.setdefault(_feature, _feature)
-LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
+MONO_LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
+#: the seven laws of the stereo study, numbered as in the paper (camera.model = "stereo")
+STEREO_LAWS = {name: f"{i}. {law.title}" for i, (name, law) in enumerate(STEREO_STUDY_LAWS.items(), start=1)}
+LAWS = {**MONO_LAWS, **STEREO_LAWS}
+#: how a stereo law inverts L (control.inverse)
+INVERSES = {"design_rank": "at its design rank", "plain": "plain pseudo-inverse L⁺"}
 INTERACTIONS = {"current": "current L(s)", "desired": "desired L(s*)", "mean": "mean (L(s) + L(s*)) / 2",
                 "learned": "learned off-line (N test motions)", "broyden": "Broyden on-line update"}
 BROYDEN_STARTS = {"desired": "from L(s*)", "learned": "from the learned L"}
@@ -51,6 +57,13 @@ COMPARISONS = {
     "L-hat: mean": ("control.interaction", "mean"),
     "L-hat: learned": ("control.interaction", "learned"),
     "L-hat: Broyden": ("control.interaction", "broyden"),
+}
+#: the second run of a stereo comparison: another law, the other inverse, or a perfect rig
+STEREO_COMPARISONS = {
+    **{f"law {title}": ("control.law", name) for name, title in STEREO_LAWS.items()},
+    "L⁺: plain pseudo-inverse": ("control.inverse", "plain"),
+    "L⁺: at the design rank": ("control.inverse", "design_rank"),
+    "rig: perfectly calibrated": ("calibration", None),
 }
 
 
@@ -81,10 +94,18 @@ class Setup:
     learned_samples: int = 30
     broyden_alpha: float = 0.1
     broyden_start: str = "desired"
+    #: stereo: how L is inverted, and whether the lesson's rig calibration error acts
+    inverse: str = "design_rank"
+    rig_error: bool = True
 
     @classmethod
     def from_scenario(cls, s: Scenario) -> "Setup":
         c, a = s.control, s.control.adaptive_gain
+        if s.stereo is not None:
+            return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
+                       adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
+                       pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
+                       inverse=c.inverse, rig_error=True)
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", DEFAULT_FEATURES[s.target.kind])
         return cls(features=ibvs_features,
@@ -151,7 +172,7 @@ class Panel:
         with gui.add_folder("Setup"):
             self.features = gui.add_dropdown("Features", tuple(FEATURES.values()),
                                              hint="What IBVS regulates (PBVS and 2.5D use their own features)")
-            self.law = gui.add_dropdown("Law", tuple(LAWS.values()))
+            self.law = gui.add_dropdown("Law", tuple(MONO_LAWS.values()))
             self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
                                                 hint="Which interaction matrix the law uses")
             self.learned_samples = gui.add_number("Test motions N", 30, min=6, max=10000, step=1,
@@ -171,7 +192,14 @@ class Panel:
             self.slope = gui.add_number("Slope λ'(0)", 30.0, min=0.01, max=1e4, step=1.0)
             self.dt = gui.add_number("dt (s)", 0.04, min=0.001, max=1.0, step=0.005)
             self.noise = gui.add_number("Pixel noise σ (px)", 0.0, min=0.0, max=100.0, step=0.1)
-            with gui.add_folder("Calibration error", expand_by_default=False):
+            self.inverse = gui.add_dropdown("L⁺ of the stereo law", tuple(INVERSES.values()), visible=False,
+                                            hint="Invert L at the rank it has by construction (3 for the stereo "
+                                                 "2D point law), or the plain Moore-Penrose pseudo-inverse")
+            self.rig_error = gui.add_checkbox("Rig calibration error", True, visible=False,
+                                              hint="The lesson's misaligned cameras and focal / baseline errors "
+                                                   "(off: a perfectly calibrated rig)")
+            self.calibration_folder = gui.add_folder("Calibration error", expand_by_default=False)
+            with self.calibration_folder:
                 self.fx_scale = gui.add_number("fx scale", 1.0, min=0.1, max=10.0, step=0.05)
                 self.fy_scale = gui.add_number("fy scale", 1.0, min=0.1, max=10.0, step=0.05)
                 self.cx_offset = gui.add_number("cx offset (px)", 0.0, step=1.0)
@@ -219,7 +247,7 @@ class Panel:
         setup_widgets = (self.compare_with, self.features, self.law, self.interaction, self.learned_samples,
                          self.broyden_alpha, self.broyden_start, self.depth, self.depth_value,
                          self.gain_type, self.gain, self.at_zero, self.at_infinity, self.slope, self.dt, self.noise,
-                         self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset)
+                         self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset, self.inverse, self.rig_error)
         for widget in setup_widgets:
             @widget.on_update
             def _(_: viser.GuiEvent) -> None:
@@ -231,8 +259,28 @@ class Panel:
         def _(_: viser.GuiEvent) -> None:
             session.reset_start()
 
+    @property
+    def stereo(self) -> bool:
+        """Is the lesson a stereo rig's (its law picker offers the seven stereo laws)?"""
+        return self.law.value in STEREO_LAWS.values()
+
+    @property
+    def comparisons(self) -> dict[str, tuple[str, str | None]]:
+        return STEREO_COMPARISONS if self.stereo else COMPARISONS  # type: ignore[return-value]
+
     def _enable_relevant(self) -> None:
-        """Grey out what the chosen settings do not use."""
+        """Grey out what the chosen settings do not use; a stereo lesson shows its own few settings."""
+        stereo = self.stereo
+        for widget in (self.features, self.interaction, self.depth, self.depth_value, self.gain_type):
+            widget.visible = not stereo
+        self.calibration_folder.visible = not stereo
+        self.inverse.visible = self.rig_error.visible = stereo
+        if stereo:
+            self.gain.visible = True
+            for widget in (self.at_zero, self.at_infinity, self.slope, self.learned_samples, self.broyden_alpha,
+                           self.broyden_start):
+                widget.visible = False
+            return
         adaptive = self.gain_type.value == GAINS["adaptive"]
         self.gain.visible = not adaptive
         for widget in (self.at_zero, self.at_infinity, self.slope):
@@ -270,10 +318,20 @@ class Panel:
             cx_offset=float(self.cx_offset.value), cy_offset=float(self.cy_offset.value),
             learned_samples=int(round(float(self.learned_samples.value))),
             broyden_alpha=float(self.broyden_alpha.value),
-            broyden_start=_key(BROYDEN_STARTS, self.broyden_start.value))
+            broyden_start=_key(BROYDEN_STARTS, self.broyden_start.value),
+            inverse=_key(INVERSES, self.inverse.value), rig_error=bool(self.rig_error.value))
 
     def write_setup(self, setup: Setup) -> None:
         with self.syncing_widgets():
+            stereo = setup.law in STEREO_LAWS
+            laws = tuple((STEREO_LAWS if stereo else MONO_LAWS).values())
+            if tuple(self.law.options) != laws:
+                self.law.options = laws
+            comparisons = tuple(STEREO_COMPARISONS if stereo else COMPARISONS)
+            if tuple(self.compare_with.options) != comparisons:
+                self.compare_with.options = comparisons
+            self.inverse.value = INVERSES[setup.inverse]
+            self.rig_error.value = setup.rig_error
             self.features.value = FEATURES[setup.features]
             self.law.value = LAWS[setup.law]
             self.interaction.value = INTERACTIONS[setup.interaction]
@@ -291,22 +349,29 @@ class Panel:
             self.noise.value = setup.pixel_sigma
             self.fx_scale.value, self.fy_scale.value = setup.fx_scale, setup.fy_scale
             self.cx_offset.value, self.cy_offset.value = setup.cx_offset, setup.cy_offset
-            default = "law: PBVS" if setup.law != "pbvs" else "law: IBVS"
+            if stereo:  # the study's contrast: the simplified law against the one that keeps the transforms
+                other = "simplified_stereo_2d_point" if setup.law != "simplified_stereo_2d_point" else \
+                    "stereo_2d_point"
+                default = f"law {STEREO_LAWS[other]}"
+            else:
+                default = "law: PBVS" if setup.law != "pbvs" else "law: IBVS"
             self.compare_with.value = default
             self._enable_relevant()
 
     def set_target_kind(self, kind: str) -> None:
         """Offer only the feature types that the lesson's target allows (``FEATURE_TARGETS``)."""
         options = tuple(FEATURES[f] for f in FEATURES if kind in FEATURE_TARGETS.get(f, ()))
+        if not options:  # a stereo rig's point: the picker is hidden, it keeps a placeholder
+            options = (FEATURES["points"],)
         with self.syncing_widgets():
             if tuple(self.features.options) != options:
                 self.features.options = options
 
-    def comparison(self) -> tuple[str, str, str] | None:
-        """(label, key, value) of the second run, or None when not comparing."""
+    def comparison(self) -> tuple[str, str, str | None] | None:
+        """(label, key, value) of the second run, or None when not comparing (value None removes the key)."""
         if not self.compare.value:
             return None
-        key, value = COMPARISONS[self.compare_with.value]
+        key, value = self.comparisons[self.compare_with.value]
         return self.compare_with.value, key, value
 
     def show_lesson(self, title: str, scenario: Scenario) -> None:

@@ -170,8 +170,11 @@ class Plots:
         if velocity_series != tuple(self.velocity.series):
             self.velocity.series = velocity_series
         self.velocity.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
-        self.velocity.title = ("Camera velocity v (m/s), ω (rad/s): ① " + labels[0] + " solid, ② " + labels[1]
-                               + " dashed") if len(runs) > 1 else "Camera velocity: v (m/s), ω (rad/s)"
+        # eye-to-hand and stereo runs record the end-effector's twist (the rig's, the target carrier's)
+        scenario = runs[0].scenario
+        mover = "End-effector" if scenario.stereo is not None or scenario.camera_mount == "eye_to_hand" else "Camera"
+        self.velocity.title = (f"{mover} velocity v (m/s), ω (rad/s): ① " + labels[0] + " solid, ② " + labels[1]
+                               + " dashed") if len(runs) > 1 else f"{mover} velocity: v (m/s), ω (rad/s)"
 
         first = runs[0]
         feature_type = first.scenario.features

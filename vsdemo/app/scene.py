@@ -11,7 +11,12 @@ What the student sees, and the scene names it uses:
   session to re-simulate (``on_start_moved``);
 - ``/camera/0`` (``/camera/1`` in a comparison): the current camera, a
   frustum showing its virtual image, with its optical axis;
-- ``/path/0/predicted`` faded, ``/path/0/done`` bright: the camera path.
+- ``/path/0/predicted`` faded, ``/path/0/done`` bright: the camera path;
+- a stereo rig: ``/goal`` and ``/camera/0`` are its left camera and
+  ``/goal/right``, ``/camera/0/right`` its right one; the start gizmo is the
+  end-effector frame with both frustums; ``/stereo/0/rays`` joins the two
+  optical centres and the point (the epipolar plane);
+- ``/candidates/i``: ghost cameras (the candidate motions of a homography).
 
 Poses arrive as 4x4 ``wMc`` matrices from the core; viser wants a quaternion
 and a position, which ``viser.transforms`` gives (presentation, not math).
@@ -29,6 +34,7 @@ from ..views import SceneGeometry
 from . import palette
 
 FRUSTUM_SCALE = 0.1  # m, size of the drawn frustums
+STEREO_FRUSTUM_SCALE = 0.04  # m, the frustums of a stereo rig
 PATH_POINTS = 400  # a path is drawn with at most this many points
 START_MOVED = Callable[[np.ndarray, np.ndarray, str], None]
 
@@ -73,21 +79,31 @@ class SceneView:
     def __init__(self, scene: viser.SceneApi, on_start_moved: START_MOVED):
         self.scene = scene
         self.on_start_moved = on_start_moved
+        self.frustum_scale = FRUSTUM_SCALE
         self.cameras: list[viser.CameraFrustumHandle] = []
         self.axes: list[viser.LineSegmentsHandle] = []
         self.done_paths: list[viser.LineSegmentsHandle] = []
         self.predicted_paths: list[viser.LineSegmentsHandle] = []
         self.start: viser.TransformControlsHandle | None = None
         self._paths: list[np.ndarray] = []
+        self.right_cameras: list[viser.CameraFrustumHandle | None] = []
+        self.rays: list[viser.LineSegmentsHandle | None] = []
+        self.ghosts: list[tuple[viser.CameraFrustumHandle, viser.LabelHandle]] = []
 
     # ------------------------------------------------------------------ static parts
 
     def build(self, geometry: SceneGeometry, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
-              wMc_start: np.ndarray) -> None:
-        """The lesson's scene from scratch: world, target, goal and start cameras."""
+              wMc_start: np.ndarray, rig: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """The lesson's scene from scratch: world, target, goal and start cameras.
+
+        With ``rig = (eMl, eMr)`` (a stereo rig, nominal), ``wMc_goal`` is the goal rig's left
+        camera and ``wMc_start`` the start end-effector frame: both get the two frustums.
+        """
         scene = self.scene
         scene.reset()
         self.fov, self.aspect = camera_fov, camera_aspect
+        # a stereo rig's cameras are a baseline apart (the study's: 118 mm): smaller frustums keep them apart
+        self.frustum_scale = FRUSTUM_SCALE if rig is None else STEREO_FRUSTUM_SCALE
         scene.add_frame("/world", axes_length=0.1, axes_radius=0.004, origin_radius=0.008)
         scene.add_label("/world/label", "world = target frame", position=(0.0, 0.02, 0.0), anchor="top-left",
                         font_screen_scale=0.8)
@@ -96,15 +112,23 @@ class SceneView:
         self._target(geometry)
 
         wxyz, position = wxyz_position(wMc_goal)
-        scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=FRUSTUM_SCALE,
+        scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                  color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
         scene.add_label("/goal/label", "goal", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+        if rig is not None:
+            wxyz, position = wxyz_position(np.linalg.inv(rig[0]) @ rig[1])
+            scene.add_camera_frustum("/goal/right", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
+                                     color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
 
         wxyz, position = wxyz_position(wMc_start)
         self.start = scene.add_transform_controls("/start", scale=0.15, line_width=2.0, wxyz=wxyz,
                                                   position=position, depth_test=False)
-        scene.add_camera_frustum("/start/frustum", fov=camera_fov, aspect=camera_aspect, scale=FRUSTUM_SCALE,
-                                 color=palette.START_CAMERA, thickness=0.002)
+        # the gizmo is the camera, or the end-effector carrying a rig's two cameras (eMl, eMr)
+        offsets = {"frustum": np.eye(4)} if rig is None else {"frustum": rig[0], "frustum_right": rig[1]}
+        for name, offset in offsets.items():
+            wxyz, position = wxyz_position(offset)
+            scene.add_camera_frustum(f"/start/{name}", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
+                                     color=palette.START_CAMERA, thickness=0.002, wxyz=wxyz, position=position)
         scene.add_label("/start/label", "start (drag me)", position=(0.0, -0.06, 0.0), anchor="bottom-center")
 
         @self.start.on_update
@@ -112,6 +136,7 @@ class SceneView:
             self.on_start_moved(np.array(event.target.wxyz), np.array(event.target.position), event.phase)
 
         self.cameras, self.axes, self.done_paths, self.predicted_paths, self._paths = [], [], [], [], []
+        self.right_cameras, self.rays, self.ghosts = [], [], []
 
     def _target(self, g: SceneGeometry) -> None:
         scene = self.scene
@@ -145,9 +170,18 @@ class SceneView:
 
     # ------------------------------------------------------------------ runs
 
-    def show_runs(self, paths: list[np.ndarray]) -> None:
-        """One predicted camera path per run ((K+1, 3), m); a camera and a path so far for each."""
+    def show_runs(self, paths: list[np.ndarray], right_cameras: list[np.ndarray | None] | None = None) -> None:
+        """One predicted camera path per run ((K+1, 3), m); a camera and a path so far for each.
+
+        ``right_cameras[r]`` (a stereo run): the right camera's pose in the left one's frame (lMr),
+        drawn as a second frustum carried by run r's camera, with the rays to the point.
+        """
         scene = self.scene
+        for handles in (self.right_cameras, self.rays):
+            for handle in handles:
+                if handle is not None:
+                    handle.remove()
+        self.right_cameras, self.rays = [], []
         for handles in (self.axes, self.cameras, self.done_paths, self.predicted_paths):  # children first
             for handle in handles[len(paths):]:
                 handle.remove()
@@ -163,16 +197,61 @@ class SceneView:
                 self.done_paths.append(scene.add_line_segments(
                     f"/path/{r}/done", _segments(path[:1]), color, thickness=4.0, thickness_units="screen"))
                 self.cameras.append(scene.add_camera_frustum(
-                    f"/camera/{r}", fov=self.fov, aspect=self.aspect, scale=FRUSTUM_SCALE * 1.2, color=color,
+                    f"/camera/{r}", fov=self.fov, aspect=self.aspect, scale=self.frustum_scale * 1.2, color=color,
                     thickness=0.004 if r == 0 else 0.003))
                 self.axes.append(scene.add_line_segments(
                     f"/camera/{r}/optical_axis", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.1]]]), color,
                     thickness=1.5, thickness_units="screen"))
         self._paths = [np.asarray(p) for p in paths]
+        for r, lMr in enumerate(right_cameras or []):
+            if lMr is None:
+                self.right_cameras.append(None)
+                self.rays.append(None)
+                continue
+            color = palette.RUN_COLORS[r]
+            wxyz, position = wxyz_position(lMr)
+            self.right_cameras.append(scene.add_camera_frustum(
+                f"/camera/{r}/right", fov=self.fov, aspect=self.aspect, scale=self.frustum_scale * 1.2, color=color,
+                thickness=0.004 if r == 0 else 0.003, wxyz=wxyz, position=position))
+            self.rays.append(scene.add_line_segments(
+                f"/stereo/{r}/rays", np.zeros((3, 2, 3)), _faded(color, 0.3), thickness=1.5,
+                thickness_units="screen"))
+
+    def show_ghosts(self, ghosts: list[tuple[np.ndarray, palette.RGB, str]]) -> None:
+        """Ghost cameras (wMc, colour, label), e.g. the candidate motions of a homography; [] removes them."""
+        scene = self.scene
+        for frustum, label in self.ghosts[len(ghosts):]:
+            label.remove()
+            frustum.remove()
+        del self.ghosts[len(ghosts):]
+        for i, (wMc, color, text) in enumerate(ghosts):
+            wxyz, position = wxyz_position(wMc)
+            if i < len(self.ghosts):
+                frustum, label = self.ghosts[i]
+                frustum.wxyz, frustum.position = wxyz, position
+                if tuple(frustum.color) != tuple(color):
+                    frustum.color = color
+                if label.text != text:
+                    label.text = text
+                continue
+            frustum = scene.add_camera_frustum(f"/candidates/{i}", fov=self.fov, aspect=self.aspect,
+                                               scale=self.frustum_scale, color=color, thickness=0.002, wxyz=wxyz,
+                                               position=position)
+            label = scene.add_label(f"/candidates/{i}/label", text, position=(0.0, 0.06, 0.0),
+                                    anchor="top-center", font_screen_scale=0.7)
+            self.ghosts.append((frustum, label))
 
     def show_frame(self, frames: list[int], poses: list[tuple[np.ndarray, np.ndarray]], depths: list[float],
-                   images: list[np.ndarray | None]) -> None:
-        """Each run's camera at its frame: pose (wxyz, position), image on the frustum, optical axis, path so far."""
+                   images: list[np.ndarray | None], right_images: list[np.ndarray | None] | None = None,
+                   rays: list[np.ndarray | None] | None = None) -> None:
+        """Each run's camera at its frame: pose (wxyz, position), image on the frustum, optical axis, path so far;
+        for a stereo run the right camera's image and the rays (3, 2, 3) of the epipolar plane."""
+        for r, image in enumerate(right_images or []):
+            if r < len(self.right_cameras) and self.right_cameras[r] is not None and image is not None:
+                self.right_cameras[r].image = image  # type: ignore[union-attr]
+        for r, segments in enumerate(rays or []):
+            if r < len(self.rays) and self.rays[r] is not None and segments is not None:
+                self.rays[r].points = segments  # type: ignore[union-attr]
         for r, (k, pose, depth, image) in enumerate(zip(frames, poses, depths, images)):
             if r >= len(self.cameras):
                 break

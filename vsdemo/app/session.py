@@ -38,12 +38,13 @@ import viser
 from ..geometry import inverse, pose_to_vector
 from ..lessons import LessonEntry, catalogue
 from ..scenario import Scenario, ScenarioError, load_scenario
-from ..sim import Result, Simulation
+from ..sim import Result, StereoRun
+from ..sim import simulate as core_simulate
 from .. import views
 from ..targets import Target
 from ..status import describe
 from . import image_view, palette
-from .panel import SPEEDS, DEFAULT_SPEED, Panel, Setup, status_html
+from .panel import SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
 from .plots import Plots
 from .processing_tab import ProcessingTab
 from .scene import SceneView, matrix_from_wxyz_position, wxyz_positions
@@ -60,6 +61,10 @@ PROCESSING_EVERY = 6
 RENDER_CACHE_FRAMES = 320
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
+#: the ghost cameras of the homography candidates: the true motion, a visible impostor, a rejected one
+CANDIDATE_COLORS = {"true": (152, 78, 163), "visible": (255, 127, 0), "rejected": (160, 160, 160)}
+#: the epipole's mark in the camera image
+EPIPOLE_COLOR = (255, 220, 90)
 _RUN_IDS = itertools.count()
 
 
@@ -121,11 +126,22 @@ class Run:
     def __post_init__(self) -> None:
         scenario, result = self.scenario, self.result
         self.target = result_target(result)
-        self.wMc = result.wMc
+        #: a stereo run: the study's record (both true cameras), the right camera in the left one's frame
+        self.stereo = result.study if isinstance(result, StereoRun) else None
+        self._stereo_frames: dict[int, views.StereoFrame] = {}
+        if self.stereo is not None:
+            rig = self.stereo.true_rig
+            self.wMc = self.stereo.camera_poses()[0]  # the frustum is the left camera, the right one its child
+            self.lMr = inverse(rig.eMl) @ rig.eMr
+            self.track, self.right_track = result.image_points, result.right_image_points
+            self.track_front = np.ones(self.track.shape[:2], dtype=bool)
+            self.desired_track = result.desired_image_points
+        else:
+            self.wMc = result.wMc
+            tracked = views.tracked_points(self.target)
+            self.track, self.track_front = views.project_track(scenario.camera, result.cMo, tracked)
+            self.desired_track = views.project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
         self.wxyz, self.positions = wxyz_positions(self.wMc)
-        tracked = views.tracked_points(self.target)
-        self.track, self.track_front = views.project_track(scenario.camera, result.cMo, tracked)
-        self.desired_track = views.project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
         self._overlay_camera = views.overlay_camera(scenario)
         self.desired_overlay = self._overlay(result.desired_features)
         self.point_target = self.target.kind in POINT_TARGETS
@@ -160,8 +176,16 @@ class Run:
             self._overlays[f] = self._overlay(self.result.features[f])
         return self._overlays[f]
 
+    def stereo_frame(self, f: int) -> views.StereoFrame:
+        """A stereo run's drawing at frame f (both images, epipolar lines, readout), made once per frame."""
+        if f not in self._stereo_frames:
+            self._stereo_frames[f] = views.stereo_frame(self.stereo, f)
+        return self._stereo_frames[f]
+
     def rendered(self, f: int) -> np.ndarray | None:
         """The rendered camera image at frame f (None when the core cannot render it), cached."""
+        if self.stereo is not None:  # the renderer knows single cameras only: the stereo images are schematic
+            return None
         key = (*self._render_key, self.result.cMo[f].tobytes(), f)
         found, image = RENDERS.get(key)
         if found:
@@ -185,11 +209,15 @@ def result_target(result: Result) -> Target:
 
 def simulate(scenario: Scenario) -> Result:
     """One run of the core (raises ScenarioError when the features are undefined at the goal)."""
-    return Simulation(scenario).run()
+    return core_simulate(scenario)
 
 
 def run_label(scenario: Scenario) -> str:
     c = scenario.control
+    if scenario.stereo is not None:
+        rig = "" if scenario.stereo.error != type(scenario.stereo.error)() else ", perfect rig"
+        inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
+        return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
     law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
     return f"{law}, L-hat {c.interaction}" if c.law == "ibvs" else law
 
@@ -238,6 +266,8 @@ class Session:
                          "blur), or the target's projected outline drawn in colours")
                 self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
                                                   jpeg_quality=85)
+                #: the two-view readout (stereo rig, epipolar geometry, homography candidates), per frame
+                self.two_view_text = client.gui.add_markdown("", visible=False)
                 self.plots = Plots(client.gui, features_tab)
             with processing_tab:
                 self.processing = ProcessingTab(client.gui, self._processing_changed)
@@ -279,11 +309,17 @@ class Session:
         # measured features: the learner sees the image they are measured on; else the coloured outline
         self.rendered_view = scenario.measurement.source == "image"
         self.camera_image.value = CAMERA_IMAGES["rendered" if self.rendered_view else "schematic"]
+        self.camera_image.disabled = scenario.stereo is not None
         camera = scenario.camera
+        rig = None
         with self.client.atomic():
             wMc_goal = inverse(scenario.cdMo)
+            if scenario.stereo is not None:  # the goal ghost is the left camera of the goal rig
+                rig = (scenario.stereo.rig.eMl, scenario.stereo.rig.eMr)
+                wMc_goal = wMc_goal @ rig[0]
             self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
-                             camera.vertical_fov, camera.aspect, wMc_goal, inverse(scenario.cMo))
+                             camera.vertical_fov, camera.aspect, wMc_goal, inverse(scenario.cMo), rig=rig)
+            self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
             self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
             self.panel.show_lesson(scenario.title, scenario)
@@ -292,6 +328,8 @@ class Session:
     def scenario_for(self, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
         """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
         raw = copy.deepcopy(dict(self.base.raw))
+        if self.base.stereo is not None:
+            return self._stereo_scenario_for(raw, setup, start)
         control = dict(raw.get("control", {}))
         control.pop("gain", None)
         control.pop("adaptive_gain", None)
@@ -309,6 +347,20 @@ class Session:
         raw["calibration"] = {**raw.get("calibration", {}), "fx_scale": setup.fx_scale,
                               "fy_scale": setup.fy_scale, "cx_offset": setup.cx_offset,
                               "cy_offset": setup.cy_offset}
+        if start is not None:
+            raw["start"] = {"cMo": [float(v) for v in start]}
+        return load_scenario(raw, source=self.base.source)
+
+    def _stereo_scenario_for(self, raw: dict, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
+        """A stereo lesson's scenario with its few settings: law, gain, dt, inverse, noise, rig error on or off."""
+        control = dict(raw.get("control", {}))
+        control.update(law=setup.law, gain=setup.gain, dt=setup.dt, inverse=setup.inverse)
+        if setup.law != "point_2d_z_direct":
+            control.pop("as_printed", None)
+        raw["control"] = control
+        raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
+        if not setup.rig_error:
+            raw.pop("calibration", None)
         if start is not None:
             raw["start"] = {"cMo": [float(v) for v in start]}
         return load_scenario(raw, source=self.base.source)
@@ -380,7 +432,8 @@ class Session:
         if len(runs) == 2 and runs[0].label == runs[1].label:
             runs[1].label += " (same settings)"
         with self.client.atomic():
-            self.scene.show_runs([run.result.camera_path for run in runs])
+            self.scene.show_runs([run.result.camera_path for run in runs],
+                                 [run.lMr if run.stereo is not None else None for run in runs])
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs])
             self.position = 0.0
             self._show(0)
@@ -484,9 +537,17 @@ class Session:
         frames = [run.frame(k) for run in self.runs]
         with self.client.atomic():
             images = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
+            stereo = self.runs[0].stereo is not None
+            right_images = [self._right_camera_image(run, f) for run, f in zip(self.runs, frames)] if stereo else None
+            rays = [self._stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
-                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images)
-            self.image.image = image_view.image_view(self._view_frame(k, frames))
+                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
+                                  right_images=right_images, rays=rays)
+            if stereo:
+                self.image.image = self._stereo_view(k, frames)
+            else:
+                self.image.image = image_view.image_view(self._view_frame(k, frames))
+            self._show_two_views(frames[0])
             self.panel.show_timeline(k, self.last)
             self._show_status()
             if plots:
@@ -512,6 +573,74 @@ class Session:
                                       point_target=run.point_target, fill=run.fill,
                                       background=self._background(run, f))
 
+    def _right_camera_image(self, run: Run, f: int) -> np.ndarray | None:
+        if run.stereo is None:
+            return None
+        camera = run.stereo.true_rig.right
+        return image_view.camera_view(camera.width, camera.height, None, run.right_track[f], run.track_front[f])
+
+    @staticmethod
+    def _stereo_rays(run: Run, f: int) -> np.ndarray | None:
+        """(3, 2, 3) world segments: each camera centre to the point, and the baseline (the epipolar plane)."""
+        if run.stereo is None:
+            return None
+        frame = run.stereo_frame(f)
+        left, right = frame.wMl[:3, 3], frame.wMr[:3, 3]
+        return np.array([[left, frame.point_w], [right, frame.point_w], [left, right]])
+
+    def _stereo_view(self, k: int, frames: list[int]) -> np.ndarray:
+        first = self.runs[0]
+        comparing = len(self.runs) > 1
+        traces = tuple(image_view.StereoTrace(run.label, run.stereo_frame(f),
+                                              palette.RUN_COLORS[r] if comparing else None)
+                       for r, (run, f) in enumerate(zip(self.runs, frames)) if run.stereo is not None)
+        readout = (f"iteration {k} / {self.last}    t = {k * first.result.dt:.2f} s",
+                   "||s - s*|| = " + "   ".join(f"{run.result.error_norm[f]:.3g} px" for run, f in
+                                                  zip(self.runs, frames)),
+                   "wz = " + "   ".join(f"{self._omega_z(run, f):+.4f} rad/s" for run, f in zip(self.runs, frames)))
+        camera = first.scenario.camera
+        return image_view.stereo_view(camera.width, camera.height, traces, readout)
+
+    @staticmethod
+    def _omega_z(run: Run, f: int) -> float:
+        """The rotation about the optical axis applied after frame f (the last applied one at the end)."""
+        v = run.result.velocity
+        return float(v[min(f, len(v) - 1), 5]) if len(v) else 0.0
+
+    def _two_view_lines(self, run: Run, f: int) -> tuple[tuple, tuple]:
+        """The epipolar lines of the goal image's points in the current image, and the epipole, for ViewFrame."""
+        if "epipolar" not in run.scenario.lesson.show:
+            return (), ()
+        view = self._epipolar(run, f)
+        lines = tuple((segment, palette.point_color(i), False) for i, segment in enumerate(view.lines_in_2))
+        marks = ((view.epipole2, "epipole (goal camera)", EPIPOLE_COLOR),) if view.epipole2 is not None else ()
+        return lines, marks
+
+    def _epipolar(self, run: Run, f: int) -> views.EpipolarView:
+        scenario = run.scenario
+        return views.epipolar_view(scenario.camera, scenario.cdMo, scenario.camera, run.result.cMo[f],
+                                   run.target.points)
+
+    def _show_two_views(self, f: int) -> None:
+        """The two-view readout under the image, and the homography candidates as ghost cameras."""
+        run = self.runs[0]
+        show = run.scenario.lesson.show
+        if run.stereo is not None:
+            self.two_view_text.content = "**Stereo rig.** " + run.stereo_frame(f).readout
+        elif "epipolar" in show:
+            self.two_view_text.content = "**Goal view (1) and current view (2).** " + self._epipolar(run, f).readout
+        if "homography" in show:
+            scenario = run.scenario
+            found = views.homography_candidates(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
+            ghosts = []
+            for ghost in found.candidates:
+                kind = "true" if ghost.is_true else ("visible" if ghost.visible else "rejected")
+                ghosts.append((ghost.wMc, CANDIDATE_COLORS[kind], ghost.label))
+            self.scene.show_ghosts(ghosts)
+            self.two_view_text.content = "**Homography from the goal view to the current view.** " + found.readout
+        else:
+            self.scene.show_ghosts([])
+
     def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
         first = self.runs[0]
         camera = first.scenario.camera
@@ -529,10 +658,11 @@ class Session:
             readout.append("L-hat error = " + "   ".join(
                 f"{100 * run.result.estimate_error[f]:.1f} %" for run, f in estimates))
         legend = tuple((run.label, palette.RUN_COLORS[r]) for r, run in enumerate(self.runs)) if comparing else ()
+        lines, marks = self._two_view_lines(first, frames[0])
         return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.desired_track,
                                     first.outline(frames[0]), tuple(readout), legend, tuple(overlays),
                                     first.desired_overlay, first.point_target, first.fill,
-                                    self._background(first, frames[0]))
+                                    self._background(first, frames[0]), lines=lines, marks=marks)
 
     def _show_status(self) -> None:
         statuses = []
