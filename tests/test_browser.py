@@ -35,6 +35,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 LOCAL_PREFIXES = ("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:")
 VIEWPORT = {"width": 1400, "height": 850}
 ROTATION_TITLE = "A 180-degree rotation about the optical axis"
+STEREO_TITLE = "Stereo servoing with one point: the seven laws"
 #: target kinds that are not a set of points, in the order the test prefers them
 SHAPE_KINDS = ("cylinder", "circle", "sphere", "lines", "polygon")
 
@@ -163,6 +164,18 @@ def pick_lesson(page, title: str) -> None:
     pick(page, "Lesson", title)
 
 
+# the text <input> in the same GUI row as the <label> with this text, as an element handle
+INPUT_JS = INPUT_VALUE_JS.replace("return row ? visible(row).value : null;", "return row ? visible(row) : null;")
+
+
+def type_into(page, label: str, value: str) -> None:
+    """Type a value into the number box of the GUI row labelled ``label`` and press Enter."""
+    box = page.evaluate_handle(INPUT_JS, label).as_element()
+    assert box is not None, f"no input labelled {label!r}"
+    box.fill(value)
+    box.press("Enter")
+
+
 # the source of the visible <img> of the right-hand panel (the image of the open tab)
 PANEL_IMAGE_JS = """() => {
     const images = [...document.querySelectorAll('img')].filter(i => i.offsetParent !== null && i.width > 200);
@@ -242,6 +255,20 @@ def test_the_app_in_chromium(tmp_path):
             variety = canvas_variety(page, tmp_path / f"canvas-{kind}.png")
             assert variety > 0.02, f"the 3D canvas looks blank with the {kind} target ({variety:.1%})"
             page.screenshot(path=str(tmp_path / f"4-{kind}.png"))
+
+        # the stereo lesson: both images side by side, the seven laws, the rig turning about its axis
+        pick_lesson(page, STEREO_TITLE)
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 600')", timeout=20_000)
+        assert input_value(page, "Law") == "2. Simplified stereo 2D point"
+        before = page.evaluate(PANEL_IMAGE_JS)
+        type_into(page, "Iteration", "450")
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('keeps turning about its optical axis')",
+                               timeout=20_000)
+        page.wait_for_function(f"(before) => ({PANEL_IMAGE_JS})() !== before", arg=before, timeout=10_000)
+        page.wait_for_timeout(300)
+        variety = canvas_variety(page, tmp_path / "canvas-stereo.png")
+        assert variety > 0.02, f"the 3D canvas looks blank with the stereo rig ({variety:.1%})"
+        page.screenshot(path=str(tmp_path / "5-stereo.png"))
 
         outside = [url for url in page.urls if not url.startswith(LOCAL_PREFIXES)]
         assert not outside, f"the page reached outside this machine: {outside}"

@@ -58,6 +58,13 @@ def test_principal_point_defaults_to_the_image_centre():
     ({"start.cMo": [0.0, 0.0, 1.0]}, "start.cMo", "6 finite numbers"),
     ({"goal.cdMo": "here"}, "goal.cdMo", "6 finite numbers"),
     ({"control.adaptive_gain.at_zero": 0.1}, "control.adaptive_gain.at_zero", "greater than at_infinity"),
+    ({"lesson.show": ["stereo"]}, "lesson.show", '"stereo" is not a view; allowed: "epipolar", "homography"'),
+    ({"lesson.show": "epipolar"}, "lesson.show", "must be a list of strings"),
+    ({"lesson.show": ["homography"], "target.size": None, "target.kind": "points",
+      "target.points": [[0, 0, 0], [0.1, 0, 0.05], [0, 0.1, 0], [0.1, 0.1, 0.02]]}, "lesson.show",
+     '"homography" needs a planar target'),
+    ({"lesson.show": ["epipolar"], "target.size": None, "target.kind": "sphere", "target.radius": 0.05}, "lesson.show",
+     "need a target of points"),
 ])
 def test_bad_values_name_the_key_and_what_is_allowed(overrides, key, allowed):
     message = error_for(overrides)
