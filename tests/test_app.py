@@ -642,3 +642,28 @@ def test_the_homography_lesson_shows_its_candidates_as_ghost_cameras(app):
         assert session.scene.ghosts == [] and not session.two_view_text.visible
     finally:
         tab.close()
+
+
+def test_an_eye_to_hand_lesson_keeps_the_camera_still_and_moves_the_target(app):
+    from vsdemo import views
+
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = load_lesson("eye-to-hand").title
+        scene, run = session.scene, session.runs[0]
+        assert scene.moving_target
+        session.seek(0)
+        camera_at_start, target_at_start = np.array(scene.cameras[0].position), np.array(scene.target_frame.position)
+        session.seek(session.last)
+        np.testing.assert_allclose(scene.cameras[0].position, camera_at_start)
+        np.testing.assert_allclose(scene.target_frame.position, 0.0, atol=2e-3)  # the target reached its goal
+        assert np.linalg.norm(target_at_start) > 0.1
+        # the gizmo is the target's start; dragging it starts the run from there
+        np.testing.assert_allclose(scene.start.position, target_at_start, atol=1e-9)
+        moved = np.array(scene.start.position) + (0.05, 0.0, 0.0)
+        session._start_moved(np.array(scene.start.wxyz), moved, "update")
+        np.testing.assert_allclose(session.runs[0].path[0], moved, atol=1e-9)
+        wMc, _ = views.world_poses(session.runs[0].scenario, session.runs[0].result.cMo)
+        np.testing.assert_allclose(wMc[0], np.linalg.inv(run.scenario.cdMo), atol=1e-12)
+    finally:
+        tab.close()

@@ -310,3 +310,22 @@ def test_image_style_prints_regions_as_blobs_and_points_as_dots():
     blob = views.rendered_image(square_moments, square_moments.target.build(), square_moments.cMo)
     dots = views.rendered_image(square_points, square_points.target.build(), square_points.cMo)
     assert (blob < 100).sum() > 20 * (dots < 100).sum()  # the whole square is dark, not four dots
+
+
+def test_world_poses_keep_the_relative_pose_and_fix_the_eye_to_hand_camera():
+    from vsdemo.lessons import load_lesson
+
+    for name in ("ibvs-four-points", "eye-to-hand"):
+        scenario = load_lesson(name)
+        result = vsdemo.simulate(scenario)
+        wMc, wMo = views.world_poses(scenario, result.cMo)
+        # whatever moves, the camera sees the target where the run says: cMo = wMc^-1 wMo
+        np.testing.assert_allclose(np.linalg.inv(wMc) @ wMo, result.cMo, atol=1e-12)
+        moving_camera = np.ptp(wMc[:, :3, 3], axis=0).max() > 0.1
+        moving_target = np.ptp(wMo[:, :3, 3], axis=0).max() > 0.1
+        assert (moving_camera, moving_target) == ((False, True) if name == "eye-to-hand" else (True, False))
+        gizmo = views.start_gizmo_pose(scenario, scenario.cMo)
+        np.testing.assert_allclose(views.start_from_gizmo(scenario, gizmo), scenario.cMo, atol=1e-12)
+    # eye-to-hand: the target ends at the world origin, the camera where the goal camera is
+    np.testing.assert_allclose(wMo[-1], np.eye(4), atol=2e-3)
+    np.testing.assert_allclose(wMc[0], np.linalg.inv(scenario.cdMo), atol=1e-12)

@@ -513,6 +513,43 @@ def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[A
     return camera.normalized_to_pixel(camera.project_normalized(points_c)), in_front
 
 
+# --------------------------------------------------------------------------- where the camera and the target are
+
+
+def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(wMc, wMo), (K, 4, 4) each: the camera and the target in the world along poses cMo (K, 4, 4).
+
+    Eye-in-hand (and a stereo rig, whose cMo is the object in the end-effector frame): the world
+    is the object frame, wMo = I and wMc = cMo^-1. Eye-to-hand: the camera is fixed where the
+    goal camera is, wMc = cdMo^-1, and the target moves, wMo = wMc cMo, reaching the world
+    origin at the goal.
+
+    >>> from vsdemo.lessons import load_lesson
+    >>> s = load_lesson("eye-to-hand")
+    >>> wMc, wMo = world_poses(s, s.cdMo[None])
+    >>> bool(np.allclose(wMo[0], np.eye(4)))
+    True
+    """
+    cMo = np.asarray(cMo, dtype=float)
+    if scenario.camera_mount != "eye_to_hand":
+        return np.linalg.inv(cMo), np.broadcast_to(np.eye(4), cMo.shape).copy()
+    wMc = np.linalg.inv(scenario.cdMo)
+    return np.broadcast_to(wMc, cMo.shape).copy(), wMc @ cMo
+
+
+def start_gizmo_pose(scenario, cMo: Array) -> Array:  # type: ignore[no-untyped-def]
+    """The pose of the app's draggable start: the start camera (eye-in-hand; the end-effector of a
+    stereo rig), or the target at its start (eye-to-hand, the camera being fixed)."""
+    wMc, wMo = world_poses(scenario, np.asarray(cMo, dtype=float)[None])
+    return wMo[0] if scenario.camera_mount == "eye_to_hand" else wMc[0]
+
+
+def start_from_gizmo(scenario, wMg: Array) -> Array:  # type: ignore[no-untyped-def]
+    """The start cMo that a dragged gizmo pose wMg stands for (inverse of ``start_gizmo_pose``)."""
+    wMg = np.asarray(wMg, dtype=float)
+    return scenario.cdMo @ wMg if scenario.camera_mount == "eye_to_hand" else np.linalg.inv(wMg)
+
+
 # --------------------------------------------------------------------------- rendered camera image
 
 #: feature types measured on a region (its moments): the target is printed as a dark blob, not as dots

@@ -85,6 +85,8 @@ class SceneView:
         self.done_paths: list[viser.LineSegmentsHandle] = []
         self.predicted_paths: list[viser.LineSegmentsHandle] = []
         self.start: viser.TransformControlsHandle | None = None
+        self.target_frame: viser.FrameHandle | None = None
+        self.moving_target = False
         self._paths: list[np.ndarray] = []
         self.right_cameras: list[viser.CameraFrustumHandle | None] = []
         self.rays: list[viser.LineSegmentsHandle | None] = []
@@ -93,11 +95,15 @@ class SceneView:
     # ------------------------------------------------------------------ static parts
 
     def build(self, geometry: SceneGeometry, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
-              wMc_start: np.ndarray, rig: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+              wMc_start: np.ndarray, rig: tuple[np.ndarray, np.ndarray] | None = None,
+              moving_target: bool = False) -> None:
         """The lesson's scene from scratch: world, target, goal and start cameras.
 
         With ``rig = (eMl, eMr)`` (a stereo rig, nominal), ``wMc_goal`` is the goal rig's left
         camera and ``wMc_start`` the start end-effector frame: both get the two frustums.
+        With ``moving_target`` (eye-to-hand) the camera is fixed at ``wMc_goal``, the target moves
+        (``show_frame``'s ``target_pose``), its goal is drawn at the world origin, and the start
+        gizmo (``wMc_start``) is the target's start pose.
         """
         scene = self.scene
         scene.reset()
@@ -105,16 +111,22 @@ class SceneView:
         # a stereo rig's cameras are a baseline apart (the study's: 118 mm): smaller frustums keep them apart
         self.frustum_scale = FRUSTUM_SCALE if rig is None else STEREO_FRUSTUM_SCALE
         scene.add_frame("/world", axes_length=0.1, axes_radius=0.004, origin_radius=0.008)
-        scene.add_label("/world/label", "world = target frame", position=(0.0, 0.02, 0.0), anchor="top-left",
-                        font_screen_scale=0.8)
+        world = "world = the target at the goal" if moving_target else "world = target frame"
+        scene.add_label("/world/label", world, position=(0.0, 0.02, 0.0), anchor="top-left", font_screen_scale=0.8)
         scene.add_grid("/world/floor", width=2.0, height=2.0, plane="xz", position=(0.0, 0.3, -0.5),
                        cell_size=0.1, section_size=0.5, cell_color=(225, 225, 225), section_color=(180, 180, 180))
+        # the target hangs from its own frame: still (eye-in-hand) or carried by the end-effector (eye-to-hand)
+        self.target_frame = scene.add_frame("/target", show_axes=moving_target, axes_length=0.06, axes_radius=0.002)
         self._target(geometry)
+        self.moving_target = moving_target
 
         wxyz, position = wxyz_position(wMc_goal)
-        scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
-                                 color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
-        scene.add_label("/goal/label", "goal", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+        if moving_target:  # the camera does not move: its place is the goal camera's; the target has a goal
+            self._goal_target(geometry)
+        else:
+            scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
+                                     color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
+            scene.add_label("/goal/label", "goal", position=(0.0, -0.06, 0.0), anchor="bottom-center")
         if rig is not None:
             wxyz, position = wxyz_position(np.linalg.inv(rig[0]) @ rig[1])
             scene.add_camera_frustum("/goal/right", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
@@ -123,13 +135,15 @@ class SceneView:
         wxyz, position = wxyz_position(wMc_start)
         self.start = scene.add_transform_controls("/start", scale=0.15, line_width=2.0, wxyz=wxyz,
                                                   position=position, depth_test=False)
-        # the gizmo is the camera, or the end-effector carrying a rig's two cameras (eMl, eMr)
-        offsets = {"frustum": np.eye(4)} if rig is None else {"frustum": rig[0], "frustum_right": rig[1]}
+        # the gizmo is the camera, the end-effector carrying a rig's two cameras (eMl, eMr), or the target
+        offsets = {} if moving_target else {"frustum": np.eye(4)} if rig is None else \
+            {"frustum": rig[0], "frustum_right": rig[1]}
         for name, offset in offsets.items():
             wxyz, position = wxyz_position(offset)
             scene.add_camera_frustum(f"/start/{name}", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                      color=palette.START_CAMERA, thickness=0.002, wxyz=wxyz, position=position)
-        scene.add_label("/start/label", "start (drag me)", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+        scene.add_label("/start/label", "target start (drag me)" if moving_target else "start (drag me)",
+                        position=(0.0, -0.06, 0.0), anchor="bottom-center")
 
         @self.start.on_update
         def _(event: viser.TransformControlsEvent) -> None:
@@ -163,6 +177,19 @@ class SceneView:
         for i, point in enumerate(g.markers):
             scene.add_icosphere(f"/target/point_{i + 1}", radius=g.marker_radius, color=palette.point_color(i),
                                 position=tuple(point))
+
+    def _goal_target(self, g: SceneGeometry) -> None:
+        """The target where it must end (eye-to-hand): its outlines and points in the goal colour."""
+        scene = self.scene
+        for i, outline in enumerate(g.outlines):
+            closed = np.stack([outline, np.roll(outline, -1, axis=0)], axis=1)
+            scene.add_line_segments(f"/goal_target/outline_{i}", closed, palette.GOAL_CAMERA, thickness=2.0,
+                                    thickness_units="screen")
+        for i, point in enumerate(g.markers):
+            scene.add_icosphere(f"/goal_target/point_{i + 1}", radius=0.6 * g.marker_radius, color=palette.GOAL_CAMERA,
+                                position=tuple(point))
+        scene.add_label("/goal_target/label", "target at the goal", position=(0.0, -0.04, 0.0),
+                        anchor="bottom-center", font_screen_scale=0.8)
 
     def move_start(self, wMc_start: np.ndarray) -> None:
         if self.start is not None:
@@ -243,9 +270,13 @@ class SceneView:
 
     def show_frame(self, frames: list[int], poses: list[tuple[np.ndarray, np.ndarray]], depths: list[float],
                    images: list[np.ndarray | None], right_images: list[np.ndarray | None] | None = None,
-                   rays: list[np.ndarray | None] | None = None) -> None:
+                   rays: list[np.ndarray | None] | None = None,
+                   target_pose: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """Each run's camera at its frame: pose (wxyz, position), image on the frustum, optical axis, path so far;
-        for a stereo run the right camera's image and the rays (3, 2, 3) of the epipolar plane."""
+        for a stereo run the right camera's image and the rays (3, 2, 3) of the epipolar plane; the target's
+        pose (wxyz, position) when it moves (eye-to-hand)."""
+        if target_pose is not None:
+            self.target_frame.wxyz, self.target_frame.position = target_pose
         for r, image in enumerate(right_images or []):
             if r < len(self.right_cameras) and self.right_cameras[r] is not None and image is not None:
                 self.right_cameras[r].image = image  # type: ignore[union-attr]

@@ -136,12 +136,17 @@ class Run:
             self.track, self.right_track = result.image_points, result.right_image_points
             self.track_front = np.ones(self.track.shape[:2], dtype=bool)
             self.desired_track = result.desired_image_points
+            self.wMo = np.broadcast_to(np.eye(4), self.wMc.shape)
+            self.path = result.camera_path  # the end-effector (rig centre)
         else:
-            self.wMc = result.wMc
+            # eye-in-hand: the camera moves round a still target; eye-to-hand: a fixed camera, a moving target
+            self.wMc, self.wMo = views.world_poses(scenario, result.cMo)
+            self.path = (self.wMo if scenario.camera_mount == "eye_to_hand" else self.wMc)[:, :3, 3]
             tracked = views.tracked_points(self.target)
             self.track, self.track_front = views.project_track(scenario.camera, result.cMo, tracked)
             self.desired_track = views.project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
         self.wxyz, self.positions = wxyz_positions(self.wMc)
+        self.target_wxyz, self.target_positions = wxyz_positions(self.wMo)
         self._overlay_camera = views.overlay_camera(scenario)
         self.desired_overlay = self._overlay(result.desired_features)
         self.point_target = self.target.kind in POINT_TARGETS
@@ -318,7 +323,9 @@ class Session:
                 rig = (scenario.stereo.rig.eMl, scenario.stereo.rig.eMr)
                 wMc_goal = wMc_goal @ rig[0]
             self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
-                             camera.vertical_fov, camera.aspect, wMc_goal, inverse(scenario.cMo), rig=rig)
+                             camera.vertical_fov, camera.aspect, wMc_goal,
+                             views.start_gizmo_pose(scenario, scenario.cMo), rig=rig,
+                             moving_target=scenario.camera_mount == "eye_to_hand")
             self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
             self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
@@ -372,15 +379,16 @@ class Session:
     def reset_start(self) -> None:
         with self.lock:
             self.start = None
-            self.scene.move_start(inverse(self.base.cMo))
+            self.scene.move_start(views.start_gizmo_pose(self.base, self.base.cMo))
         self._request(setup=True)
 
     def _start_moved(self, wxyz: np.ndarray, position: np.ndarray, phase: str) -> None:
-        """The start gizmo moved: its pose is wMc; the scenario wants cMo as [t (m), theta-u (deg)]."""
+        """The start gizmo moved (the start camera, or the target's start eye-to-hand); the scenario wants
+        cMo as [t (m), theta-u (deg)]."""
         if phase == "start":
             self.pause()
-        wMc = matrix_from_wxyz_position(wxyz, position)
-        self._request(start=tuple(float(v) for v in pose_to_vector(inverse(wMc))))
+        cMo = views.start_from_gizmo(self.base, matrix_from_wxyz_position(wxyz, position))
+        self._request(start=tuple(float(v) for v in pose_to_vector(cMo)))
 
     def _request(self, **change: Any) -> None:
         """Apply a change and re-simulate; while a re-simulation runs, later changes wait and merge."""
@@ -432,7 +440,7 @@ class Session:
         if len(runs) == 2 and runs[0].label == runs[1].label:
             runs[1].label += " (same settings)"
         with self.client.atomic():
-            self.scene.show_runs([run.result.camera_path for run in runs],
+            self.scene.show_runs([run.path for run in runs],
                                  [run.lMr if run.stereo is not None else None for run in runs])
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs])
             self.position = 0.0
@@ -540,9 +548,11 @@ class Session:
             stereo = self.runs[0].stereo is not None
             right_images = [self._right_camera_image(run, f) for run, f in zip(self.runs, frames)] if stereo else None
             rays = [self._stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
+            first, f0 = self.runs[0], frames[0]
+            moving = (first.target_wxyz[f0], first.target_positions[f0]) if self.scene.moving_target else None
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
                                   [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
-                                  right_images=right_images, rays=rays)
+                                  right_images=right_images, rays=rays, target_pose=moving)
             if stereo:
                 self.image.image = self._stereo_view(k, frames)
             else:
