@@ -334,3 +334,15 @@ def test_plain_pseudo_inverse_changes_nothing_for_the_other_laws():
         design = simulate_stereo(StereoConfig(law=name, error=REPRESENTATIVE_ERROR, secondary_iterations=0))
         plain = simulate_stereo(StereoConfig(law=name, error=REPRESENTATIVE_ERROR, secondary_iterations=0, rank=None))
         assert np.allclose(design.velocity, plain.velocity, atol=1e-9)
+
+
+def test_pseudo_inverse_is_numpys_or_truncated_at_the_rank():
+    from vsdemo.stereo import pseudo_inverse
+
+    rng = np.random.default_rng(7)
+    L = rng.normal(size=(4, 6))
+    assert np.allclose(pseudo_inverse(L), np.linalg.pinv(L), atol=1e-12)
+    U, S, Vt = np.linalg.svd(L, full_matrices=False)
+    L3 = (U[:, :3] * S[:3]) @ Vt[:3]                     # the best rank-3 approximation
+    assert np.allclose(pseudo_inverse(L, 3), np.linalg.pinv(L3), atol=1e-10)
+    assert np.allclose(pseudo_inverse(np.zeros((4, 6))), 0.0)

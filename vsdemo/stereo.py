@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -100,7 +101,8 @@ class StereoRig:
     ``left_misalignment``/``right_misalignment``: theta-u rotation (rad) of each camera about
     its own optical centre, relative to the parallel configuration: ``rigMl = trans(-b/2) R_l``.
     A nominal rig has zero misalignments; only a "true" rig built by ``CalibrationError`` has
-    others (the laws assume a parallel rig, as the paper does).
+    others (the laws assume a parallel rig, as the paper does). The frames below are computed
+    once per rig (a rig is immutable: ``dataclasses.replace`` makes a new one).
 
     >>> rig = paper_rig()
     >>> rig.eMl[:3, 3], rig.eMr[:3, 3]
@@ -114,43 +116,43 @@ class StereoRig:
     left_misalignment: Array = field(default_factory=lambda: np.zeros(3))
     right_misalignment: Array = field(default_factory=lambda: np.zeros(3))
 
-    @property
+    @cached_property
     def rigMl(self) -> Array:
         return pose([-0.5 * self.baseline, 0.0, 0.0], self.left_misalignment)
 
-    @property
+    @cached_property
     def rigMr(self) -> Array:
         return pose([0.5 * self.baseline, 0.0, 0.0], self.right_misalignment)
 
-    @property
+    @cached_property
     def eMl(self) -> Array:
         """The left camera in the end-effector frame (inverse of the paper's Q_1)."""
         return np.asarray(self.eMrig) @ self.rigMl
 
-    @property
+    @cached_property
     def eMr(self) -> Array:
         """The right camera in the end-effector frame (inverse of the paper's Q_2)."""
         return np.asarray(self.eMrig) @ self.rigMr
 
-    @property
+    @cached_property
     def lMe(self) -> Array:
         return inverse(self.eMl)
 
-    @property
+    @cached_property
     def rMe(self) -> Array:
         return inverse(self.eMr)
 
-    @property
+    @cached_property
     def lVe(self) -> Array:
         """The paper's screw transform ``lM_e`` (eq. 10): ``v_l = lVe v_e``."""
         return twist_transform(self.lMe)
 
-    @property
+    @cached_property
     def rVe(self) -> Array:
         """The paper's ``rM_e`` (eq. 10): ``v_r = rVe v_e``."""
         return twist_transform(self.rMe)
 
-    @property
+    @cached_property
     def rMl(self) -> Array:
         """The left camera in the right camera's frame (``X_r = rRl X_l + rtl``)."""
         return inverse(self.eMr) @ self.eMl
@@ -455,10 +457,14 @@ def pseudo_inverse(L: Array, rank: int | None = None) -> Array:
     ``rank=None`` keeps every singular value above 1e-12 of the largest (numpy's pinv), which
     is the plain L^+ of the paper's laws.
     """
+    return pseudo_inverse_from_svd(*np.linalg.svd(L, full_matrices=False), rank)
+
+
+def pseudo_inverse_from_svd(U: Array, S: Array, Vt: Array, rank: int | None = None) -> Array:
+    """``pseudo_inverse`` from a thin SVD ``L = U diag(S) Vt`` already computed (the loop records S too)."""
     if rank is None:
-        return np.linalg.pinv(L, rcond=1e-12)
-    U, S, Vt = np.linalg.svd(L, full_matrices=False)
-    return Vt[:rank].T @ np.diag(1.0 / S[:rank]) @ U[:, :rank].T
+        rank = int(np.count_nonzero(S > 1e-12 * S[0])) if len(S) and S[0] > 0 else 0
+    return (Vt[:rank].T / S[:rank]) @ U[:, :rank].T
 
 
 @dataclass(frozen=True)
@@ -763,7 +769,8 @@ def simulate_stereo(config: StereoConfig) -> StereoResult:
             L = interaction(s, nominal)
             e = law.feature(s, nominal) - f_star
             finite = bool(np.isfinite(L).all() and np.isfinite(e).all())
-            sv = np.linalg.svd(L, compute_uv=False) if finite else np.full(min(L.shape), math.nan)
+            U, sv, Vt = np.linalg.svd(L, full_matrices=False) if finite else (None, np.full(min(L.shape), math.nan),
+                                                                               None)
         rec["e"].append(e)
         rec["z"].append(depth_from_disparity(s, nominal) if finite else math.nan)
         rec["sv"].append(sv)
@@ -781,7 +788,7 @@ def simulate_stereo(config: StereoConfig) -> StereoResult:
             break
         if k >= n:
             break
-        L_pinv = law.inverse(L, config.rank)
+        L_pinv = pseudo_inverse_from_svd(U, sv, Vt, rank)  # = law.inverse(L, config.rank)
         v = -config.gain * L_pinv @ e
         if secondary and k >= config.positioning_iterations:
             g = secondary_velocity((k - config.positioning_iterations) * config.dt, config.amplitude, config.omega)

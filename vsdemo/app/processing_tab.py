@@ -55,16 +55,16 @@ class ProcessingTab:
                 f'<div style="font-weight:600">{html.escape(title)}</div><div>{html.escape(text)}</div>'
                 f"{note_html}</div>")
 
-    def show(self, run_id: int, frame: int, iteration: int, image: np.ndarray | None, style: str) -> None:
-        """The picked layer of ``image`` (the rendered gray image at ``frame``; None: it could not be rendered)."""
+    def show(self, run_id: int, frame: int, iteration: int, image: np.ndarray | None, style: str,
+             why: str = "this target cannot be rendered at this pose") -> None:
+        """The picked layer of ``image`` (the rendered gray image at ``frame``; None: there is none, ``why``)."""
         key = (run_id, frame, self.key)
         if key == self._key:
             return
         started = time.perf_counter()
         if image is None:
             self._key, self.layer = key, None
-            self.caption.content = self._caption_html(layers.LAYERS[self.key],
-                                                      "this target cannot be rendered at this pose")
+            self.caption.content = self._caption_html(layers.LAYERS[self.key], why)
             return
         layer = layers.make_layer(image, self.key)
         self._key, self.layer = key, layer

@@ -572,6 +572,10 @@ class Session:
         """The picked layer of the chain on the first run's rendered image at frame k."""
         run = self.runs[0]
         f = run.frame(k)
+        if run.stereo is not None:
+            self.processing.show(run.id, f, k, None, run.style, why="the chain works on one camera's rendered "
+                                 "image; a stereo rig's two images are drawn schematically")
+            return
         self.processing.show(run.id, f, k, run.rendered(f), run.style)
 
     def _background(self, run: Run, f: int) -> np.ndarray | None:
