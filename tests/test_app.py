@@ -566,7 +566,9 @@ def test_a_stereo_lesson_shows_both_cameras_both_images_and_the_seven_laws(app):
         assert "keeps turning about its optical axis" in panel.status.content
         assert "Stereo rig." in session.two_view_text.content and session.two_view_text.visible
         rays = session.scene.rays[0].points
-        np.testing.assert_allclose(rays[0, 0], wMl[450, :3, 3]) and np.testing.assert_allclose(rays[0, 1], 0.0)
+        np.testing.assert_allclose(rays[0, 0], wMl[450, :3, 3])   # the left centre ...
+        np.testing.assert_allclose(rays[0, 1], 0.0, atol=1e-12)     # ... to the point, at the world origin
+        np.testing.assert_allclose(rays[2, 1], wMr[450, :3, 3])   # and the baseline to the right centre
     finally:
         tab.close()
 
@@ -665,5 +667,52 @@ def test_an_eye_to_hand_lesson_keeps_the_camera_still_and_moves_the_target(app):
         np.testing.assert_allclose(session.runs[0].path[0], moved, atol=1e-9)
         wMc, _ = views.world_poses(session.runs[0].scenario, session.runs[0].result.cMo)
         np.testing.assert_allclose(wMc[0], np.linalg.inv(run.scenario.cdMo), atol=1e-12)
+    finally:
+        tab.close()
+
+
+def test_a_start_dragged_in_a_closed_lesson_does_not_land_in_the_next(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = EPIPOLAR_TITLE
+        stale = (session.generation - 1, (0.3, 0.0, 1.0, 0.0, 0.0, 0.0))  # tagged with the previous lesson
+        session._request(start=stale)
+        assert session.start is None and session.runs[0].result.iterations == 419
+    finally:
+        tab.close()
+
+
+def test_stereo_settings_follow_the_lesson_and_compare_from_as_printed(app):
+    from vsdemo.scenario import load_scenario
+
+    tab, session = open_tab(app)
+    try:
+        path = find_lesson("stereo-seven-laws")
+        with session.lock:
+            session._open(load_scenario(path).with_overrides({"calibration": None}), path)
+        assert session.panel.rig_error.value is False and session.panel.rig_error.disabled
+        assert "||s - s*|| = " in session.panel.status.content and " px" in session.panel.status.content
+        with session.lock:
+            session._open(load_scenario(path).with_overrides({"control.law": "point_2d_z_direct",
+                                                              "control.as_printed": True}), path)
+        assert session.panel.rig_error.value is True and not session.panel.rig_error.disabled
+        session.panel.compare.value = True
+        assert session.error is None and len(session.runs) == 2
+        assert session.runs[1].scenario.control.as_printed is False and session.runs[0].scenario.control.as_printed
+    finally:
+        tab.close()
+
+
+def test_eye_to_hand_compare_moves_a_target_per_run(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = load_lesson("eye-to-hand").title
+        session.panel.compare.value = True
+        assert len(session.scene.compare_targets) == 1
+        session.seek(100)
+        second = session.runs[1]
+        np.testing.assert_allclose(session.scene.compare_targets[0].position, second.target_positions[100])
+        session.panel.compare.value = False
+        assert session.scene.compare_targets == []
     finally:
         tab.close()

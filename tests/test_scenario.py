@@ -65,6 +65,7 @@ def test_principal_point_defaults_to_the_image_centre():
      '"homography" needs a planar target'),
     ({"lesson.show": ["epipolar"], "target.size": None, "target.kind": "sphere", "target.radius": 0.05}, "lesson.show",
      "need a target of points"),
+    ({"lesson.show": ["epipolar"], "camera.mount": "eye_to_hand"}, "lesson.show", 'camera.mount is "eye_to_hand"'),
 ])
 def test_bad_values_name_the_key_and_what_is_allowed(overrides, key, allowed):
     message = error_for(overrides)

@@ -314,10 +314,12 @@ def test_only_errors_that_break_the_nominal_epipolar_constraint_make_the_simplif
 
 
 def test_plain_pseudo_inverse_makes_the_stereo_2d_point_law_spin_and_retreat():
-    """The modelling choice that decides law (1): its L has a fourth singular value ~1/650 of the
-    largest on miscalibrated data, and the plain L^+ inverts it."""
+    """The modelling choice that decides law (1): its L has a fourth singular value (1/1900 of the
+    largest at the start, 1/680 once it spins and retreats) on miscalibrated data, and the plain
+    L^+ inverts it."""
     r = simulate_stereo(StereoConfig(law="stereo_2d_point", error=REPRESENTATIVE_ERROR, rank=None))
-    assert r.mean_abs_omega_z(0, 50) > 10.0                        # rad/s, measured 15.6
+    assert r.mean_abs_omega_z(0, 50) > 10.0                        # rad/s, measured 15.65
+    assert round(r.singular_values[0, 0] / r.singular_values[0, 3], -2) == 1900
     assert r.z_hat[299] > 4.0                                      # from 0.56 m: it retreats
     assert (r.singular_values[299, 3] / r.singular_values[299, 0]) < 2e-3
 

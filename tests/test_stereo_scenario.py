@@ -73,10 +73,11 @@ def test_a_stereo_run_is_a_result_with_the_contracts_shapes(runs):
 # ---------------------------------------------------------------- what the lesson's text says
 
 
-def test_every_law_stops_5_to_7_pixels_short_of_the_unreachable_goal(runs):
-    for law, r in runs.items():
-        assert r.stop_reason == "max_iterations"
-        assert 5.0 <= r.study.summary()["image_error_positioning"] <= 7.5, law
+def test_every_law_stops_5_to_7_pixels_short_of_the_unreachable_goal(runs, lesson):
+    shortfalls = [r.study.summary()["image_error_positioning"] for r in runs.values()]
+    assert all(r.stop_reason == "max_iterations" for r in runs.values())
+    assert (round(min(shortfalls), 1), round(max(shortfalls), 1)) == (5.2, 7.2)
+    assert "5.2 to 7.2 pixels short" in lesson.lesson.text
 
 
 def test_the_simplified_law_keeps_turning_about_the_optical_axis(runs, lesson):
@@ -193,6 +194,9 @@ def test_json_of_vsdemo_run(capsys):
     ({"camera": {"mount": "eye_to_hand"}}, '"eye_in_hand" only'),
     ({"start": {"cMo": [0.0, 0.0, -0.1, 0.0, 0.0, 0.0]}}, "behind the left camera"),
     ({"features": {"type": "points"}}, 'allowed: "stereo_point"'),
+    ({"secondary": {"start_iteration": 0}}, "must be an integer from 1"),
+    ({"control": {"adaptive_gain": {"at_zero": 5.0}}}, "take a constant gain (control.gain, 1/s)"),
+    ({"calibration": {"right_principal_offset": [1e9, 0.0]}}, "must stay within the image size"),
 ])
 def test_bad_stereo_input_names_the_key_and_what_is_allowed(change, message):
     data = minimal()
@@ -227,3 +231,18 @@ def test_mono_control_keys_on_a_stereo_scenario_are_said_in_notes():
     assert len(scenario.notes) == 1 and "control.interaction, control.depth act on the single-camera" in \
         scenario.notes[0]
     assert scenario.with_overrides({"control.depth": None}).notes[0].count("acts on") == 1
+
+
+def test_a_secondary_table_without_a_task_says_its_keys_do_not_act():
+    scenario = load_scenario(minimal(secondary={"kind": "none", "amplitude": 0.3}))
+    assert scenario.stereo.secondary.kind == "none"
+    assert scenario.notes == ('secondary.kind = "none": secondary.amplitude do not act (no secondary task)',)
+
+
+def test_the_condition_number_counts_the_inverted_singular_values_only(lesson, runs):
+    design = runs["stereo_2d_point"].study
+    sv = design.singular_values
+    np.testing.assert_allclose(design.condition, sv[:, 0] / sv[:, 2])       # rank 3 by design
+    plain = vsdemo.simulate(lesson.with_overrides({"control.law": "stereo_2d_point", "control.inverse": "plain",
+                                                    "control.max_iterations": 50, "secondary": None})).study
+    np.testing.assert_allclose(plain.condition, plain.singular_values[:, 0] / plain.singular_values[:, 3])

@@ -44,11 +44,13 @@ def _summary(result) -> str:
     if result.local_minimum:
         words += " (local minimum: the camera stopped while the error did not vanish)"
     head = f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
-    if isinstance(result, StereoRun) and result.study is not None:
+    if isinstance(result, StereoRun):
         figures = result.study.summary()
+        secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
+            if result.has_secondary_task else ""
         return (head + f"final ||s - s*|| = {result.final_error_norm:.3g} px; the point {translation * 1000:.3g} mm "
                 f"from its goal position; mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of "
-                f"the positioning, {figures['omega_z_secondary']:.2g} rad/s during the secondary task")
+                f"the positioning{secondary}")
     return (head + f"final ||e|| = {result.final_error_norm:.3g}; final pose error {translation * 1000:.3g} mm, "
             f"{rotation:.3g} deg")
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -25,6 +25,7 @@ import numpy as np
 from .camera import PinholeCamera, transform_points
 from .control.laws import DEPTHS, INTERACTIONS
 from .geometry import pose_from_vector
+from .limits import MIN_DEPTH
 from . import stereo, targets
 from .targets import Target
 
@@ -77,8 +78,6 @@ MEASURED_POSES = ("true", "estimated")
 POSE_METHODS = ("homography", "dlt", "iterative", "opencv_iterative", "opencv_ippe")
 #: feature types that can be measured on the rendered image (from the dots at the target points)
 IMAGE_FEATURES = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized")
-#: a target point closer than this to the camera plane counts as behind it (m)
-MIN_DEPTH = 1e-3
 
 
 class ScenarioError(ValueError):
@@ -463,6 +462,13 @@ def _stereo_error(t: _Table, rig: stereo.StereoRig) -> stereo.CalibrationError:
             raise t.fail(key, "each scale must be from 0.1 to 10")
         return value  # type: ignore[return-value]
 
+    def offsets(key: str) -> tuple[float, float]:
+        value = t.vector(key, [0.0, 0.0], 2, "[du0, dv0] pixels")
+        if abs(value[0]) > rig.left.width or abs(value[1]) > rig.left.height:
+            raise t.fail(key, f"must stay within the image size: |du0| <= {rig.left.width}, |dv0| <= "
+                              f"{rig.left.height} pixels")
+        return value  # type: ignore[return-value]
+
     baseline_error = t.number("baseline_error", 0.0, unit="m")
     if rig.baseline + baseline_error <= 0:
         raise t.fail("baseline_error", f"must be > -{rig.baseline:g} (the true baseline must stay positive)")
@@ -470,8 +476,7 @@ def _stereo_error(t: _Table, rig: stereo.StereoRig) -> stereo.CalibrationError:
         left_misalignment=stereo.degrees(t.vector("left_misalignment_deg", [0.0] * 3, 3, misalignment)),
         right_misalignment=stereo.degrees(t.vector("right_misalignment_deg", [0.0] * 3, 3, misalignment)),
         left_focal_scale=scales("left_focal_scale"), right_focal_scale=scales("right_focal_scale"),
-        left_principal_offset=t.vector("left_principal_offset", [0.0, 0.0], 2, "[du0, dv0] pixels"),
-        right_principal_offset=t.vector("right_principal_offset", [0.0, 0.0], 2, "[du0, dv0] pixels"),
+        left_principal_offset=offsets("left_principal_offset"), right_principal_offset=offsets("right_principal_offset"),
         baseline_error=baseline_error,
     )
     t.finish()
@@ -482,7 +487,7 @@ def _secondary(t: _Table, control: ControlConfig) -> SecondaryConfig:
     """[secondary]: the circular motion of the stereo study, from ``start_iteration`` to the end of the run."""
     s = SecondaryConfig()
     kind = t.choice("kind", "circle", SECONDARY_KINDS)
-    start = t.integer("start_iteration", s.start_iteration, low=0, high=1_000_000)
+    start = t.integer("start_iteration", s.start_iteration, low=1, high=1_000_000)
     if kind == "circle" and start >= control.max_iterations:
         raise t.fail("start_iteration", f"must be below control.max_iterations = {control.max_iterations} "
                                         "(the run lasts max_iterations steps)")
@@ -600,6 +605,8 @@ def _control(t: _Table, stereo_rig: bool = False) -> ControlConfig:
     law = t.choice("law", STEREO_LAWS[0], STEREO_LAWS) if stereo_rig else t.choice("law", c.law, LAWS)
     if stereo_rig and t.has("gain") and t.data["gain"] == "adaptive":
         raise t.fail("gain", "the stereo laws take a constant gain: a number > 0 and <= 100 (1/s)")
+    if stereo_rig and t.has("adaptive_gain"):
+        raise t.fail("adaptive_gain", "the stereo laws take a constant gain (control.gain, 1/s): remove this table")
     for key in ("inverse", "as_printed"):
         if t.has(key) and not stereo_rig:
             raise t.fail(key, 'applies to camera.model = "stereo" only')
@@ -658,7 +665,7 @@ def _control(t: _Table, stereo_rig: bool = False) -> ControlConfig:
     return config
 
 
-def _lesson(t: _Table, target: TargetConfig) -> LessonConfig:
+def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand") -> LessonConfig:
     summary, text, observe = t.text("summary", ""), t.text("text", ""), t.strings("observe")
     show = t.strings("show")
     for view in show:
@@ -667,6 +674,9 @@ def _lesson(t: _Table, target: TargetConfig) -> LessonConfig:
     if show and target.kind not in _POINT_TARGETS:
         raise t.fail("show", f'two-view displays need a target of points (kind "square", "points" or "polygon"); '
                              f'got "{target.kind}"')
+    if show and mount == "eye_to_hand":
+        raise t.fail("show", 'draws the goal and the current camera views of an eye-in-hand camera; camera.mount is '
+                             '"eye_to_hand"')
     if "homography" in show and target.kind == "points":
         raise t.fail("show", '"homography" needs a planar target: kind "square" or "polygon"')
     expect: dict[str, Any] = {}
@@ -749,22 +759,27 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
 
 
 #: [control] keys of the single-camera laws, which the stereo laws do not use
-_MONO_CONTROL_KEYS = ("interaction", "depth", "depth_value", "adaptive_gain", "continuous", "mu", "pbvs_translation",
-                      "pbvs_rotation", "max_linear_speed", "max_angular_speed_deg", "max_condition", "learned_samples",
-                      "learned_step", "learned_matrix", "learned_seed", "broyden_alpha", "broyden_start")
+#: the [control] keys a stereo law reads; every other ControlConfig field is the single-camera laws'
+STEREO_CONTROL_KEYS = ("law", "gain", "dt", "max_iterations", "tolerance", "stop_out_of_view", "inverse", "as_printed")
+_MONO_CONTROL_KEYS = tuple(f.name for f in fields(ControlConfig) if f.name not in STEREO_CONTROL_KEYS)
 
 
-def _stereo_unused_settings(control_table: Mapping[str, Any], control: ControlConfig,
-                            setup: StereoSetup) -> tuple[str, ...]:
+def _stereo_unused_settings(control_table: Mapping[str, Any], secondary_table: Mapping[str, Any],
+                            control: ControlConfig, setup: StereoSetup) -> tuple[str, ...]:
     """Settings of a stereo scenario that do not act on its run, in words."""
     notes = []
     unused = [key for key in _MONO_CONTROL_KEYS if key in control_table]
     if unused:
-        verb = "acts" if len(unused) == 1 else "act"
-        notes.append(f"control.{', control.'.join(unused)} {verb} on the single-camera laws only; the stereo law "
-                     f'"{control.law}" does not use them')
+        keys = ", ".join(f"control.{key}" for key in unused)
+        verb, pronoun = ("acts", "it") if len(unused) == 1 else ("act", "them")
+        notes.append(f'{keys} {verb} on the single-camera laws only; the stereo law "{control.law}" does not use '
+                     f"{pronoun}")
     if setup.secondary.kind == "circle" and "tolerance" in control_table:
         notes.append("control.tolerance does not stop a run with a secondary task: it lasts max_iterations steps")
+    ignored = [key for key in secondary_table if key != "kind"]
+    if setup.secondary.kind == "none" and ignored:
+        notes.append(f'secondary.kind = "none": secondary.{", secondary.".join(ignored)} do not act (no secondary '
+                     "task)")
     return tuple(notes)
 
 
@@ -924,11 +939,12 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
         stereo_setup = StereoSetup(rig=stereo_setup.rig, error=stereo_setup.error,
                                    secondary=_secondary(secondary_table, control))
     if stereo_setup is not None:
-        notes = _stereo_unused_settings(root.data.get("control", {}), control, stereo_setup)
+        notes = _stereo_unused_settings(root.data.get("control", {}), root.data.get("secondary", {}), control,
+                                        stereo_setup)
     else:
         notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
-    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config)
+    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config, camera_mount)
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,

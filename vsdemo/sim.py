@@ -49,7 +49,8 @@ from .features.points import PolarPoints, SphericalPoints, UnifiedPoints
 from .features.segments import Segments
 from .geometry import exp_se3, inverse, pose, thetau_from_rotation, twist_transform
 from .robots import FreeFlyingCamera
-from .scenario import MIN_DEPTH, Scenario, ScenarioError
+from .limits import DIVERGENCE_FACTOR, MIN_DEPTH
+from .scenario import Scenario, ScenarioError
 from . import stereo
 from .targets import Target
 
@@ -64,8 +65,6 @@ UNDEFINED_AT_GOAL = {
                               "orientation alpha: use a polygon)",
 }
 
-#: a run is "diverged" when the camera is this many times farther from the target than at the start
-DIVERGENCE_FACTOR = 100.0
 
 
 def build_task(scenario: Scenario, target: Target) -> Task:
@@ -519,7 +518,7 @@ def stereo_config(scenario: Scenario) -> stereo.StereoConfig:
         gain=control.gain, secondary_gain=secondary.gain, amplitude=secondary.amplitude,
         omega=math.radians(secondary.omega_deg), rank="design" if control.inverse == "design_rank" else None,
         secondary="projected" if circle else "none", as_printed=control.as_printed,
-        tolerance=None if circle else control.tolerance, pixel_sigma=scenario.noise.pixel_sigma,
+        tolerance=control.tolerance, pixel_sigma=scenario.noise.pixel_sigma,
         seed=scenario.noise.seed, stop_out_of_view=control.stop_out_of_view)
 
 
@@ -533,11 +532,20 @@ class StereoRun(Result):
     (eMo), ``features`` the pixel pair s = (u_l, v_l, u_r, v_r) and ``error`` s - s* (pixels);
     ``study`` is the stereo study's record (both true cameras, the law's own error, z-hat, phases)."""
 
-    study: stereo.StereoResult | None = None
+    study: stereo.StereoResult = field(kw_only=True)
 
     @property
     def law(self) -> stereo.StereoLaw:
         return stereo.LAWS[self.scenario.control.law]
+
+    @property
+    def has_secondary_task(self) -> bool:
+        return self.scenario.stereo is not None and self.scenario.stereo.secondary.kind == "circle"
+
+    @property
+    def rig_miscalibrated(self) -> bool:
+        """Does the true rig differ from the nominal one (a desired pair it may not reach)?"""
+        return self.scenario.stereo is not None and self.scenario.stereo.error != stereo.CalibrationError()
 
     @cached_property
     def image_points(self) -> Array:
@@ -563,7 +571,6 @@ class StereoRun(Result):
     def to_dict(self, trajectory: bool = True) -> dict[str, Any]:
         out = super().to_dict(trajectory)
         study, law = self.study, self.law
-        assert study is not None
         wMl, wMr = study.camera_poses()
         section: dict[str, Any] = {
             "law": law.name, "law_title": law.title, "equations": law.equations, "twist_frame": law.twist_frame,

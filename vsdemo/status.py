@@ -121,11 +121,15 @@ def stalled(result: Result, k: int) -> bool:
                 and result.error_norm[k] > 10 * result.scenario.control.tolerance)
 
 
-def warnings_at(result: Result, k: int) -> tuple[str, ...]:
-    """What else is happening at iteration k: motion along the optical axis, a near-singular L-hat, lost features."""
+def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[str, ...]:
+    """What else is happening at iteration k: motion along the optical axis, a near-singular L-hat, lost features.
+
+    ``describe_motion=False`` (a run at rest) leaves the motion words out: the last micrometres per
+    second of a stopped run are no motion to speak of.
+    """
     out = []
     i = velocity_index(result, k)
-    if i is not None:
+    if i is not None and describe_motion:
         v = result.velocity[i]
         motion = motion_along_optical_axis(v)
         if motion == "retreating":
@@ -169,9 +173,20 @@ def turning_about_optical_axis(result: StereoRun, k: int) -> str | None:
 
 def _stereo_phase(result: Result, k: int) -> int:
     """0 positioning, 1 the secondary task (a stereo run with one), else 0."""
-    if isinstance(result, StereoRun) and result.study is not None:
+    if isinstance(result, StereoRun):
         return int(result.study.phase[min(k, len(result.study.phase) - 1)])
     return 0
+
+
+def error_words(result: Result, norm: float) -> str:
+    """``||e|| = 0.469``, or for a stereo rig ``||s - s*|| = 5.23 px`` (its error is in pixels)."""
+    return f"||s - s*|| = {norm:.3g} px" if isinstance(result, StereoRun) else f"||e|| = {norm:.3g}"
+
+
+def _stereo_at_rest(result: StereoRun, norm: float, when: str = "") -> str:
+    """The words of a stereo rig that stopped short of its goal, with the cause when the rig is miscalibrated."""
+    cause = ": the true rig cannot reach the desired pair (its calibration error)" if result.rig_miscalibrated else ""
+    return f"at rest{when} with {error_words(result, norm)}{cause}"
 
 
 def _final(result: Result) -> tuple[str, str, str]:
@@ -193,16 +208,17 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "features_lost":
         why = result.extra.get("lost_reason", "a measurement failed")
         return "features_lost", f"stopped: features lost ({why}) {after}", "failure"
-    secondary = isinstance(result, StereoRun) and result.scenario.stereo is not None and \
-        result.scenario.stereo.secondary.kind == "circle"
-    if secondary and reason == "max_iterations":
+    stereo_run = isinstance(result, StereoRun)
+    if stereo_run and result.has_secondary_task and reason == "max_iterations":
         return ("completed", f"ran its {n} iterations (positioning, then the secondary task; t = {t:.2f} s): "
-                f"||s - s*|| = {result.final_error_norm:.3g} px", "ok")
+                f"{error_words(result, result.final_error_norm)}", "ok")
+    if stereo_run and result.local_minimum:
+        return "local_minimum", _stereo_at_rest(result, result.final_error_norm, f" {after}"), "warning"
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
                 f"{after}", "failure")
-    return "max_iterations", f"not converged at max_iterations {after}: ||e|| = {result.final_error_norm:.3g}", \
-        "warning"
+    return "max_iterations", f"not converged at max_iterations {after}: " \
+        f"{error_words(result, result.final_error_norm)}", "warning"
 
 
 def describe(result: Result, k: int) -> Status:
@@ -215,23 +231,23 @@ def describe(result: Result, k: int) -> Status:
     'converging: ||e|| = 0.754; retreating along the optical axis (vz = -0.75 m/s, no rotation)'
     """
     k = int(min(max(k, 0), result.iterations))
-    warnings = warnings_at(result, k)
+    at_rest = result.local_minimum if k == result.iterations else stalled(result, k)
+    warnings = warnings_at(result, k, describe_motion=not at_rest)
     if k == result.iterations:
         kind, headline, severity = _final(result)
         return Status(kind, headline, warnings, severity)
     norm = float(result.error_norm[k])
     if _stereo_phase(result, k) == 1:
-        return Status("secondary", f"secondary task: circling the point, ||s - s*|| = {norm:.3g} px", warnings,
+        return Status("secondary", f"secondary task: circling the point, {error_words(result, norm)}", warnings,
                       "warning" if warnings else "ok")
     if stalled(result, k) and isinstance(result, StereoRun):
-        return Status("local_minimum", f"at rest with ||s - s*|| = {norm:.3g} px: the true rig cannot reach the "
-                      "desired pair (its calibration error)", warnings, "warning")
+        return Status("local_minimum", _stereo_at_rest(result, norm), warnings, "warning")
     if stalled(result, k):
         return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")
     growing = k > 0 and norm > float(result.error_norm[k - 1])
     kind, verb = ("diverging", "error growing") if growing else ("converging", "converging")
     severity = "warning" if (growing or warnings) else "ok"
-    return Status(kind, f"{verb}: ||e|| = {norm:.3g}", warnings, severity)
+    return Status(kind, f"{verb}: {error_words(result, norm)}", warnings, severity)
 
 
 def summary(result: Result) -> Status:

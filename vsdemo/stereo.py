@@ -51,7 +51,9 @@ The misaligned cameras break the nominal epipolar constraint v_l = v_r, so s* is
 unreachable; law 2's rank-4 matrix models both cameras at F_e, where a rotation about z
 would separate v_l and v_r, so L^+ e never vanishes and the rig spins. What decides law 1
 is the rank of its inverse: at its structural rank 3 it stops; a plain pseudo-inverse
-inverts a singular value 650 times smaller than the largest and law 1 spins at 15.6 rad/s.
+inverts the fourth singular value that the miscalibration brings (1/1900 of the largest at the
+start, 1/4800 where law 1 comes to rest at rank 3), and law 1 spins at 15.7 rad/s (mean |omega_z|
+over the last 50 positioning steps) and retreats until it stops as diverged.
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vsdemo.camera import PinholeCamera
 from vsdemo.geometry import exp_se3, inverse, pose, skew, twist_transform
+from vsdemo.limits import DIVERGENCE_FACTOR, MIN_DEPTH
 from vsdemo.vision.epipolar import essential_from_pose, fundamental_from_essential
 
 Array = NDArray[np.float64]
@@ -451,6 +454,14 @@ def point_depth_direct_interaction(s: ArrayLike, rig: StereoRig, as_printed: boo
 # --------------------------------------------------------------------------- the seven laws
 
 
+def _inverted_rank(singular_values: Array, rank: int | None) -> int:
+    """How many singular values ``pseudo_inverse`` inverts: ``rank``, or those above 1e-12 of the largest."""
+    if rank is not None:
+        return rank
+    S = singular_values
+    return int(np.count_nonzero(S > 1e-12 * S[0])) if len(S) and S[0] > 0 else 0
+
+
 def pseudo_inverse(L: Array, rank: int | None = None) -> Array:
     """Moore-Penrose pseudo-inverse of L; with ``rank``, the smaller singular values are dropped.
 
@@ -462,9 +473,8 @@ def pseudo_inverse(L: Array, rank: int | None = None) -> Array:
 
 def pseudo_inverse_from_svd(U: Array, S: Array, Vt: Array, rank: int | None = None) -> Array:
     """``pseudo_inverse`` from a thin SVD ``L = U diag(S) Vt`` already computed (the loop records S too)."""
-    if rank is None:
-        rank = int(np.count_nonzero(S > 1e-12 * S[0])) if len(S) and S[0] > 0 else 0
-    return (Vt[:rank].T / S[:rank]) @ U[:, :rank].T
+    kept = _inverted_rank(S, rank)
+    return (Vt[:kept].T / S[:kept]) @ U[:, :kept].T
 
 
 @dataclass(frozen=True)
@@ -481,7 +491,7 @@ class StereoLaw:
     eq. (7), whose two camera blocks see one point (the epipolar constraint, course 001), 4
     for eq. (11), which is generically of full row rank, 3 for the 3 x 6 laws. It matters
     for eq. (7) only: at measurements that violate the nominal epipolar constraint (a
-    miscalibrated rig) eq. (7) has a fourth singular value about 1/600 of the largest, and
+    miscalibrated rig) eq. (7) has a fourth singular value 1/1900 to 1/4800 of the largest, and
     the plain L^+ (``rank=None``) amplifies the unreachable part of the error by its inverse.
     """
 
@@ -636,10 +646,6 @@ def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: floa
                      0.0, 0.0, 0.0, 0.0])
 
 
-#: the stereo run stops as ``diverged`` when the point gets this many times farther than at the start
-DIVERGENCE_FACTOR = 100.0
-#: the nearest a point may come to a camera centre along its axis (m), as vsdemo.scenario.MIN_DEPTH
-MIN_DEPTH = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -697,8 +703,9 @@ class StereoResult:
         return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
 
     def final_image_error(self) -> float:
-        """||s - s*|| (pixels) at the last measurement of the positioning phase."""
-        return float(np.linalg.norm(self.image_error[self.phase == 0][-1]))
+        """||s - s*|| (pixels) at the last measurement of the positioning phase (nan without one)."""
+        positioning = self.image_error[self.phase == 0]
+        return float(np.linalg.norm(positioning[-1])) if len(positioning) else math.nan
 
     def summary(self, last: int = 50) -> dict[str, float]:
         """The study's figures: final |omega_z| in each phase, image error, speed at the end."""
@@ -715,10 +722,10 @@ class StereoResult:
         }
 
 
-def _condition(singular_values: Array, rank: int) -> float:
-    """Largest over smallest of the singular values the law inverts (inf when that one is 0)."""
-    smallest = singular_values[rank - 1]
-    return float(singular_values[0] / smallest) if smallest > 0 else math.inf
+def _condition(singular_values: Array, rank: int | None) -> float:
+    """Largest over smallest of the singular values the law inverts (inf when none is)."""
+    kept = _inverted_rank(singular_values, rank)
+    return float(singular_values[0] / singular_values[kept - 1]) if kept else math.inf
 
 
 def simulate_stereo(config: StereoConfig) -> StereoResult:
@@ -774,7 +781,7 @@ def simulate_stereo(config: StereoConfig) -> StereoResult:
         rec["e"].append(e)
         rec["z"].append(depth_from_disparity(s, nominal) if finite else math.nan)
         rec["sv"].append(sv)
-        rec["cond"].append(_condition(sv, rank or len(sv)) if finite else math.nan)
+        rec["cond"].append(_condition(sv, rank) if finite else math.nan)
         if stop_reason != "max_iterations":
             break
         if not finite:

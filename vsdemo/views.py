@@ -873,16 +873,19 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
         return _clip_epipolar(epipolar_lines(F, point[None], from_image)[0], cam.width, cam.height)
 
     desired_gap = float(epipolar_lines(F_true, s_star[None, :2], 1)[0] @ np.append(s_star[2:], 1.0))
-    disparity = s[0] - s[2]
+    centred = nominal.centred(s)  # the paper's pixels: relative to each camera's principal point
+    disparity = centred[0] - centred[2]
     depth = depth_from_disparity(s, nominal) if disparity != 0.0 else np.inf
     true_depth = float((inverse(wMl) @ np.append(np.asarray(result.config.point_w, dtype=float), 1.0))[2])
     readout = (f"disparity u_l − u_r = {disparity:.1f} px → Z = {depth:.3f} m (nominal rig, Z = b F_u / disparity; "
                f"true depth {true_depth:.3f} m); "
-               f"vertical offset v_l − v_r = {s[1] - s[3]:.2f} px (the nominal rig's epipolar constraint wants 0). "
+               f"vertical offset v_l − v_r = {centred[1] - centred[3]:.2f} px (the nominal rig's epipolar constraint "
+               "wants 0). "
                f"The desired pair s* is {abs(desired_gap):.2f} px off the true rig's epipolar line.")
     return StereoFrame(
         k=k, left=s[:2], right=s[2:], left_desired=s_star[:2], right_desired=s_star[2:],
-        left_track=np.array(result.s[:k + 1, :2], dtype=float), right_track=np.array(result.s[:k + 1, 2:], dtype=float),
+        # views into the run's record, not copies: a frame per iteration must not cost K^2 memory
+        left_track=result.s[:k + 1, :2], right_track=result.s[:k + 1, 2:],
         wMl=wMl, wMr=wMr, point_w=np.asarray(result.config.point_w, dtype=float), F_true=F_true, F_nominal=F_nominal,
         true_line_in_right=line(F_true, s[:2], 1), true_line_in_left=line(F_true, s[2:], 2),
         desired_line_in_right=line(F_true, s_star[:2], 1),

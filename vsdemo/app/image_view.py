@@ -364,7 +364,7 @@ def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readou
     from the nominal rig the laws believe in. The lines are the first run's.
     """
     half = out_width // 2
-    strip = 22 + 19 * max(len(readout), 1) + (19 * len(traces) if len(traces) > 1 else 0)
+    strip = 41 + 19 * max(len(readout), 1) + (19 * len(traces) if len(traces) > 1 else 0)
     images = []
     for side in ("left", "right"):
         canvas, scale = _canvas(width, height, half)
@@ -376,6 +376,9 @@ def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readou
                 _polyline(canvas, nominal_line, scale, (170, 170, 170), 1, dashed=True)
             if true_line is not None:
                 _polyline(canvas, true_line, scale, (255, 220, 90), 1)
+            desired_line = first.desired_line_in_right if side == "right" else None
+            if desired_line is not None:  # where the true rig can put the right point when the left one is at s*
+                _polyline(canvas, desired_line, scale, palette.point_color(0), 1)
             desired = getattr(first, f"{side}_desired")
             if np.all(np.isfinite(desired)):
                 _cross(canvas, tuple(_px(desired, scale)), 6, palette.point_color(0), 2)
@@ -404,6 +407,9 @@ def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readou
     bottom[:] = (36, 36, 40)
     y = 18
     _text(bottom, "x desired  o current  - trajectory  - epipolar line (true rig)  -- (nominal rig)", (6, y), 0.38)
+    y += 19
+    _text(bottom, "red, right image: true epipolar line of the desired left point (x off it: unreachable)",
+          (6, y), 0.38)
     y += 19
     for line in readout:
         _text(bottom, line, (6, y), 0.42)

@@ -18,7 +18,7 @@ import viser
 
 from ..lessons import LessonEntry
 from ..scenario import DEFAULT_FEATURES, FEATURE_TARGETS, IBVS_FEATURES, Scenario
-from ..stereo import LAWS as STEREO_STUDY_LAWS
+from ..stereo import LAWS as STEREO_STUDY_LAWS, CalibrationError
 from ..status import Status
 from . import palette
 
@@ -105,7 +105,7 @@ class Setup:
             return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
                        adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
-                       inverse=c.inverse, rig_error=True)
+                       inverse=c.inverse, rig_error=s.stereo.error != CalibrationError())
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", DEFAULT_FEATURES[s.target.kind])
         return cls(features=ibvs_features,
@@ -332,6 +332,8 @@ class Panel:
                 self.compare_with.options = comparisons
             self.inverse.value = INVERSES[setup.inverse]
             self.rig_error.value = setup.rig_error
+            # a lesson with a perfect rig has no error to switch on
+            self.rig_error.disabled = stereo and not setup.rig_error
             self.features.value = FEATURES[setup.features]
             self.law.value = LAWS[setup.law]
             self.interaction.value = INTERACTIONS[setup.interaction]

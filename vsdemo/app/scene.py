@@ -87,6 +87,8 @@ class SceneView:
         self.start: viser.TransformControlsHandle | None = None
         self.target_frame: viser.FrameHandle | None = None
         self.moving_target = False
+        self.geometry: SceneGeometry | None = None
+        self.compare_targets: list[viser.FrameHandle] = []
         self._paths: list[np.ndarray] = []
         self.right_cameras: list[viser.CameraFrustumHandle | None] = []
         self.rays: list[viser.LineSegmentsHandle | None] = []
@@ -118,7 +120,8 @@ class SceneView:
         # the target hangs from its own frame: still (eye-in-hand) or carried by the end-effector (eye-to-hand)
         self.target_frame = scene.add_frame("/target", show_axes=moving_target, axes_length=0.06, axes_radius=0.002)
         self._target(geometry)
-        self.moving_target = moving_target
+        self.moving_target, self.geometry = moving_target, geometry
+        self.compare_targets: list[viser.FrameHandle] = []
 
         wxyz, position = wxyz_position(wMc_goal)
         if moving_target:  # the camera does not move: its place is the goal camera's; the target has a goal
@@ -178,6 +181,18 @@ class SceneView:
             scene.add_icosphere(f"/target/point_{i + 1}", radius=g.marker_radius, color=palette.point_color(i),
                                 position=tuple(point))
 
+    def _target_copy(self, name: str, color: palette.RGB) -> viser.FrameHandle:
+        """The target's outlines and points in one colour, under a frame of its own (a compared run's target)."""
+        scene, g = self.scene, self.geometry
+        frame = scene.add_frame(name, show_axes=False)
+        for i, outline in enumerate(g.outlines):
+            closed = np.stack([outline, np.roll(outline, -1, axis=0)], axis=1)
+            scene.add_line_segments(f"{name}/outline_{i}", closed, color, thickness=2.0, thickness_units="screen")
+        for i, point in enumerate(g.markers):
+            scene.add_icosphere(f"{name}/point_{i + 1}", radius=0.6 * g.marker_radius, color=color,
+                                position=tuple(point))
+        return frame
+
     def _goal_target(self, g: SceneGeometry) -> None:
         """The target where it must end (eye-to-hand): its outlines and points in the goal colour."""
         scene = self.scene
@@ -204,11 +219,14 @@ class SceneView:
         drawn as a second frustum carried by run r's camera, with the rays to the point.
         """
         scene = self.scene
-        for handles in (self.right_cameras, self.rays):
+        for handles in (self.right_cameras, self.rays, self.compare_targets):
             for handle in handles:
                 if handle is not None:
                     handle.remove()
-        self.right_cameras, self.rays = [], []
+        self.right_cameras, self.rays, self.compare_targets = [], [], []
+        if self.moving_target:  # eye-to-hand: each further run moves its own copy of the target, in its colour
+            for r in range(1, len(paths)):
+                self.compare_targets.append(self._target_copy(f"/compare_target/{r}", palette.RUN_COLORS[r]))
         for handles in (self.axes, self.cameras, self.done_paths, self.predicted_paths):  # children first
             for handle in handles[len(paths):]:
                 handle.remove()
@@ -271,12 +289,15 @@ class SceneView:
     def show_frame(self, frames: list[int], poses: list[tuple[np.ndarray, np.ndarray]], depths: list[float],
                    images: list[np.ndarray | None], right_images: list[np.ndarray | None] | None = None,
                    rays: list[np.ndarray | None] | None = None,
-                   target_pose: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                   target_poses: list[tuple[np.ndarray, np.ndarray]] | None = None) -> None:
         """Each run's camera at its frame: pose (wxyz, position), image on the frustum, optical axis, path so far;
         for a stereo run the right camera's image and the rays (3, 2, 3) of the epipolar plane; the target's
-        pose (wxyz, position) when it moves (eye-to-hand)."""
-        if target_pose is not None:
-            self.target_frame.wxyz, self.target_frame.position = target_pose
+        poses (wxyz, position), one per run, when it moves (eye-to-hand)."""
+        for r, pose in enumerate(target_poses or []):
+            frame = self.target_frame if r == 0 else self.compare_targets[r - 1] if r - 1 < len(
+                self.compare_targets) else None
+            if frame is not None:
+                frame.wxyz, frame.position = pose
         for r, image in enumerate(right_images or []):
             if r < len(self.right_cameras) and self.right_cameras[r] is not None and image is not None:
                 self.right_cameras[r].image = image  # type: ignore[union-attr]

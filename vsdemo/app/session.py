@@ -42,7 +42,8 @@ from ..sim import Result, StereoRun
 from ..sim import simulate as core_simulate
 from .. import views
 from ..targets import Target
-from ..status import describe
+from ..status import describe, error_words
+from ..stereo import CalibrationError
 from . import image_view, palette
 from .panel import SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
 from .plots import Plots
@@ -129,6 +130,7 @@ class Run:
         #: a stereo run: the study's record (both true cameras), the right camera in the left one's frame
         self.stereo = result.study if isinstance(result, StereoRun) else None
         self._stereo_frames: dict[int, views.StereoFrame] = {}
+        self._epipolar: tuple[int, views.EpipolarView] | None = None
         if self.stereo is not None:
             rig = self.stereo.true_rig
             self.wMc = self.stereo.camera_poses()[0]  # the frustum is the left camera, the right one its child
@@ -181,6 +183,13 @@ class Run:
             self._overlays[f] = self._overlay(self.result.features[f])
         return self._overlays[f]
 
+    def epipolar(self, f: int) -> views.EpipolarView:
+        """The goal view and the view at frame f as an epipolar pair (the last frame asked is kept)."""
+        if self._epipolar is None or self._epipolar[0] != f:
+            s = self.scenario
+            self._epipolar = (f, views.epipolar_view(s.camera, s.cdMo, s.camera, self.result.cMo[f], self.target.points))
+        return self._epipolar[1]
+
     def stereo_frame(self, f: int) -> views.StereoFrame:
         """A stereo run's drawing at frame f (both images, epipolar lines, readout), made once per frame."""
         if f not in self._stereo_frames:
@@ -220,7 +229,7 @@ def simulate(scenario: Scenario) -> Result:
 def run_label(scenario: Scenario) -> str:
     c = scenario.control
     if scenario.stereo is not None:
-        rig = "" if scenario.stereo.error != type(scenario.stereo.error)() else ", perfect rig"
+        rig = "" if scenario.stereo.error != CalibrationError() else ", perfect rig"
         inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
         return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
     law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
@@ -252,6 +261,8 @@ class Session:
         self.rendered_view = False  # the camera image: rendered by the core (True) or schematic
         self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
         self._pending: dict[str, Any] = {}
+        #: counts the lessons opened in this tab: a start pose dragged in one lesson never lands in the next
+        self.generation = 0
         self._busy = False
         self._pending_lock = threading.Lock()
 
@@ -309,6 +320,9 @@ class Session:
     def _open(self, scenario: Scenario, path: Path) -> None:
         """A new lesson: its scene, its settings in the widgets, its text, a fresh run."""
         self.playing = False
+        self.generation += 1
+        with self._pending_lock:  # a drag still queued belongs to the old lesson
+            self._pending.pop("start", None)
         self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
         self.runs = []  # the old lesson's runs do not belong to the new scene
         # measured features: the learner sees the image they are measured on; else the coloured outline
@@ -387,8 +401,10 @@ class Session:
         cMo as [t (m), theta-u (deg)]."""
         if phase == "start":
             self.pause()
-        cMo = views.start_from_gizmo(self.base, matrix_from_wxyz_position(wxyz, position))
-        self._request(start=tuple(float(v) for v in pose_to_vector(cMo)))
+        with self.lock:
+            base, generation = self.base, self.generation
+        cMo = views.start_from_gizmo(base, matrix_from_wxyz_position(wxyz, position))
+        self._request(start=(generation, tuple(float(v) for v in pose_to_vector(cMo))))
 
     def _request(self, **change: Any) -> None:
         """Apply a change and re-simulate; while a re-simulation runs, later changes wait and merge."""
@@ -408,7 +424,10 @@ class Session:
                     if self.closed.is_set():
                         continue
                     if "start" in change:
-                        self.start = change["start"]
+                        generation, start = change["start"]
+                        if generation != self.generation:  # dragged in a lesson that is no longer open
+                            continue
+                        self.start = start
                     self._simulate()
         except BaseException:
             with self._pending_lock:
@@ -424,7 +443,10 @@ class Session:
             comparison = self.panel.comparison()
             if comparison is not None:
                 label, key, value = comparison
-                second = scenario.with_overrides({key: value})
+                change = {key: value}
+                if key == "control.law" and scenario.stereo is not None and value != "point_2d_z_direct":
+                    change["control.as_printed"] = None  # a reading of eq. (18), meaningless for the other laws
+                second = scenario.with_overrides(change)
                 runs.append(Run(run_label(second), second, simulate(second)))
         except ScenarioError as error:
             self.error = str(error)
@@ -548,11 +570,11 @@ class Session:
             stereo = self.runs[0].stereo is not None
             right_images = [self._right_camera_image(run, f) for run, f in zip(self.runs, frames)] if stereo else None
             rays = [self._stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
-            first, f0 = self.runs[0], frames[0]
-            moving = (first.target_wxyz[f0], first.target_positions[f0]) if self.scene.moving_target else None
+            moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
+                if self.scene.moving_target else None
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
                                   [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
-                                  right_images=right_images, rays=rays, target_pose=moving)
+                                  right_images=right_images, rays=rays, target_poses=moving)
             if stereo:
                 self.image.image = self._stereo_view(k, frames)
             else:
@@ -611,7 +633,7 @@ class Session:
         readout = (f"iteration {k} / {self.last}    t = {k * first.result.dt:.2f} s",
                    "||s - s*|| = " + "   ".join(f"{run.result.error_norm[f]:.3g} px" for run, f in
                                                   zip(self.runs, frames)),
-                   "wz = " + "   ".join(f"{self._omega_z(run, f):+.4f} rad/s" for run, f in zip(self.runs, frames)))
+                   "omega_z = " + "   ".join(f"{self._omega_z(run, f):+.4f} rad/s" for run, f in zip(self.runs, frames)))
         camera = first.scenario.camera
         return image_view.stereo_view(camera.width, camera.height, traces, readout)
 
@@ -625,24 +647,20 @@ class Session:
         """The epipolar lines of the goal image's points in the current image, and the epipole, for ViewFrame."""
         if "epipolar" not in run.scenario.lesson.show:
             return (), ()
-        view = self._epipolar(run, f)
+        view = run.epipolar(f)
         lines = tuple((segment, palette.point_color(i), False) for i, segment in enumerate(view.lines_in_2))
         marks = ((view.epipole2, "epipole (goal camera)", EPIPOLE_COLOR),) if view.epipole2 is not None else ()
         return lines, marks
-
-    def _epipolar(self, run: Run, f: int) -> views.EpipolarView:
-        scenario = run.scenario
-        return views.epipolar_view(scenario.camera, scenario.cdMo, scenario.camera, run.result.cMo[f],
-                                   run.target.points)
 
     def _show_two_views(self, f: int) -> None:
         """The two-view readout under the image, and the homography candidates as ghost cameras."""
         run = self.runs[0]
         show = run.scenario.lesson.show
+        texts = []
         if run.stereo is not None:
-            self.two_view_text.content = "**Stereo rig.** " + run.stereo_frame(f).readout
-        elif "epipolar" in show:
-            self.two_view_text.content = "**Goal view (1) and current view (2).** " + self._epipolar(run, f).readout
+            texts.append("**Stereo rig.** " + run.stereo_frame(f).readout)
+        if "epipolar" in show:
+            texts.append("**Goal view (1) and current view (2).** " + run.epipolar(f).readout)
         if "homography" in show:
             scenario = run.scenario
             found = views.homography_candidates(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
@@ -651,9 +669,11 @@ class Session:
                 kind = "true" if ghost.is_true else ("visible" if ghost.visible else "rejected")
                 ghosts.append((ghost.wMc, CANDIDATE_COLORS[kind], ghost.label))
             self.scene.show_ghosts(ghosts)
-            self.two_view_text.content = "**Homography from the goal view to the current view.** " + found.readout
+            texts.append("**Homography from the goal view to the current view.** " + found.readout)
         else:
             self.scene.show_ghosts([])
+        if texts:
+            self.two_view_text.content = "\n\n".join(texts)
 
     def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
         first = self.runs[0]
@@ -687,7 +707,7 @@ class Session:
             first = self.runs[0].result
             f0 = self.runs[0].frame(self.k)
             readout = (f"iteration {self.k} of {self.last} · t = {self.k * first.dt:.2f} s · "
-                       f"||e|| = {first.error_norm[f0]:.3g}")
+                       f"{error_words(first, float(first.error_norm[f0]))}")
             for run in self.runs:
                 error = run.result.estimate_error
                 if error is not None:
