@@ -547,6 +547,10 @@ def test_a_stereo_lesson_shows_both_cameras_both_images_and_the_seven_laws(app):
     try:
         session.panel.lesson.value = STEREO_TITLE
         panel, run = session.panel, session.runs[0]
+        # the 3D view frames the rig's small scene (the point, the start and the goal rig), not the default 1 m one
+        look_at = np.array(session.client.camera.look_at)
+        assert np.linalg.norm(look_at - inverse(run.scenario.cMo)[:3, 3]) < 0.5
+        assert np.linalg.norm(np.array(session.client.camera.position) - look_at) < 1.5
         assert tuple(panel.law.options) == tuple(STEREO_LAWS.values()) and panel.inverse.visible
         assert not panel.features.visible and not panel.interaction.visible and panel.rig_error.visible
         assert run.label == "2. Simplified stereo 2D point"

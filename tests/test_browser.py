@@ -36,6 +36,7 @@ LOCAL_PREFIXES = ("http://127.0.0.1", "ws://127.0.0.1", "blob:", "data:")
 VIEWPORT = {"width": 1400, "height": 850}
 ROTATION_TITLE = "A 180-degree rotation about the optical axis"
 STEREO_TITLE = "Stereo servoing with one point: the seven laws"
+HOMOGRAPHY_TITLE = "Two views of a plane: the homography and its decompositions"
 #: target kinds that are not a set of points, in the order the test prefers them
 SHAPE_KINDS = ("cylinder", "circle", "sphere", "lines", "polygon")
 
@@ -269,6 +270,13 @@ def test_the_app_in_chromium(tmp_path):
         variety = canvas_variety(page, tmp_path / "canvas-stereo.png")
         assert variety > 0.02, f"the 3D canvas looks blank with the stereo rig ({variety:.1%})"
         page.screenshot(path=str(tmp_path / "5-stereo.png"))
+
+        # a two-view lesson: the homography's candidate motions, listed under the camera image
+        pick_lesson(page, HOMOGRAPHY_TITLE)
+        page.get_by_text("2 pass the visibility test").first.wait_for(timeout=20_000)
+        page.get_by_text("candidate 3: visible impostor").first.wait_for(timeout=5_000)
+        page.wait_for_timeout(300)
+        page.screenshot(path=str(tmp_path / "6-homography.png"))
 
         outside = [url for url in page.urls if not url.startswith(LOCAL_PREFIXES)]
         assert not outside, f"the page reached outside this machine: {outside}"

@@ -537,6 +537,28 @@ def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no
     return np.broadcast_to(wMc, cMo.shape).copy(), wMc @ cMo
 
 
+#: the direction the 3D view looks at a lesson from (world frame: y down, the cameras on the -z side)
+OVERVIEW_DIRECTION = np.array([0.7, -0.5, -0.95]) / np.linalg.norm([0.7, -0.5, -0.95])
+
+
+def overview_viewpoint(points_w: Array, margin: float = 2.6) -> tuple[Array, Array]:
+    """(position, look_at) of a 3D-view camera that frames the points (N, 3) of a lesson's scene:
+    it looks at the centre of their bounding box from ``OVERVIEW_DIRECTION``, ``margin`` times
+    their radius away (at least 0.5 m).
+
+    >>> position, look_at = overview_viewpoint(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+    >>> look_at.tolist(), round(float(np.linalg.norm(position - look_at)), 2)
+    ([0.0, 0.0, -0.5], 1.3)
+    """
+    points_w = np.asarray(points_w, dtype=float).reshape(-1, 3)
+    points_w = points_w[np.all(np.isfinite(points_w), axis=1)]
+    if not len(points_w):
+        return OVERVIEW_DIRECTION.copy(), np.zeros(3)
+    centre = 0.5 * (points_w.min(axis=0) + points_w.max(axis=0))
+    radius = float(np.linalg.norm(points_w - centre, axis=1).max())
+    return centre + max(0.5, margin * radius) * OVERVIEW_DIRECTION, centre
+
+
 def start_gizmo_pose(scenario, cMo: Array) -> Array:  # type: ignore[no-untyped-def]
     """The pose of the app's draggable start: the start camera (eye-in-hand; the end-effector of a
     stereo rig), or the target at its start (eye-to-hand, the camera being fixed)."""

@@ -282,7 +282,8 @@ class SceneView:
             frustum = scene.add_camera_frustum(f"/candidates/{i}", fov=self.fov, aspect=self.aspect,
                                                scale=self.frustum_scale, color=color, thickness=0.002, wxyz=wxyz,
                                                position=position)
-            label = scene.add_label(f"/candidates/{i}/label", text, position=(0.0, 0.06, 0.0),
+            # labels staggered along the frustum's y: candidates that coincide stay readable
+            label = scene.add_label(f"/candidates/{i}/label", text, position=(0.0, 0.05 + 0.03 * i, 0.0),
                                     anchor="top-center", font_screen_scale=0.7)
             self.ghosts.append((frustum, label))
 

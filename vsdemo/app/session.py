@@ -341,10 +341,23 @@ class Session:
                              views.start_gizmo_pose(scenario, scenario.cMo), rig=rig,
                              moving_target=scenario.camera_mount == "eye_to_hand")
             self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
+            self._frame_the_scene(scenario, wMc_goal)
             self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
             self.panel.show_lesson(scenario.title, scenario)
             self._simulate()
+
+    def _frame_the_scene(self, scenario: Scenario, wMc_goal: np.ndarray) -> None:
+        """Point the tab's 3D view at the lesson: its target, its goal and its start (the core says from where)."""
+        gizmo = views.start_gizmo_pose(scenario, scenario.cMo)
+        target = views.world_poses(scenario, scenario.cMo[None])[1][0]
+        points = np.vstack([scenario.target.build().points @ target[:3, :3].T + target[:3, 3],
+                            scenario.target.build().points, wMc_goal[None, :3, 3], gizmo[None, :3, 3]])
+        position, look_at = views.overview_viewpoint(points)
+        camera = self.client.camera
+        camera.up_direction = (0.0, -1.0, 0.0)
+        camera.position = position
+        camera.look_at = look_at
 
     def scenario_for(self, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
         """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
