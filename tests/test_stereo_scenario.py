@@ -246,3 +246,14 @@ def test_the_condition_number_counts_the_inverted_singular_values_only(lesson, r
     plain = vsdemo.simulate(lesson.with_overrides({"control.law": "stereo_2d_point", "control.inverse": "plain",
                                                     "control.max_iterations": 50, "secondary": None})).study
     np.testing.assert_allclose(plain.condition, plain.singular_values[:, 0] / plain.singular_values[:, 3])
+
+
+def test_vsdemo_run_says_the_study_figures_in_one_line(capsys):
+    lesson = str(find_lesson(LESSON))
+    assert main(["run", lesson]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "ran its 600 iterations, positioning then the secondary task" in line
+    assert "final ||s - s*|| = 5.33 px" in line and "0.062 rad/s during the secondary task" in line
+    assert main(["run", lesson, "--set", "secondary.kind=\"none\""]) == 0
+    out = capsys.readouterr().out
+    assert "stopped at max_iterations after 600 iterations" in out and "secondary task" not in out.splitlines()[0]

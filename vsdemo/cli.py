@@ -44,6 +44,9 @@ def _summary(result) -> str:
     if result.local_minimum:
         words += " (local minimum: the camera stopped while the error did not vanish)"
     head = f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
+    if isinstance(result, StereoRun) and result.has_secondary_task and result.stop_reason == "max_iterations":
+        head = (f"{result.title}: ran its {result.iterations} iterations, positioning then the secondary task "
+                f"({result.time:.2f} s); ")
     if isinstance(result, StereoRun):
         figures = result.study.summary()
         secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
