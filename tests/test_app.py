@@ -588,6 +588,9 @@ def test_stereo_compare_and_the_rig_error_switch(app):
         session.panel.compare_with.value = "rig: perfectly calibrated"
         assert session.runs[1].label.endswith("perfect rig")
         assert session.runs[1].result.study.summary()["image_error_positioning"] < 0.01
+        session.panel.compare_with.value = "no secondary task"
+        assert session.runs[1].result.study.phase.max() == 0 and session.runs[0].result.study.phase.max() == 1
+        assert session.runs[1].label == "2. Simplified stereo 2D point (no secondary task)"
         session.panel.compare.value = False
         session.panel.rig_error.value = False
         assert session.runs[0].result.study.summary()["omega_z_positioning"] < 1e-6

@@ -138,6 +138,7 @@ def test_without_a_secondary_task_the_tolerance_stops_the_run():
     r = vsdemo.simulate(load_scenario(minimal(control={"tolerance": 1e-3})))
     assert r.stop_reason == "converged" and r.final_error_norm < 1e-3
     assert r.error_norm[-2] >= 1e-3
+    assert r.study.phase.max() == 0                                    # positioning only, to the last frame
 
 
 def test_leaving_an_image_stops_the_run_when_asked():
@@ -257,3 +258,9 @@ def test_vsdemo_run_says_the_study_figures_in_one_line(capsys):
     assert main(["run", lesson, "--set", "secondary.kind=\"none\""]) == 0
     out = capsys.readouterr().out
     assert "stopped at max_iterations after 600 iterations" in out and "secondary task" not in out.splitlines()[0]
+
+
+def test_find_local_minimum_refuses_a_stereo_scenario(capsys):
+    assert main(["find-local-minimum", str(find_lesson(LESSON)), "--trials", "3"]) == 2
+    err = capsys.readouterr().err
+    assert 'camera.model = "stereo"' in err and "use vsdemo stereo" in err and "Traceback" not in err

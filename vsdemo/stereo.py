@@ -821,7 +821,7 @@ def simulate_stereo(config: StereoConfig) -> StereoResult:
         velocity=v_arr,
         omega_z=v_arr[:, 5].copy(),
         z_hat=np.array(rec["z"]),
-        phase=(np.arange(measured) >= config.positioning_iterations).astype(int),
+        phase=((np.arange(measured) >= config.positioning_iterations) & secondary).astype(int),
         singular_values=np.array(rec["sv"]),
         condition=np.array(rec["cond"]),
         in_view_each=np.array(rec["view"], dtype=bool),

@@ -64,6 +64,7 @@ STEREO_COMPARISONS = {
     "L⁺: plain pseudo-inverse": ("control.inverse", "plain"),
     "L⁺: at the design rank": ("control.inverse", "design_rank"),
     "rig: perfectly calibrated": ("calibration", None),
+    "no secondary task": ("secondary", None),
 }
 
 

@@ -460,7 +460,10 @@ class Session:
                 if key == "control.law" and scenario.stereo is not None and value != "point_2d_z_direct":
                     change["control.as_printed"] = None  # a reading of eq. (18), meaningless for the other laws
                 second = scenario.with_overrides(change)
-                runs.append(Run(run_label(second), second, simulate(second)))
+                second_label = run_label(second)
+                if second_label == runs[0].label:  # a setting the label does not name: say which, or that none is
+                    second_label += " (same settings)" if second.raw == scenario.raw else f" ({label})"
+                runs.append(Run(second_label, second, simulate(second)))
         except ScenarioError as error:
             self.error = str(error)
             self._show_status()
@@ -472,8 +475,6 @@ class Session:
         self.simulations += 1
         self.error = None
         self.runs = runs
-        if len(runs) == 2 and runs[0].label == runs[1].label:
-            runs[1].label += " (same settings)"
         with self.client.atomic():
             self.scene.show_runs([run.path for run in runs],
                                  [run.lMr if run.stereo is not None else None for run in runs])
