@@ -592,10 +592,12 @@ def test_stereo_compare_and_the_rig_error_switch(app):
         assert session.runs[1].result.study.phase.max() == 0 and session.runs[0].result.study.phase.max() == 1
         assert session.runs[1].label == "2. Simplified stereo 2D point (no secondary task)"
         session.panel.compare.value = False
-        session.panel.rig_error.value = False
+        session.panel.rig_error.value = 0.0
         assert session.runs[0].result.study.summary()["omega_z_positioning"] < 1e-6
+        session.panel.rig_error.value = 2.0                     # twice the error: the rotation doubles
+        assert round(session.runs[0].result.study.summary()["omega_z_positioning"], 3) == 0.126
         session.panel.inverse.value = "plain pseudo-inverse L⁺"
-        session.panel.rig_error.value = True
+        session.panel.rig_error.value = 1.0
         session.panel.law.value = "1. Stereo 2D point"
         assert session.runs[0].result.stop_reason == "diverged" and "plain L⁺" in session.runs[0].label
     finally:
@@ -697,12 +699,12 @@ def test_stereo_settings_follow_the_lesson_and_compare_from_as_printed(app):
         path = find_lesson("stereo-seven-laws")
         with session.lock:
             session._open(load_scenario(path).with_overrides({"calibration": None}), path)
-        assert session.panel.rig_error.value is False and session.panel.rig_error.disabled
+        assert session.panel.rig_error.value == 0.0 and session.panel.rig_error.disabled
         assert "||s - s*|| = " in session.panel.status.content and " px" in session.panel.status.content
         with session.lock:
             session._open(load_scenario(path).with_overrides({"control.law": "point_2d_z_direct",
                                                               "control.as_printed": True}), path)
-        assert session.panel.rig_error.value is True and not session.panel.rig_error.disabled
+        assert session.panel.rig_error.value == 1.0 and not session.panel.rig_error.disabled
         session.panel.compare.value = True
         assert session.error is None and len(session.runs) == 2
         assert session.runs[1].scenario.control.as_printed is False and session.runs[0].scenario.control.as_printed

@@ -264,3 +264,18 @@ def test_find_local_minimum_refuses_a_stereo_scenario(capsys):
     assert main(["find-local-minimum", str(find_lesson(LESSON)), "--trials", "3"]) == 2
     err = capsys.readouterr().err
     assert 'camera.model = "stereo"' in err and "use vsdemo stereo" in err and "Traceback" not in err
+
+
+def test_the_rotation_grows_with_the_rig_error(lesson):
+    """The text: twice the error, 0.126 rad/s (the closed form is linear in a small misalignment)."""
+    from vsdemo.scenario import scaled_stereo_error
+
+    def omega_z(factor):
+        raw = dict(lesson.raw)
+        raw["calibration"] = scaled_stereo_error(lesson.raw["calibration"], factor)
+        return vsdemo.simulate(load_scenario(raw, source=lesson.source)).study.summary()["omega_z_positioning"]
+
+    once, twice = omega_z(1.0), omega_z(2.0)
+    assert round(twice, 3) == 0.126 and "0.126 rad/s" in lesson.lesson.text
+    assert twice / once == pytest.approx(2.0, rel=0.05)
+    assert omega_z(0.0) < 1e-9

@@ -483,6 +483,27 @@ def _stereo_error(t: _Table, rig: stereo.StereoRig) -> stereo.CalibrationError:
     return error
 
 
+def scaled_stereo_error(table: Mapping[str, Any], factor: float) -> dict[str, Any]:
+    """A stereo [calibration] table with every error multiplied by ``factor`` (0: a perfect rig):
+    misalignments, principal-point offsets and the baseline error scale, focal scales move
+    from 1 proportionally. The result is validated like any table when the scenario loads.
+
+    >>> scaled_stereo_error({"left_focal_scale": [1.03, 0.97], "baseline_error": 0.003}, 2.0)
+    {'left_focal_scale': [1.06, 0.94], 'baseline_error': 0.006}
+    """
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key.endswith("_focal_scale") and isinstance(value, list):
+            out[key] = [round(1.0 + (v - 1.0) * factor, 12) if isinstance(v, (int, float)) else v for v in value]
+        elif isinstance(value, list):
+            out[key] = [v * factor if isinstance(v, (int, float)) else v for v in value]
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = round(value * factor, 15)
+        else:
+            out[key] = value
+    return out
+
+
 def _secondary(t: _Table, control: ControlConfig) -> SecondaryConfig:
     """[secondary]: the circular motion of the stereo study, from ``start_iteration`` to the end of the run."""
     s = SecondaryConfig()

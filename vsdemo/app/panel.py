@@ -95,9 +95,9 @@ class Setup:
     learned_samples: int = 30
     broyden_alpha: float = 0.1
     broyden_start: str = "desired"
-    #: stereo: how L is inverted, and whether the lesson's rig calibration error acts
+    #: stereo: how L is inverted, and how much of the lesson's rig calibration error acts (0: a perfect rig)
     inverse: str = "design_rank"
-    rig_error: bool = True
+    rig_error: float = 1.0
 
     @classmethod
     def from_scenario(cls, s: Scenario) -> "Setup":
@@ -106,7 +106,7 @@ class Setup:
             return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
                        adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
-                       inverse=c.inverse, rig_error=s.stereo.error != CalibrationError())
+                       inverse=c.inverse, rig_error=1.0 if s.stereo.error != CalibrationError() else 0.0)
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", DEFAULT_FEATURES[s.target.kind])
         return cls(features=ibvs_features,
@@ -196,9 +196,11 @@ class Panel:
             self.inverse = gui.add_dropdown("L⁺ of the stereo law", tuple(INVERSES.values()), visible=False,
                                             hint="Invert L at the rank it has by construction (3 for the stereo "
                                                  "2D point law), or the plain Moore-Penrose pseudo-inverse")
-            self.rig_error = gui.add_checkbox("Rig calibration error", True, visible=False,
-                                              hint="The lesson's misaligned cameras and focal / baseline errors "
-                                                   "(off: a perfectly calibrated rig)")
+            self.rig_error = gui.add_number("Rig error × (lesson's)", 1.0, min=0.0, max=5.0, step=0.25,
+                                            visible=False,
+                                            hint="The lesson's misaligned cameras and focal / baseline errors, "
+                                                 "times this factor (0: a perfectly calibrated rig, 2: twice "
+                                                 "the error)")
             self.calibration_folder = gui.add_folder("Calibration error", expand_by_default=False)
             with self.calibration_folder:
                 self.fx_scale = gui.add_number("fx scale", 1.0, min=0.1, max=10.0, step=0.05)
@@ -320,7 +322,7 @@ class Panel:
             learned_samples=int(round(float(self.learned_samples.value))),
             broyden_alpha=float(self.broyden_alpha.value),
             broyden_start=_key(BROYDEN_STARTS, self.broyden_start.value),
-            inverse=_key(INVERSES, self.inverse.value), rig_error=bool(self.rig_error.value))
+            inverse=_key(INVERSES, self.inverse.value), rig_error=float(self.rig_error.value))
 
     def write_setup(self, setup: Setup) -> None:
         with self.syncing_widgets():
@@ -333,8 +335,8 @@ class Panel:
                 self.compare_with.options = comparisons
             self.inverse.value = INVERSES[setup.inverse]
             self.rig_error.value = setup.rig_error
-            # a lesson with a perfect rig has no error to switch on
-            self.rig_error.disabled = stereo and not setup.rig_error
+            # a lesson with a perfect rig has no error to scale
+            self.rig_error.disabled = stereo and setup.rig_error == 0.0
             self.features.value = FEATURES[setup.features]
             self.law.value = LAWS[setup.law]
             self.interaction.value = INTERACTIONS[setup.interaction]

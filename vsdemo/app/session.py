@@ -37,7 +37,7 @@ import viser
 
 from ..geometry import inverse, pose_to_vector
 from ..lessons import LessonEntry, catalogue
-from ..scenario import Scenario, ScenarioError, load_scenario
+from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
 from ..sim import Result, StereoRun
 from ..sim import simulate as core_simulate
 from .. import views
@@ -386,15 +386,17 @@ class Session:
         return load_scenario(raw, source=self.base.source)
 
     def _stereo_scenario_for(self, raw: dict, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
-        """A stereo lesson's scenario with its few settings: law, gain, dt, inverse, noise, rig error on or off."""
+        """A stereo lesson's scenario with its few settings: law, gain, dt, inverse, noise, rig error scale."""
         control = dict(raw.get("control", {}))
         control.update(law=setup.law, gain=setup.gain, dt=setup.dt, inverse=setup.inverse)
         if setup.law != "point_2d_z_direct":
             control.pop("as_printed", None)
         raw["control"] = control
         raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
-        if not setup.rig_error:
+        if setup.rig_error == 0.0:
             raw.pop("calibration", None)
+        elif setup.rig_error != 1.0 and "calibration" in raw:
+            raw["calibration"] = scaled_stereo_error(raw["calibration"], setup.rig_error)
         if start is not None:
             raw["start"] = {"cMo": [float(v) for v in start]}
         return load_scenario(raw, source=self.base.source)
