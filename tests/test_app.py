@@ -725,3 +725,21 @@ def test_eye_to_hand_compare_moves_a_target_per_run(app):
         assert session.scene.compare_targets == []
     finally:
         tab.close()
+
+
+def test_the_triangulation_lesson_draws_the_triangulated_corners_and_their_rays(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = load_lesson("triangulation").title
+        scene = session.scene
+        assert len(scene.triangulated) == 4 and all(point.visible for point in scene.triangulated)
+        corners = session.runs[0].target.points
+        drawn = np.array([point.position for point in scene.triangulated])
+        assert np.abs(drawn - corners).max() < 0.02                    # a few mm of error at 350 mm apart
+        assert scene.triangulation_rays.points.shape == (8, 2, 3)     # two rays per corner
+        assert "mean 3D error **3.7 mm**" in session.two_view_text.content
+        session.seek(session.last)                                     # at the goal: no baseline, no depth
+        assert not any(point.visible for point in scene.triangulated)
+        assert "give no depth" in session.two_view_text.content
+    finally:
+        tab.close()

@@ -380,3 +380,36 @@ def test_triangulation_text_numbers():
     errors = np.concatenate(errors)
     assert errors.mean() == pytest.approx(2.6e-3, abs=0.05e-3) and errors.max() == pytest.approx(8.8e-3, abs=0.05e-3)
     assert truth[:, 2].mean() == pytest.approx(0.75, abs=0.01)
+
+
+def test_triangulation_display_numbers_along_the_run():
+    """The app's triangulation: 3.7 mm at the start (350 mm apart), 11.7 mm at iteration 100 (72 mm),
+    no depth below a millimetre; against cv2.triangulatePoints on the same noisy pixels."""
+    import cv2
+
+    from vsdemo import views
+
+    scenario = load_lesson("triangulation")
+    assert scenario.lesson.show == ("triangulation",)
+    result = vsdemo.simulate(scenario)
+    points = scenario.target.build().points
+    text = scenario.lesson.text
+    for k, baseline_mm, error_mm in ((0, 350, 3.7), (100, 72, 11.7)):
+        view = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[k], points)
+        assert round(view.baseline * 1000) == baseline_mm and round(view.errors.mean() * 1000, 1) == error_mm
+        assert f"{baseline_mm} mm" in text and f"{error_mm} mm" in text
+    # the same pixels through OpenCV give the same points
+    rng = np.random.default_rng(0)
+    camera = scenario.camera
+    pixels = [camera.normalized_to_pixel(camera.project_normalized(
+        points @ cMo[:3, :3].T + cMo[:3, 3])) + rng.normal(0.0, 0.5, (4, 2)) for cMo in (scenario.cdMo, result.cMo[0])]
+    P = [camera.K @ cMo[:3] for cMo in (scenario.cdMo, result.cMo[0])]
+    X = cv2.triangulatePoints(P[0], P[1], pixels[0].T, pixels[1].T)
+    opencv = (X[:3] / X[3]).T
+    view = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[0], points)
+    assert np.abs(view.points_w - opencv).max() < 2e-4      # two least squares of the same rays: within 0.2 mm
+    centres = np.linalg.inv(result.cMo)[:, :3, 3]
+    closest = int(np.argmax(np.linalg.norm(centres - np.linalg.inv(scenario.cdMo)[:3, 3], axis=1) < 1e-3))
+    assert closest > 0
+    late = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[closest], points)
+    assert np.isnan(late.points_w).all() and "give no depth" in late.readout and len(late.rays) == 0

@@ -37,8 +37,9 @@ STEREO_LAWS = tuple(stereo.LAWS)
 STEREO_INVERSES = ("design_rank", "plain")
 SECONDARY_KINDS = ("none", "circle")
 #: what a two-view lesson shows besides the run ([lesson] show): the epipolar geometry of the goal and the
-#: current views, or the candidate decompositions of their homography as ghost cameras
-LESSON_VIEWS = ("epipolar", "homography")
+#: current views, the candidate decompositions of their homography as ghost cameras, or the target's
+#: points triangulated from them
+LESSON_VIEWS = ("epipolar", "homography", "triangulation")
 CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
 _POINT_TARGETS = ("square", "points", "polygon")

@@ -513,6 +513,70 @@ def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[A
     return camera.normalized_to_pixel(camera.project_normalized(points_c)), in_front
 
 
+#: the image noise of the triangulation display (pixels; the triangulation lesson's figure), frozen by its seed
+TRIANGULATION_NOISE_PX = 0.5
+#: below this baseline (m) two views give no useful depth: the display says so instead of drawing
+MIN_TRIANGULATION_BASELINE = 1e-3
+#: triangulated points farther than this from the true ones (m) are not drawn (they leave the scene)
+MAX_DRAWN_TRIANGULATION_ERROR = 2.0
+
+
+@dataclass(frozen=True)
+class TriangulationView:
+    """The target's points triangulated from two noisy views (world = object frame, m).
+
+    ``points_w`` (N, 3) the triangulated points (NaN rows when not drawn), ``rays`` (2N, 2, 3)
+    the segments from each optical centre to each triangulated point, ``errors`` (N,) the 3D
+    error of each point (m), ``baseline`` (m), ``readout`` (markdown). Both images get the same
+    seeded noise at every frame, so what changes along a run is the geometry only.
+    """
+
+    points_w: Array
+    rays: Array
+    errors: Array
+    baseline: float
+    readout: str
+
+
+def triangulation_view(camera: PinholeCamera, c1Mo: Array, c2Mo: Array, points_o: Array,
+                       sigma: float = TRIANGULATION_NOISE_PX, seed: int = 0) -> TriangulationView:
+    """Triangulate points_o (N, 3) seen by views 1 (c1Mo, the goal) and 2 (c2Mo, the current
+    camera) through ``camera`` with ``sigma`` pixels of seeded noise (vsdemo.vision.triangulation).
+
+    >>> from vsdemo.geometry import pose_from_vector
+    >>> from vsdemo.targets import square
+    >>> view = triangulation_view(PinholeCamera(), pose_from_vector([0, 0, 0.75, 0, 0, 0]),
+    ...                           pose_from_vector([0.15, -0.1, 1.0, 10, -10, 50]), square(0.2).points, sigma=0.0)
+    >>> bool(view.errors.max() < 1e-12), round(view.baseline, 3)
+    (True, 0.35)
+    """
+    from .vision.triangulation import triangulate_in_world
+
+    points_o = np.asarray(points_o, dtype=float)
+    wMc1, wMc2 = inverse(np.asarray(c1Mo, dtype=float)), inverse(np.asarray(c2Mo, dtype=float))
+    baseline = float(np.linalg.norm(wMc1[:3, 3] - wMc2[:3, 3]))
+    n = len(points_o)
+    nothing = np.full((n, 3), np.nan)
+    if baseline < MIN_TRIANGULATION_BASELINE:
+        return TriangulationView(nothing, np.zeros((0, 2, 3)), np.full(n, np.nan), baseline,
+                                 f"The optical centres are {baseline * 1000:.2f} mm apart: two views that close "
+                                 "give no depth (the rays are parallel).")
+    rng = np.random.default_rng(seed)
+    pixels = [camera.normalized_to_pixel(camera.project_normalized(transform_points(cMo, points_o)))
+              + rng.normal(0.0, sigma, (n, 2)) for cMo in (c1Mo, c2Mo)]
+    normalised = [camera.pixel_to_normalized(p) for p in pixels]
+    with np.errstate(all="ignore"):
+        found = triangulate_in_world(normalised[0], normalised[1], wMc1, wMc2)
+    errors = np.linalg.norm(found - points_o, axis=1)
+    drawn = np.where((errors < MAX_DRAWN_TRIANGULATION_ERROR)[:, None], found, np.nan)
+    rays = np.array([[centre, point] for point in drawn if np.all(np.isfinite(point))
+                     for centre in (wMc1[:3, 3], wMc2[:3, 3])]).reshape(-1, 2, 3)
+    readout = (f"Triangulated from the goal view and the current view, {baseline * 1000:.0f} mm apart, with "
+               f"{sigma:g} px of noise in each image: mean 3D error **{np.nanmean(errors) * 1000:.1f} mm**, largest "
+               f"{np.nanmax(errors) * 1000:.1f} mm.")
+    return TriangulationView(drawn, rays, errors, baseline, readout)
+
+
 # --------------------------------------------------------------------------- where the camera and the target are
 
 

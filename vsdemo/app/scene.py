@@ -16,7 +16,8 @@ What the student sees, and the scene names it uses:
   ``/goal/right``, ``/camera/0/right`` its right one; the start gizmo is the
   end-effector frame with both frustums; ``/stereo/0/rays`` joins the two
   optical centres and the point (the epipolar plane);
-- ``/candidates/i``: ghost cameras (the candidate motions of a homography).
+- ``/candidates/i``: ghost cameras (the candidate motions of a homography);
+- ``/triangulated/point_i`` and ``/triangulated/rays``: points triangulated from two views.
 
 Poses arrive as 4x4 ``wMc`` matrices from the core; viser wants a quaternion
 and a position, which ``viser.transforms`` gives (presentation, not math).
@@ -89,6 +90,8 @@ class SceneView:
         self.moving_target = False
         self.geometry: SceneGeometry | None = None
         self.compare_targets: list[viser.FrameHandle] = []
+        self.triangulated: list[viser.IcosphereHandle] = []
+        self.triangulation_rays: viser.LineSegmentsHandle | None = None
         self._paths: list[np.ndarray] = []
         self.right_cameras: list[viser.CameraFrustumHandle | None] = []
         self.rays: list[viser.LineSegmentsHandle | None] = []
@@ -154,6 +157,8 @@ class SceneView:
 
         self.cameras, self.axes, self.done_paths, self.predicted_paths, self._paths = [], [], [], [], []
         self.right_cameras, self.rays, self.ghosts = [], [], []
+        self.triangulated: list[viser.IcosphereHandle] = []
+        self.triangulation_rays: viser.LineSegmentsHandle | None = None
 
     def _target(self, g: SceneGeometry) -> None:
         scene = self.scene
@@ -261,6 +266,25 @@ class SceneView:
             self.rays.append(scene.add_line_segments(
                 f"/stereo/{r}/rays", np.zeros((3, 2, 3)), _faded(color, 0.3), thickness=1.5,
                 thickness_units="screen"))
+
+    def show_triangulation(self, points_w: np.ndarray, rays: np.ndarray) -> None:
+        """Triangulated points (N, 3; NaN rows hidden) in point colours and their rays (M, 2, 3) from the centres."""
+        scene = self.scene
+        for i, point in enumerate(points_w):
+            if i == len(self.triangulated):
+                self.triangulated.append(scene.add_icosphere(
+                    f"/triangulated/point_{i + 1}", radius=0.007, color=palette.point_color(i), subdivisions=2))
+            handle, shown = self.triangulated[i], bool(np.all(np.isfinite(point)))
+            if handle.visible != shown:
+                handle.visible = shown
+            if shown:
+                handle.position = tuple(float(c) for c in point)
+        segments = rays if len(rays) else np.zeros((1, 2, 3))
+        if self.triangulation_rays is None:
+            self.triangulation_rays = scene.add_line_segments("/triangulated/rays", segments, (150, 150, 150),
+                                                              thickness=1.0, thickness_units="screen")
+        else:
+            self.triangulation_rays.points = segments
 
     def show_ghosts(self, ghosts: list[tuple[np.ndarray, palette.RGB, str]]) -> None:
         """Ghost cameras (wMc, colour, label), e.g. the candidate motions of a homography; [] removes them."""

@@ -677,6 +677,11 @@ class Session:
             texts.append("**Stereo rig.** " + run.stereo_frame(f).readout)
         if "epipolar" in show:
             texts.append("**Goal view (1) and current view (2).** " + run.epipolar(f).readout)
+        if "triangulation" in show:
+            scenario = run.scenario
+            found = views.triangulation_view(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
+            self.scene.show_triangulation(found.points_w, found.rays)
+            texts.append("**Triangulation.** " + found.readout)
         if "homography" in show:
             scenario = run.scenario
             found = views.homography_candidates(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
