@@ -740,6 +740,18 @@ def test_the_triangulation_lesson_draws_the_triangulated_corners_and_their_rays(
         assert "mean 3D error **3.7 mm**" in session.two_view_text.content
         session.seek(session.last)                                     # at the goal: no baseline, no depth
         assert not any(point.visible for point in scene.triangulated)
-        assert "give no depth" in session.two_view_text.content
+        assert "too close to give a depth" in session.two_view_text.content
+    finally:
+        tab.close()
+
+
+def test_a_rig_error_factor_out_of_range_is_a_status_message(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = STEREO_TITLE
+        before = session.runs[0].result
+        tab.set_value(session.panel.rig_error, -1.0)             # what a client could send past the range
+        wait_for(lambda: "✖" in session.panel.status.content, what="the refusal in the status")
+        assert "Rig error × = -1: must be from 0 to 5" in session.error and session.runs[0].result is before
     finally:
         tab.close()

@@ -408,8 +408,11 @@ def test_triangulation_display_numbers_along_the_run():
     opencv = (X[:3] / X[3]).T
     view = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[0], points)
     assert np.abs(view.points_w - opencv).max() < 2e-4      # two least squares of the same rays: within 0.2 mm
+    view = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[300], points)
+    assert round(view.baseline * 1000, 1) == 1.2 and round(view.errors.mean(), 1) == 0.7
+    assert "iteration 300, 1.2 mm apart" in text and "0.7 m off on average" in text
     centres = np.linalg.inv(result.cMo)[:, :3, 3]
     closest = int(np.argmax(np.linalg.norm(centres - np.linalg.inv(scenario.cdMo)[:3, 3], axis=1) < 1e-3))
     assert closest > 0
     late = views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[closest], points)
-    assert np.isnan(late.points_w).all() and "give no depth" in late.readout and len(late.rays) == 0
+    assert np.isnan(late.points_w).all() and "too close to give a depth" in late.readout and len(late.rays) == 0

@@ -66,6 +66,8 @@ def test_principal_point_defaults_to_the_image_centre():
     ({"lesson.show": ["epipolar"], "target.size": None, "target.kind": "sphere", "target.radius": 0.05}, "lesson.show",
      "need a target of points"),
     ({"lesson.show": ["epipolar"], "camera.mount": "eye_to_hand"}, "lesson.show", 'camera.mount is "eye_to_hand"'),
+    ({"lesson.show": ["triangulation"], "camera.model": "unified", "camera.xi": 0.8}, "lesson.show",
+     'drawn for pinhole cameras; camera.model is "unified"'),
 ])
 def test_bad_values_name_the_key_and_what_is_allowed(overrides, key, allowed):
     message = error_for(overrides)

@@ -138,7 +138,7 @@ def test_without_a_secondary_task_the_tolerance_stops_the_run():
     r = vsdemo.simulate(load_scenario(minimal(control={"tolerance": 1e-3})))
     assert r.stop_reason == "converged" and r.final_error_norm < 1e-3
     assert r.error_norm[-2] >= 1e-3
-    assert r.study.phase.max() == 0                                    # positioning only, to the last frame
+
 
 
 def test_leaving_an_image_stops_the_run_when_asked():
@@ -232,6 +232,12 @@ def test_mono_control_keys_on_a_stereo_scenario_are_said_in_notes():
     assert len(scenario.notes) == 1 and "control.interaction, control.depth act on the single-camera" in \
         scenario.notes[0]
     assert scenario.with_overrides({"control.depth": None}).notes[0].count("acts on") == 1
+
+
+def test_without_a_secondary_task_every_frame_is_positioning(lesson):
+    r = vsdemo.simulate(lesson.with_overrides({"secondary": None}))
+    assert r.stop_reason == "max_iterations" and len(r.study.phase) == 601
+    assert r.study.phase.max() == 0                                    # the last frame too
 
 
 def test_a_secondary_table_without_a_task_says_its_keys_do_not_act():

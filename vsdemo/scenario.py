@@ -687,7 +687,8 @@ def _control(t: _Table, stereo_rig: bool = False) -> ControlConfig:
     return config
 
 
-def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand") -> LessonConfig:
+def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
+            camera: PinholeCamera | None = None) -> LessonConfig:
     summary, text, observe = t.text("summary", ""), t.text("text", ""), t.strings("observe")
     show = t.strings("show")
     for view in show:
@@ -696,6 +697,8 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand") -> Less
     if show and target.kind not in _POINT_TARGETS:
         raise t.fail("show", f'two-view displays need a target of points (kind "square", "points" or "polygon"); '
                              f'got "{target.kind}"')
+    if show and camera is not None and camera.model != "pinhole":
+        raise t.fail("show", f'two-view displays are drawn for pinhole cameras; camera.model is "{camera.model}"')
     if show and mount == "eye_to_hand":
         raise t.fail("show", 'draws the goal and the current camera views of an eye-in-hand camera; camera.mount is '
                              '"eye_to_hand"')
@@ -966,7 +969,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     else:
         notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
-    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config, camera_mount)
+    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config, camera_mount, camera)
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,

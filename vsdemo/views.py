@@ -560,7 +560,8 @@ def triangulation_view(camera: PinholeCamera, c1Mo: Array, c2Mo: Array, points_o
     if baseline < MIN_TRIANGULATION_BASELINE:
         return TriangulationView(nothing, np.zeros((0, 2, 3)), np.full(n, np.nan), baseline,
                                  f"The optical centres are {baseline * 1000:.2f} mm apart: two views that close "
-                                 "give no depth (the rays are parallel).")
+                                 "are too close to give a depth (the display stops below "
+                                 f"{MIN_TRIANGULATION_BASELINE * 1000:g} mm).")
     rng = np.random.default_rng(seed)
     pixels = [camera.normalized_to_pixel(camera.project_normalized(transform_points(cMo, points_o)))
               + rng.normal(0.0, sigma, (n, 2)) for cMo in (c1Mo, c2Mo)]
@@ -571,9 +572,16 @@ def triangulation_view(camera: PinholeCamera, c1Mo: Array, c2Mo: Array, points_o
     drawn = np.where((errors < MAX_DRAWN_TRIANGULATION_ERROR)[:, None], found, np.nan)
     rays = np.array([[centre, point] for point in drawn if np.all(np.isfinite(point))
                      for centre in (wMc1[:3, 3], wMc2[:3, 3])]).reshape(-1, 2, 3)
-    readout = (f"Triangulated from the goal view and the current view, {baseline * 1000:.0f} mm apart, with "
-               f"{sigma:g} px of noise in each image: mean 3D error **{np.nanmean(errors) * 1000:.1f} mm**, largest "
-               f"{np.nanmax(errors) * 1000:.1f} mm.")
+    shown = errors[np.all(np.isfinite(drawn), axis=1)]
+    hidden = n - len(shown)
+    figures = (f"mean 3D error **{shown.mean() * 1000:.1f} mm**, largest {shown.max() * 1000:.1f} mm" if len(shown)
+               else "no point within the scene")
+    if hidden:
+        figures += f"; {hidden} point{'s' if hidden > 1 else ''} not drawn (more than " \
+                   f"{MAX_DRAWN_TRIANGULATION_ERROR:g} m off)"
+    apart = f"{baseline * 1000:.0f}" if baseline >= 0.01 else f"{baseline * 1000:.1f}"
+    readout = (f"Triangulated from the goal view and the current view, {apart} mm apart, with "
+               f"{sigma:g} px of noise in each image: {figures}.")
     return TriangulationView(drawn, rays, errors, baseline, readout)
 
 

@@ -38,6 +38,8 @@ MONO_LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5
 #: the seven laws of the stereo study, numbered as in the paper (camera.model = "stereo")
 STEREO_LAWS = {name: f"{i}. {law.title}" for i, (name, law) in enumerate(STEREO_STUDY_LAWS.items(), start=1)}
 LAWS = {**MONO_LAWS, **STEREO_LAWS}
+#: the largest factor of "Rig error ×" (times the stereo lesson's calibration error)
+RIG_ERROR_MAX = 5.0
 #: how a stereo law inverts L (control.inverse)
 INVERSES = {"design_rank": "at its design rank", "plain": "plain pseudo-inverse L⁺"}
 INTERACTIONS = {"current": "current L(s)", "desired": "desired L(s*)", "mean": "mean (L(s) + L(s*)) / 2",
@@ -196,7 +198,7 @@ class Panel:
             self.inverse = gui.add_dropdown("L⁺ of the stereo law", tuple(INVERSES.values()), visible=False,
                                             hint="Invert L at the rank it has by construction (3 for the stereo "
                                                  "2D point law), or the plain Moore-Penrose pseudo-inverse")
-            self.rig_error = gui.add_number("Rig error × (lesson's)", 1.0, min=0.0, max=5.0, step=0.25,
+            self.rig_error = gui.add_number("Rig error × (lesson's)", 1.0, min=0.0, max=RIG_ERROR_MAX, step=0.25,
                                             visible=False,
                                             hint="The lesson's misaligned cameras and focal / baseline errors, "
                                                  "times this factor (0: a perfectly calibrated rig, 2: twice "

@@ -45,7 +45,7 @@ from ..targets import Target
 from ..status import describe, error_words
 from ..stereo import CalibrationError
 from . import image_view, palette
-from .panel import SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
+from .panel import RIG_ERROR_MAX, SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
 from .plots import Plots
 from .processing_tab import ProcessingTab
 from .scene import SceneView, matrix_from_wxyz_position, wxyz_positions
@@ -341,6 +341,7 @@ class Session:
                              views.start_gizmo_pose(scenario, scenario.cMo), rig=rig,
                              moving_target=scenario.camera_mount == "eye_to_hand")
             self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
+            self.two_view_text.content = ""  # the old lesson's words must not stay if this one cannot run
             self._frame_the_scene(scenario, wMc_goal)
             self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
@@ -393,6 +394,9 @@ class Session:
             control.pop("as_printed", None)
         raw["control"] = control
         raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
+        if not 0.0 <= setup.rig_error <= RIG_ERROR_MAX:  # the browser keeps to the range; a client may not
+            raise ScenarioError("Setup", f"Rig error × = {setup.rig_error:g}",
+                                f"must be from 0 to {RIG_ERROR_MAX:g} (times the lesson's calibration error)")
         if setup.rig_error == 0.0:
             raw.pop("calibration", None)
         elif setup.rig_error != 1.0 and "calibration" in raw:
