@@ -631,7 +631,7 @@ def test_the_epipolar_lesson_draws_the_lines_and_follows_the_dragged_camera(app)
 
 
 def test_the_homography_lesson_shows_its_candidates_as_ghost_cameras(app):
-    from vsdemo.app.session import CANDIDATE_COLORS
+    from vsdemo.app.two_views import CANDIDATE_COLORS
     from vsdemo.geometry import inverse
 
     tab, session = open_tab(app)

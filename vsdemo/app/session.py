@@ -44,7 +44,7 @@ from .. import views
 from ..targets import Target
 from ..status import describe, error_words
 from ..stereo import CalibrationError
-from . import image_view, palette
+from . import image_view, palette, two_views
 from .panel import RIG_ERROR_MAX, SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
 from .plots import Plots
 from .processing_tab import ProcessingTab
@@ -62,10 +62,6 @@ PROCESSING_EVERY = 6
 RENDER_CACHE_FRAMES = 320
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
-#: the ghost cameras of the homography candidates: the true motion, a visible impostor, a rejected one
-CANDIDATE_COLORS = {"true": (152, 78, 163), "visible": (255, 127, 0), "rejected": (160, 160, 160)}
-#: the epipole's mark in the camera image
-EPIPOLE_COLOR = (255, 220, 90)
 _RUN_IDS = itertools.count()
 
 
@@ -588,18 +584,19 @@ class Session:
         with self.client.atomic():
             images = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
             stereo = self.runs[0].stereo is not None
-            right_images = [self._right_camera_image(run, f) for run, f in zip(self.runs, frames)] if stereo else None
-            rays = [self._stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
+            right_images = [two_views.right_camera_image(run, f) for run, f in zip(self.runs, frames)] \
+                if stereo else None
+            rays = [two_views.stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
             moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
                 if self.scene.moving_target else None
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
                                   [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
                                   right_images=right_images, rays=rays, target_poses=moving)
             if stereo:
-                self.image.image = self._stereo_view(k, frames)
+                self.image.image = two_views.stereo_image(self.runs, frames, k, self.last)
             else:
                 self.image.image = image_view.image_view(self._view_frame(k, frames))
-            self._show_two_views(frames[0])
+            two_views.show(self.two_view_text, self.scene, self.runs[0], frames[0])
             self.panel.show_timeline(k, self.last)
             self._show_status()
             if plots:
@@ -629,77 +626,6 @@ class Session:
                                       point_target=run.point_target, fill=run.fill,
                                       background=self._background(run, f))
 
-    def _right_camera_image(self, run: Run, f: int) -> np.ndarray | None:
-        if run.stereo is None:
-            return None
-        camera = run.stereo.true_rig.right
-        return image_view.camera_view(camera.width, camera.height, None, run.right_track[f], run.track_front[f])
-
-    @staticmethod
-    def _stereo_rays(run: Run, f: int) -> np.ndarray | None:
-        """(3, 2, 3) world segments: each camera centre to the point, and the baseline (the epipolar plane)."""
-        if run.stereo is None:
-            return None
-        frame = run.stereo_frame(f)
-        left, right = frame.wMl[:3, 3], frame.wMr[:3, 3]
-        return np.array([[left, frame.point_w], [right, frame.point_w], [left, right]])
-
-    def _stereo_view(self, k: int, frames: list[int]) -> np.ndarray:
-        first = self.runs[0]
-        comparing = len(self.runs) > 1
-        traces = tuple(image_view.StereoTrace(run.label, run.stereo_frame(f),
-                                              palette.RUN_COLORS[r] if comparing else None)
-                       for r, (run, f) in enumerate(zip(self.runs, frames)) if run.stereo is not None)
-        readout = (f"iteration {k} / {self.last}    t = {k * first.result.dt:.2f} s",
-                   "||s - s*|| = " + "   ".join(f"{run.result.error_norm[f]:.3g} px" for run, f in
-                                                  zip(self.runs, frames)),
-                   "omega_z = " + "   ".join(f"{self._omega_z(run, f):+.4f} rad/s" for run, f in zip(self.runs, frames)))
-        camera = first.scenario.camera
-        return image_view.stereo_view(camera.width, camera.height, traces, readout)
-
-    @staticmethod
-    def _omega_z(run: Run, f: int) -> float:
-        """The rotation about the optical axis applied after frame f (the last applied one at the end)."""
-        v = run.result.velocity
-        return float(v[min(f, len(v) - 1), 5]) if len(v) else 0.0
-
-    def _two_view_lines(self, run: Run, f: int) -> tuple[tuple, tuple]:
-        """The epipolar lines of the goal image's points in the current image, and the epipole, for ViewFrame."""
-        if "epipolar" not in run.scenario.lesson.show:
-            return (), ()
-        view = run.epipolar(f)
-        lines = tuple((segment, palette.point_color(i), False) for i, segment in enumerate(view.lines_in_2))
-        marks = ((view.epipole2, "epipole (goal camera)", EPIPOLE_COLOR),) if view.epipole2 is not None else ()
-        return lines, marks
-
-    def _show_two_views(self, f: int) -> None:
-        """The two-view readout under the image, and the homography candidates as ghost cameras."""
-        run = self.runs[0]
-        show = run.scenario.lesson.show
-        texts = []
-        if run.stereo is not None:
-            texts.append("**Stereo rig.** " + run.stereo_frame(f).readout)
-        if "epipolar" in show:
-            texts.append("**Goal view (1) and current view (2).** " + run.epipolar(f).readout)
-        if "triangulation" in show:
-            scenario = run.scenario
-            found = views.triangulation_view(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
-            self.scene.show_triangulation(found.points_w, found.rays)
-            texts.append("**Triangulation.** " + found.readout)
-        if "homography" in show:
-            scenario = run.scenario
-            found = views.homography_candidates(scenario.camera, scenario.cdMo, run.result.cMo[f], run.target.points)
-            ghosts = []
-            for ghost in found.candidates:
-                kind = "true" if ghost.is_true else ("visible" if ghost.visible else "rejected")
-                ghosts.append((ghost.wMc, CANDIDATE_COLORS[kind], ghost.label))
-            self.scene.show_ghosts(ghosts)
-            texts.append("**Homography from the goal view to the current view.** " + found.readout)
-        else:
-            self.scene.show_ghosts([])
-        if texts:
-            self.two_view_text.content = "\n\n".join(texts)
-
     def _view_frame(self, k: int, frames: list[int]) -> image_view.ViewFrame:
         first = self.runs[0]
         camera = first.scenario.camera
@@ -717,7 +643,7 @@ class Session:
             readout.append("L-hat error = " + "   ".join(
                 f"{100 * run.result.estimate_error[f]:.1f} %" for run, f in estimates))
         legend = tuple((run.label, palette.RUN_COLORS[r]) for r, run in enumerate(self.runs)) if comparing else ()
-        lines, marks = self._two_view_lines(first, frames[0])
+        lines, marks = two_views.epipolar_marks(first, frames[0])
         return image_view.ViewFrame(camera.width, camera.height, tuple(traces), first.desired_track,
                                     first.outline(frames[0]), tuple(readout), legend, tuple(overlays),
                                     first.desired_overlay, first.point_target, first.fill,
