@@ -146,3 +146,19 @@ def test_a_stereo_run_says_when_the_rig_keeps_turning_about_its_optical_axis():
     assert final.kind == "completed" and final.headline.startswith("ran its 600 iterations")
     perfect = vsdemo.simulate(lesson.with_overrides({"calibration": None}))
     assert not any("turning" in w for k in (100, 299, 500) for w in describe(perfect, k).warnings)
+
+
+def test_eye_to_hand_words_describe_the_target_moving_relative_to_the_camera():
+    """The half turn eye-to-hand: the same relative motion as eye-in-hand, told of the target."""
+    from vsdemo.status import camera_twist
+
+    lesson = load_lesson("rotation-180")
+    fixed = vsdemo.simulate(lesson.with_overrides({"camera.mount": "eye_to_hand"}))
+    moving = vsdemo.simulate(lesson)
+    assert fixed.iterations == moving.iterations == 38
+    relative = np.array([camera_twist(fixed, i) for i in range(fixed.iterations)])
+    np.testing.assert_allclose(relative, moving.velocity, atol=1e-12)
+    status = describe(fixed, 10)
+    assert any(w.startswith("the target moves away along the optical axis") for w in status.warnings)
+    assert not any("advancing" in w for w in status.warnings)
+    assert summary(fixed).headline.endswith("the target ran away from the camera")

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .geometry import twist_transform
 from .sim import Result, StereoRun
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
@@ -121,6 +122,21 @@ def stalled(result: Result, k: int) -> bool:
                 and result.error_norm[k] > 10 * result.scenario.control.tolerance)
 
 
+def eye_to_hand(result: Result) -> bool:
+    return result.scenario.camera_mount == "eye_to_hand"
+
+
+def camera_twist(result: Result, i: int) -> np.ndarray:
+    """The camera twist that step i amounts to, relative to the target (camera frame).
+
+    Eye-in-hand it is the applied twist. Eye-to-hand the applied twist v_e moves the target
+    (``cMo <- cMo exp(v_e dt)``), which is the camera moving by ``v = -cVo v_e`` with
+    ``cVo = twist_transform(cMo)`` at that step: the words then describe the same relative motion.
+    """
+    v = result.velocity[i]
+    return -(twist_transform(result.cMo[i]) @ v) if eye_to_hand(result) else v
+
+
 def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[str, ...]:
     """What else is happening at iteration k: motion along the optical axis, a near-singular L-hat, lost features.
 
@@ -130,9 +146,15 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
     out = []
     i = velocity_index(result, k)
     if i is not None and describe_motion:
-        v = result.velocity[i]
+        v = camera_twist(result, i)
         motion = motion_along_optical_axis(v)
-        if motion == "retreating":
+        if eye_to_hand(result) and motion == "retreating":
+            out.append(f"the target moves away along the optical axis (as a camera retreating at vz = "
+                       f"{v[2]:+.3g} m/s, no rotation)")
+        elif eye_to_hand(result) and motion == "advancing":
+            out.append(f"the target moves into the camera along the optical axis (as a camera advancing at "
+                       f"vz = {v[2]:+.3g} m/s, no rotation)")
+        elif motion == "retreating":
             out.append(f"retreating along the optical axis (vz = {v[2]:+.3g} m/s, no rotation)")
         elif motion == "advancing":
             out.append(f"advancing along the optical axis into the target (vz = {v[2]:+.3g} m/s, no rotation)")
@@ -197,7 +219,9 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "converged":
         return "converged", f"converged {after}", "ok"
     if reason == "diverged":
-        return "diverged", f"diverged {after}: the camera ran away from the target", "failure"
+        runaway = "the target ran away from the camera" if eye_to_hand(result) else \
+            "the camera ran away from the target"
+        return "diverged", f"diverged {after}: {runaway}", "failure"
     if reason == "behind_camera":
         return "behind_camera", f"stopped because the target went behind the camera {after}", "failure"
     if reason == "singular":
