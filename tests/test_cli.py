@@ -107,6 +107,9 @@ def test_bench_quick_prints_json_with_the_measured_figures():
     report = json.loads(p.stdout)
     assert report["ibvs_step_us"] > 0 and report["run_1000_ms"] > 0
     assert report["run_1000_iterations"] == 1000
+    # the app's server-side frame and re-simulation, per lesson (stdout holds the JSON only)
+    assert set(report["app"]) == {"ibvs-four-points", "stereo-seven-laws", "homography-decomposition", "eye-to-hand"}
+    assert all(figures["frame_ms"] > 0 and figures["resimulate_ms"] > 0 for figures in report["app"].values())
 
 
 def test_find_local_minimum_reports_its_search(tmp_path):

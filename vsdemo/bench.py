@@ -13,6 +13,12 @@ Figures (the four-point case of ViSP's tutorial, ``lessons/ibvs-four-points.toml
 - ``render_ms``, ``render_and_measure`` and ``measured_feature_run``: the
   rendered image and the dot extraction per frame, and the lesson
   ``ibvs-on-measured-features`` against real time.
+- ``app_frame_ms``: the web app's server drawing one frame of a lesson (scene
+  poses, camera images, panel image, status, plots, two-view displays) for a
+  tab connected over a websocket: ``frame_ms`` as in playback (the plots are
+  redrawn every third frame), ``seek_ms`` with everything redrawn (a scrub),
+  ``resimulate_ms`` a change of the gain, from the widget to the redrawn run.
+  Target: a playback frame well within the 40 ms of the 25 Hz playback.
 - ``mvtb_step_us`` and ``speedup_vs_mvtb``: Peter Corke's Machine Vision
   Toolbox (``pip install machinevision-toolbox-python``, the ``bench`` extra)
   on the same case, measured in the same process, when it is installed:
@@ -23,8 +29,10 @@ Each figure is the median of several repeats, each repeat the mean of many calls
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
+import sys
 import statistics
 import time
 from typing import Any, Callable
@@ -217,6 +225,76 @@ def lesson_run_ms(repeats: int = 3) -> dict[str, float]:
     return out
 
 
+#: the lessons whose app frames are timed: the plain case and the heaviest two-view displays
+APP_LESSONS = ("ibvs-four-points", "stereo-seven-laws", "homography-decomposition", "eye-to-hand")
+
+
+def app_frame_figures(frames: int = 40, lessons: tuple[str, ...] = APP_LESSONS) -> dict[str, dict[str, float]]:
+    """Server-side time of one app frame and of a re-simulation, per lesson, for a tab on a websocket.
+
+    The tab is a minimal viser client (it reports a viewer camera, then reads what the server
+    sends); frames are drawn with ``Session.seek`` over the whole run, the re-simulation is a
+    gain change through the panel. Both are medians (ms).
+    """
+    import socket
+    import threading
+
+    import msgspec
+    import viser
+    import websockets.sync.client
+    from viser import _messages
+
+    from .app import App
+
+    def read_until_closed(ws: Any) -> None:
+        try:
+            while True:
+                ws.recv()
+        except websockets.exceptions.ConnectionClosed:
+            pass
+
+    def free_port() -> int:
+        with socket.socket() as sock:
+            sock.bind(("127.0.0.1", 0))
+            return sock.getsockname()[1]
+
+    out = {}
+    for name in lessons:
+        app = App(find_lesson(name), port=free_port())
+        before = set(app.sessions)
+        ws = websockets.sync.client.connect(f"ws://127.0.0.1:{app.port}", max_size=None,
+                                            subprotocols=[f"viser-v{viser.__version__}"])
+        threading.Thread(target=read_until_closed, args=(ws,), daemon=True).start()
+        ws.send(msgspec.msgpack.encode(_messages.ViewerCameraMessage(
+            wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, -2.0), fov=1.0, near=0.01, far=100.0, image_height=720,
+            image_width=1280, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, -1.0, 0.0)).as_serializable_dict()))
+        try:
+            deadline = time.monotonic() + 30.0
+            while not set(app.sessions) - before or not app.sessions[(set(app.sessions) - before).pop()].runs:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"no session for the benchmark tab of {name}")
+                time.sleep(0.02)
+            session = app.sessions[(set(app.sessions) - before).pop()]
+            frame_ms, seek_ms = [], []
+            for k in np.linspace(0, session.last, frames).astype(int):
+                with session.lock:  # a playback frame: the plots and the processing layer are redrawn less often
+                    session._show(int(k), plots=False, processing=False)
+                frame_ms.append(session.last_frame_seconds * 1e3)
+                session.seek(int(k))  # a scrub: everything, plots included
+                seek_ms.append(session.last_frame_seconds * 1e3)
+            resimulate_ms = []
+            for gain in (0.6, 0.7, 0.8, 0.9, 1.1):
+                session.panel.gain.value = gain
+                resimulate_ms.append(session.last_simulate_seconds * 1e3)
+            out[name] = {"frame_ms": round(statistics.median(frame_ms), 2),
+                         "seek_ms": round(statistics.median(seek_ms), 2),
+                         "resimulate_ms": round(statistics.median(resimulate_ms), 1)}
+        finally:
+            ws.close()
+            app.stop()
+    return out
+
+
 def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement)."""
     say = progress or (lambda what: None)
@@ -251,6 +329,10 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
                                       "faster_than_real_time": round(run.time / elapsed, 2)}
     say("every lesson")
     report["lesson_run_ms"] = lesson_run_ms(repeats=1 if quick else 3)
+    say("the web app's frames")
+    with contextlib.redirect_stdout(sys.stderr):  # viser's banners: stdout carries the JSON only
+        report["app"] = app_frame_figures(frames=10 if quick else 40)
+    report["app_frame_target_ms"] = 40.0
     if not quick:
         say("Machine Vision Toolbox's IBVS step, if installed")
     mvtb = None if quick else mvtb_step_seconds()
