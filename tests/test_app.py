@@ -755,3 +755,20 @@ def test_a_rig_error_factor_out_of_range_is_a_status_message(app):
         assert "Rig error × = -1: must be from 0 to 5" in session.error and session.runs[0].result is before
     finally:
         tab.close()
+
+
+def test_dragging_the_stereo_rig_starts_the_run_from_there(app):
+    from vsdemo.geometry import inverse
+
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = STEREO_TITLE
+        gizmo = session.scene.start
+        moved = np.array(gizmo.position) + (0.03, -0.02, 0.0)
+        session._start_moved(np.array(gizmo.wxyz), moved, "update")
+        run = session.runs[0]
+        np.testing.assert_allclose(inverse(run.result.cMo[0])[:3, 3], moved, atol=1e-9)   # the end-effector
+        np.testing.assert_allclose(run.wMc[0], inverse(run.result.cMo[0]) @ run.stereo.true_rig.eMl, atol=1e-9)
+        assert session.error is None and run.result.stop_reason == "max_iterations"
+    finally:
+        tab.close()
