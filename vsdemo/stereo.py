@@ -156,6 +156,11 @@ class StereoRig:
         return twist_transform(self.rMe)
 
     @cached_property
+    def lMr(self) -> Array:
+        """The right camera in the left camera's frame (how the app hangs the right frustum on the left one)."""
+        return inverse(self.eMl) @ self.eMr
+
+    @cached_property
     def rMl(self) -> Array:
         """The left camera in the right camera's frame (``X_r = rRl X_l + rtl``)."""
         return inverse(self.eMr) @ self.eMl

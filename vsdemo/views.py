@@ -631,6 +631,23 @@ def overview_viewpoint(points_w: Array, margin: float = 2.6) -> tuple[Array, Arr
     return centre + max(0.5, margin * radius) * OVERVIEW_DIRECTION, centre
 
 
+def goal_camera_pose(scenario) -> Array:  # type: ignore[no-untyped-def]
+    """Where the app draws the goal camera: wMc = cdMo^-1, or for a stereo rig its left camera
+    (the end-effector at the goal times the nominal eMl)."""
+    wMc = np.linalg.inv(scenario.cdMo)
+    return wMc @ scenario.stereo.rig.eMl if scenario.stereo is not None else wMc
+
+
+def lesson_viewpoint(scenario) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(position, look_at) of the 3D view that frames a lesson: its target at the start and at the
+    goal, the goal camera and the start gizmo (``overview_viewpoint``)."""
+    points_o = scenario.target.build().points
+    wMo_start = world_poses(scenario, scenario.cMo[None])[1][0]
+    return overview_viewpoint(np.vstack([transform_points(wMo_start, points_o), points_o,
+                                         goal_camera_pose(scenario)[None, :3, 3],
+                                         start_gizmo_pose(scenario, scenario.cMo)[None, :3, 3]]))
+
+
 def start_gizmo_pose(scenario, cMo: Array) -> Array:  # type: ignore[no-untyped-def]
     """The pose of the app's draggable start: the start camera (eye-in-hand; the end-effector of a
     stereo rig), or the target at its start (eye-to-hand, the camera being fixed)."""
@@ -922,7 +939,8 @@ class StereoFrame:
     point, ``left_desired``, ``right_desired`` (2,) the desired pair s*,
     ``left_track``, ``right_track`` (k + 1, 2) the image trajectories so far.
     ``wMl``, ``wMr`` (4x4, m) the true cameras in the world, ``point_w`` (3,) the
-    observed point. Epipolar lines, (2, 2) segments clipped to the image (None
+    observed point, ``rays`` (3, 2, 3) world segments from each optical centre to the
+    point and between the centres (the epipolar plane). Epipolar lines, (2, 2) segments clipped to the image (None
     when they miss it), with the true rig's fundamental matrix ``F_true``
     (``p_r~^T F p_l~ = 0``): ``true_line_in_right`` of the left point,
     ``true_line_in_left`` of the right point (both pass through the matching
@@ -942,6 +960,7 @@ class StereoFrame:
     wMl: Array
     wMr: Array
     point_w: Array
+    rays: Array
     F_true: Array
     F_nominal: Array
     true_line_in_right: Array | None
@@ -958,6 +977,7 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
 
     k = int(min(max(k, 0), len(result.s) - 1))
     s, s_star = np.asarray(result.s[k], dtype=float), np.asarray(result.s_star, dtype=float)
+    point_w = np.asarray(result.config.point_w, dtype=float)
     true, nominal = result.true_rig, result.config.nominal
     wMl, wMr = (poses[k] for poses in result.camera_poses())
     F_true, F_nominal = rig_fundamental(true), rig_fundamental(nominal)
@@ -980,7 +1000,9 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
         k=k, left=s[:2], right=s[2:], left_desired=s_star[:2], right_desired=s_star[2:],
         # views into the run's record, not copies: a frame per iteration must not cost K^2 memory
         left_track=result.s[:k + 1, :2], right_track=result.s[:k + 1, 2:],
-        wMl=wMl, wMr=wMr, point_w=np.asarray(result.config.point_w, dtype=float), F_true=F_true, F_nominal=F_nominal,
+        wMl=wMl, wMr=wMr, point_w=point_w, rays=np.array([[wMl[:3, 3], point_w], [wMr[:3, 3], point_w],
+                                                          [wMl[:3, 3], wMr[:3, 3]]]),
+        F_true=F_true, F_nominal=F_nominal,
         true_line_in_right=line(F_true, s[:2], 1), true_line_in_left=line(F_true, s[2:], 2),
         desired_line_in_right=line(F_true, s_star[:2], 1),
         nominal_line_in_right=line(F_nominal, s[:2], 1), nominal_line_in_left=line(F_nominal, s[2:], 2),

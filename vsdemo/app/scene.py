@@ -31,6 +31,7 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 
+from ..stereo import StereoRig
 from ..views import SceneGeometry
 from . import palette
 
@@ -100,11 +101,10 @@ class SceneView:
     # ------------------------------------------------------------------ static parts
 
     def build(self, geometry: SceneGeometry, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
-              wMc_start: np.ndarray, rig: tuple[np.ndarray, np.ndarray] | None = None,
-              moving_target: bool = False) -> None:
+              wMc_start: np.ndarray, rig: StereoRig | None = None, moving_target: bool = False) -> None:
         """The lesson's scene from scratch: world, target, goal and start cameras.
 
-        With ``rig = (eMl, eMr)`` (a stereo rig, nominal), ``wMc_goal`` is the goal rig's left
+        With ``rig`` (a nominal stereo rig: its eMl, eMr, lMr), ``wMc_goal`` is the goal rig's left
         camera and ``wMc_start`` the start end-effector frame: both get the two frustums.
         With ``moving_target`` (eye-to-hand) the camera is fixed at ``wMc_goal``, the target moves
         (``show_frame``'s ``target_pose``), its goal is drawn at the world origin, and the start
@@ -128,13 +128,13 @@ class SceneView:
 
         wxyz, position = wxyz_position(wMc_goal)
         if moving_target:  # the camera does not move: its place is the goal camera's; the target has a goal
-            self._goal_target(geometry)
+            self._goal_target()
         else:
             scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                      color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
             scene.add_label("/goal/label", "goal", position=(0.0, -0.06, 0.0), anchor="bottom-center")
         if rig is not None:
-            wxyz, position = wxyz_position(np.linalg.inv(rig[0]) @ rig[1])
+            wxyz, position = wxyz_position(rig.lMr)
             scene.add_camera_frustum("/goal/right", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                      color=palette.GOAL_CAMERA, thickness=0.003, wxyz=wxyz, position=position)
 
@@ -143,7 +143,7 @@ class SceneView:
                                                   position=position, depth_test=False)
         # the gizmo is the camera, the end-effector carrying a rig's two cameras (eMl, eMr), or the target
         offsets = {} if moving_target else {"frustum": np.eye(4)} if rig is None else \
-            {"frustum": rig[0], "frustum_right": rig[1]}
+            {"frustum": rig.eMl, "frustum_right": rig.eMr}
         for name, offset in offsets.items():
             wxyz, position = wxyz_position(offset)
             scene.add_camera_frustum(f"/start/{name}", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
@@ -198,18 +198,11 @@ class SceneView:
                                 position=tuple(point))
         return frame
 
-    def _goal_target(self, g: SceneGeometry) -> None:
+    def _goal_target(self) -> None:
         """The target where it must end (eye-to-hand): its outlines and points in the goal colour."""
-        scene = self.scene
-        for i, outline in enumerate(g.outlines):
-            closed = np.stack([outline, np.roll(outline, -1, axis=0)], axis=1)
-            scene.add_line_segments(f"/goal_target/outline_{i}", closed, palette.GOAL_CAMERA, thickness=2.0,
-                                    thickness_units="screen")
-        for i, point in enumerate(g.markers):
-            scene.add_icosphere(f"/goal_target/point_{i + 1}", radius=0.6 * g.marker_radius, color=palette.GOAL_CAMERA,
-                                position=tuple(point))
-        scene.add_label("/goal_target/label", "target at the goal", position=(0.0, -0.04, 0.0),
-                        anchor="bottom-center", font_screen_scale=0.8)
+        self._target_copy("/goal_target", palette.GOAL_CAMERA)
+        self.scene.add_label("/goal_target/label", "target at the goal", position=(0.0, -0.04, 0.0),
+                             anchor="bottom-center", font_screen_scale=0.8)
 
     def move_start(self, wMc_start: np.ndarray) -> None:
         if self.start is not None:

@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 import viser
 
-from ..geometry import inverse, pose_to_vector
+from ..geometry import pose_to_vector
 from ..lessons import LessonEntry, catalogue
 from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
 from ..sim import Result, StereoRun
@@ -130,11 +130,11 @@ class Run:
         if self.stereo is not None:
             rig = self.stereo.true_rig
             self.wMc = self.stereo.camera_poses()[0]  # the frustum is the left camera, the right one its child
-            self.lMr = inverse(rig.eMl) @ rig.eMr
+            self.lMr = rig.lMr
             self.track, self.right_track = result.image_points, result.right_image_points
             self.track_front = np.ones(self.track.shape[:2], dtype=bool)
             self.desired_track = result.desired_image_points
-            self.wMo = np.broadcast_to(np.eye(4), self.wMc.shape)
+            self.wMo = views.world_poses(scenario, result.cMo)[1]
             self.path = result.camera_path  # the end-effector (rig centre)
         else:
             # eye-in-hand: the camera moves round a still target; eye-to-hand: a fixed camera, a moving target
@@ -326,31 +326,24 @@ class Session:
         self.camera_image.value = CAMERA_IMAGES["rendered" if self.rendered_view else "schematic"]
         self.camera_image.disabled = scenario.stereo is not None
         camera = scenario.camera
-        rig = None
+        rig = None if scenario.stereo is None else scenario.stereo.rig
         with self.client.atomic():
-            wMc_goal = inverse(scenario.cdMo)
-            if scenario.stereo is not None:  # the goal ghost is the left camera of the goal rig
-                rig = (scenario.stereo.rig.eMl, scenario.stereo.rig.eMr)
-                wMc_goal = wMc_goal @ rig[0]
+            wMc_goal = views.goal_camera_pose(scenario)  # for a rig, its left camera
             self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
                              camera.vertical_fov, camera.aspect, wMc_goal,
                              views.start_gizmo_pose(scenario, scenario.cMo), rig=rig,
                              moving_target=scenario.camera_mount == "eye_to_hand")
             self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
             self.two_view_text.content = ""  # the old lesson's words must not stay if this one cannot run
-            self._frame_the_scene(scenario, wMc_goal)
+            self._frame_the_scene(scenario)
             self.panel.set_target_kind(scenario.target.kind)
             self.panel.write_setup(Setup.from_scenario(scenario))
             self.panel.show_lesson(scenario.title, scenario)
             self._simulate()
 
-    def _frame_the_scene(self, scenario: Scenario, wMc_goal: np.ndarray) -> None:
+    def _frame_the_scene(self, scenario: Scenario) -> None:
         """Point the tab's 3D view at the lesson: its target, its goal and its start (the core says from where)."""
-        gizmo = views.start_gizmo_pose(scenario, scenario.cMo)
-        target = views.world_poses(scenario, scenario.cMo[None])[1][0]
-        points = np.vstack([scenario.target.build().points @ target[:3, :3].T + target[:3, 3],
-                            scenario.target.build().points, wMc_goal[None, :3, 3], gizmo[None, :3, 3]])
-        position, look_at = views.overview_viewpoint(points)
+        position, look_at = views.lesson_viewpoint(scenario)
         camera = self.client.camera
         camera.up_direction = (0.0, -1.0, 0.0)
         camera.position = position

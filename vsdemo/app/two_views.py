@@ -37,11 +37,7 @@ def right_camera_image(run: Run, f: int) -> np.ndarray | None:
 
 def stereo_rays(run: Run, f: int) -> np.ndarray | None:
     """(3, 2, 3) world segments: each camera centre to the point, and the baseline (the epipolar plane)."""
-    if run.stereo is None:
-        return None
-    frame = run.stereo_frame(f)
-    left, right = frame.wMl[:3, 3], frame.wMr[:3, 3]
-    return np.array([[left, frame.point_w], [right, frame.point_w], [left, right]])
+    return None if run.stereo is None else run.stereo_frame(f).rays
 
 
 def omega_z(run: Run, f: int) -> float:
