@@ -284,7 +284,7 @@ def _show(value: Any) -> str:
         return "{...}"
     if isinstance(value, float) and math.isfinite(value) and value == int(value) and abs(value) < 1e15:
         return repr(value)
-    text = repr(value)
+    text = "[" + ", ".join(_show(v) for v in value) + "]" if isinstance(value, list) else repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 
 
