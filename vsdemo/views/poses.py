@@ -1,0 +1,88 @@
+"""Where things are drawn in the world: the camera and the target along a run, the goal camera, the
+draggable start gizmo, and the 3D view's viewpoint that frames a lesson.
+
+The world is the object frame for an eye-in-hand camera (and a stereo rig); for an eye-to-hand
+camera it is the frame the target reaches at the goal, the camera staying where the goal camera is
+(``world_poses``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..camera import transform_points
+
+Array = np.ndarray
+
+
+def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(wMc, wMo), (K, 4, 4) each: the camera and the target in the world along poses cMo (K, 4, 4).
+
+    Eye-in-hand (and a stereo rig, whose cMo is the object in the end-effector frame): the world
+    is the object frame, wMo = I and wMc = cMo^-1. Eye-to-hand: the camera is fixed where the
+    goal camera is, wMc = cdMo^-1, and the target moves, wMo = wMc cMo, reaching the world
+    origin at the goal.
+
+    >>> from vsdemo.lessons import load_lesson
+    >>> s = load_lesson("eye-to-hand")
+    >>> wMc, wMo = world_poses(s, s.cdMo[None])
+    >>> bool(np.allclose(wMo[0], np.eye(4)))
+    True
+    """
+    cMo = np.asarray(cMo, dtype=float)
+    if scenario.camera_mount != "eye_to_hand":
+        return np.linalg.inv(cMo), np.broadcast_to(np.eye(4), cMo.shape).copy()
+    wMc = np.linalg.inv(scenario.cdMo)
+    return np.broadcast_to(wMc, cMo.shape).copy(), wMc @ cMo
+
+
+#: the direction the 3D view looks at a lesson from (world frame: y down, the cameras on the -z side)
+OVERVIEW_DIRECTION = np.array([0.7, -0.5, -0.95]) / np.linalg.norm([0.7, -0.5, -0.95])
+
+
+def overview_viewpoint(points_w: Array, margin: float = 2.6) -> tuple[Array, Array]:
+    """(position, look_at) of a 3D-view camera that frames the points (N, 3) of a lesson's scene:
+    it looks at the centre of their bounding box from ``OVERVIEW_DIRECTION``, ``margin`` times
+    their radius away (at least 0.5 m).
+
+    >>> position, look_at = overview_viewpoint(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+    >>> look_at.tolist(), round(float(np.linalg.norm(position - look_at)), 2)
+    ([0.0, 0.0, -0.5], 1.3)
+    """
+    points_w = np.asarray(points_w, dtype=float).reshape(-1, 3)
+    points_w = points_w[np.all(np.isfinite(points_w), axis=1)]
+    if not len(points_w):
+        return OVERVIEW_DIRECTION.copy(), np.zeros(3)
+    centre = 0.5 * (points_w.min(axis=0) + points_w.max(axis=0))
+    radius = float(np.linalg.norm(points_w - centre, axis=1).max())
+    return centre + max(0.5, margin * radius) * OVERVIEW_DIRECTION, centre
+
+
+def goal_camera_pose(scenario) -> Array:  # type: ignore[no-untyped-def]
+    """Where the app draws the goal camera: wMc = cdMo^-1, or for a stereo rig its left camera
+    (the end-effector at the goal times the nominal eMl)."""
+    wMc = np.linalg.inv(scenario.cdMo)
+    return wMc @ scenario.stereo.rig.eMl if scenario.stereo is not None else wMc
+
+
+def lesson_viewpoint(scenario) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(position, look_at) of the 3D view that frames a lesson: its target at the start and at the
+    goal, the goal camera and the start gizmo (``overview_viewpoint``)."""
+    points_o = scenario.target.build().points
+    wMo_start = world_poses(scenario, scenario.cMo[None])[1][0]
+    return overview_viewpoint(np.vstack([transform_points(wMo_start, points_o), points_o,
+                                         goal_camera_pose(scenario)[None, :3, 3],
+                                         start_gizmo_pose(scenario, scenario.cMo)[None, :3, 3]]))
+
+
+def start_gizmo_pose(scenario, cMo: Array) -> Array:  # type: ignore[no-untyped-def]
+    """The pose of the app's draggable start: the start camera (eye-in-hand; the end-effector of a
+    stereo rig), or the target at its start (eye-to-hand, the camera being fixed)."""
+    wMc, wMo = world_poses(scenario, np.asarray(cMo, dtype=float)[None])
+    return wMo[0] if scenario.camera_mount == "eye_to_hand" else wMc[0]
+
+
+def start_from_gizmo(scenario, wMg: Array) -> Array:  # type: ignore[no-untyped-def]
+    """The start cMo that a dragged gizmo pose wMg stands for (inverse of ``start_gizmo_pose``)."""
+    wMg = np.asarray(wMg, dtype=float)
+    return scenario.cdMo @ wMg if scenario.camera_mount == "eye_to_hand" else np.linalg.inv(wMg)
