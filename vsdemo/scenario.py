@@ -24,6 +24,7 @@ import numpy as np
 
 from .camera import PinholeCamera, transform_points
 from .control.laws import DEPTHS, INTERACTIONS
+from .features.registry import FEATURE_TYPES, default_for, feature_type
 from .geometry import pose_from_vector
 from .limits import MIN_DEPTH
 from . import stereo, targets
@@ -43,31 +44,20 @@ LESSON_VIEWS = ("epipolar", "homography", "triangulation")
 CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
 _POINT_TARGETS = ("square", "points", "polygon")
+# The single-camera feature types are the registry's (vsdemo/features/registry.py); validation asks it when
+# a scenario loads, so that a type registered at run time is accepted too. The tables below are its view
+# when this module was imported, kept for the readers that import them.
 #: the IBVS feature types and the target kinds each one can be computed from
-FEATURE_TARGETS = {
-    "points": _POINT_TARGETS,
-    "points_pixels": _POINT_TARGETS,
-    "points_3d": _POINT_TARGETS,
-    "points_polar": _POINT_TARGETS,
-    "points_spherical": _POINT_TARGETS,
-    "segments": ("square", "polygon"),
-    "segments_normalized": ("square", "polygon"),
-    "lines": ("lines", "square", "polygon"),
-    "ellipse": ("circle", "sphere"),
-    "cylinder": ("cylinder",),
-    "moments": ("polygon", "square"),
-    "moments_cog_area_alpha": ("polygon", "square"),
-}
+FEATURE_TARGETS = {name: entry.targets for name, entry in FEATURE_TYPES.items()}
 IBVS_FEATURES = tuple(FEATURE_TARGETS)
-#: the default feature type of each target kind
-DEFAULT_FEATURES = {"square": "points", "points": "points", "polygon": "points", "circle": "ellipse",
-                    "sphere": "ellipse", "cylinder": "cylinder", "lines": "lines", "point": "stereo_point"}
 #: the feature of camera.model = "stereo": the raw pixel pair (u_l, v_l, u_r, v_r) of one point (stereo study)
 STEREO_FEATURES = ("stereo_point",)
+#: the default feature type of each target kind
+DEFAULT_FEATURES = {**{kind: default_for(kind) for kind in TARGET_KINDS if default_for(kind) is not None},
+                    "point": STEREO_FEATURES[0]}
 BROYDEN_STARTS = ("desired", "learned")
 #: feature types measured from the target's image points (pixel noise and calibration error act on them)
-IMAGE_MEASURED = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized",
-                  "moments", "moments_cog_area_alpha")
+IMAGE_MEASURED = tuple(name for name, entry in FEATURE_TYPES.items() if entry.measured_in_image)
 LEARNED_MATRICES = ("L", "pseudo_inverse")
 PBVS_TRANSLATIONS = ("cdtc", "cto")
 PBVS_ROTATIONS = ("cdRc", "cRcd")
@@ -78,7 +68,7 @@ MEASURED_POSES = ("true", "estimated")
 #: pose estimation methods (vsdemo/vision/pose.py)
 POSE_METHODS = ("homography", "dlt", "iterative", "opencv_iterative", "opencv_ippe")
 #: feature types that can be measured on the rendered image (from the dots at the target points)
-IMAGE_FEATURES = ("points", "points_pixels", "points_polar", "points_spherical", "segments", "segments_normalized")
+IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items() if entry.on_rendered_image)
 
 
 class ScenarioError(ValueError):
@@ -747,8 +737,9 @@ def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: 
         if target.kind not in ("square", "points", "polygon"):
             raise t.fail("source", f'"image" measures the dots of a target of points (kind "square", "points" or '
                                    f'"polygon"); got "{target.kind}"')
-        if control.law == "ibvs" and ibvs_features not in IMAGE_FEATURES:
-            allowed = ", ".join(f'"{f}"' for f in IMAGE_FEATURES)
+        image_features = [name for name, entry in FEATURE_TYPES.items() if entry.on_rendered_image]
+        if control.law == "ibvs" and ibvs_features not in image_features:
+            allowed = ", ".join(f'"{f}"' for f in image_features)
             raise t.fail("source", f'"image" works with features.type {allowed}; got "{ibvs_features}"')
         if control.law != "ibvs" and config.pose != "estimated":
             raise t.fail("source", f'"image" with law "{control.law}" needs pose = "estimated" '
@@ -767,7 +758,7 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
             notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
     if law != "pbvs" and (control.pbvs_translation, control.pbvs_rotation) != ("cdtc", "cdRc"):
         notes.append(f'control.pbvs_translation / pbvs_rotation act on law "pbvs" only; law is "{law}"')
-    image_based = (law == "ibvs" and ibvs_features in IMAGE_MEASURED) or law == "2.5d" or \
+    image_based = (law == "ibvs" and feature_type(ibvs_features).measured_in_image) or law == "2.5d" or \
         measurement.pose == "estimated"
     if not image_based and (noise.pixel_sigma > 0 or not calibration.is_exact):
         what = f'law "{law}" uses the true pose' if law != "ibvs" else \
@@ -917,21 +908,23 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     control = _control(root.table("control") or _Table({}, "control", source), stereo_rig=rig is not None)
 
     features_table = root.table("features") or _Table({}, "features", source)
-    ibvs_features = features_table.choice("type", DEFAULT_FEATURES[target_config.kind],
-                                          STEREO_FEATURES if rig is not None else IBVS_FEATURES)
     if rig is not None:
-        features = ibvs_features
-    elif target_config.kind not in FEATURE_TARGETS[ibvs_features]:
-        allowed = ", ".join(f'"{k}"' for k in FEATURE_TARGETS[ibvs_features])
-        raise ScenarioError(source, f'features.type = "{ibvs_features}"',
-                            f'cannot be computed from a target of kind "{target_config.kind}"; it needs target.kind '
-                            f"{allowed}")
+        ibvs_features = features = features_table.choice("type", DEFAULT_FEATURES["point"], STEREO_FEATURES)
     else:
+        ibvs_features = features_table.choice("type", default_for(target_config.kind), tuple(FEATURE_TYPES))
+        accepted = feature_type(ibvs_features).targets
+        if target_config.kind not in accepted:
+            allowed = ", ".join(f'"{k}"' for k in accepted)
+            raise ScenarioError(source, f'features.type = "{ibvs_features}"',
+                                f'cannot be computed from a target of kind "{target_config.kind}"; it needs '
+                                f"target.kind {allowed}")
         features = ibvs_features if control.law == "ibvs" else control.law
-    if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and ibvs_features != "points")):
+    if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and
+                                                                 feature_type(ibvs_features).pinhole_only)):
         what = 'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
+        unified = ", ".join(f'"{name}"' for name, entry in FEATURE_TYPES.items() if not entry.pinhole_only)
         raise ScenarioError(source, 'camera.model = "unified"',
-                            f'works with law "ibvs" and features "points", or law "pbvs"; {what} assumes a pinhole')
+                            f'works with law "ibvs" and features {unified}, or law "pbvs"; {what} assumes a pinhole')
     features_table.finish()
 
     noise_table = root.table("noise") or _Table({}, "noise", source)

@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING, Iterator
 
 import viser
 
+from ..features.registry import FEATURE_TYPES, allowed_for, default_for, feature_type
 from ..lessons import LessonEntry
-from ..scenario import DEFAULT_FEATURES, FEATURE_TARGETS, IBVS_FEATURES, Scenario
+from ..scenario import Scenario
 from ..stereo import LAWS as STEREO_STUDY_LAWS, CalibrationError
 from ..status import Status
 from . import palette
@@ -25,15 +26,14 @@ from . import palette
 if TYPE_CHECKING:
     from .session import Session
 
-#: every IBVS feature type, in words (the picker shows those valid for the lesson's target, FEATURE_TARGETS)
-FEATURES = {"points": "points x, y (normalised)", "points_pixels": "points u, v (pixels)",
-            "points_3d": "3D points X, Y, Z (m)", "points_polar": "points in polar ρ, θ",
-            "points_spherical": "points on the unit sphere", "segments": "segments xm, ym, l, α",
-            "segments_normalized": "segments xm/l, ym/l, 1/l, α", "lines": "straight lines ρ, θ",
-            "ellipse": "ellipse xg, yg, n20, n11, n02", "cylinder": "cylinder limbs ρ1, θ1, ρ2, θ2",
-            "moments": "moments xn, yn, an, r1, r2, α", "moments_cog_area_alpha": "moments xg, yg, a, α"}
-for _feature in IBVS_FEATURES:  # a feature type the core adds later still appears, by its name
-    FEATURES.setdefault(_feature, _feature)
+
+def feature_labels() -> dict[str, str]:
+    """Every IBVS feature type in words, as the registry holds them now (a type registered at run time too)."""
+    return {name: entry.label for name, entry in FEATURE_TYPES.items()}
+
+
+#: every IBVS feature type, in words (the picker shows those valid for the lesson's target, ``allowed_for``)
+FEATURES = feature_labels()
 MONO_LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
 #: the seven laws of the stereo study, numbered as in the paper (camera.model = "stereo")
 STEREO_LAWS = {name: f"{i}. {law.title}" for i, (name, law) in enumerate(STEREO_STUDY_LAWS.items(), start=1)}
@@ -110,7 +110,7 @@ class Setup:
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
                        inverse=c.inverse, rig_error=1.0 if s.stereo.error != CalibrationError() else 0.0)
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
-            "type", DEFAULT_FEATURES[s.target.kind])
+            "type", default_for(s.target.kind))
         return cls(features=ibvs_features,
                    law=c.law, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
                    adaptive=a is not None, gain=c.gain,
@@ -173,7 +173,7 @@ class Panel:
                                              disabled=True)
 
         with gui.add_folder("Setup"):
-            self.features = gui.add_dropdown("Features", tuple(FEATURES.values()),
+            self.features = gui.add_dropdown("Features", tuple(feature_labels().values()),
                                              hint="What IBVS regulates (PBVS and 2.5D use their own features)")
             self.law = gui.add_dropdown("Law", tuple(MONO_LAWS.values()))
             self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
@@ -313,7 +313,7 @@ class Panel:
 
     def read_setup(self) -> Setup:
         return Setup(
-            features=_key(FEATURES, self.features.value), law=_key(LAWS, self.law.value),
+            features=_key(feature_labels(), self.features.value), law=_key(LAWS, self.law.value),
             interaction=_key(INTERACTIONS, self.interaction.value), depth=_key(DEPTHS, self.depth.value),
             depth_value=float(self.depth_value.value), adaptive=self.gain_type.value == GAINS["adaptive"],
             gain=float(self.gain.value), at_zero=float(self.at_zero.value),
@@ -339,7 +339,7 @@ class Panel:
             self.rig_error.value = setup.rig_error
             # a lesson with a perfect rig has no error to scale
             self.rig_error.disabled = stereo and setup.rig_error == 0.0
-            self.features.value = FEATURES[setup.features]
+            self.features.value = feature_type(setup.features).label
             self.law.value = LAWS[setup.law]
             self.interaction.value = INTERACTIONS[setup.interaction]
             self.learned_samples.value = setup.learned_samples
@@ -366,10 +366,10 @@ class Panel:
             self._enable_relevant()
 
     def set_target_kind(self, kind: str) -> None:
-        """Offer only the feature types that the lesson's target allows (``FEATURE_TARGETS``)."""
-        options = tuple(FEATURES[f] for f in FEATURES if kind in FEATURE_TARGETS.get(f, ()))
+        """Offer only the feature types that the lesson's target allows (the registry's ``allowed_for``)."""
+        options = tuple(feature_type(f).label for f in allowed_for(kind))
         if not options:  # a stereo rig's point: the picker is hidden, it keeps a placeholder
-            options = (FEATURES["points"],)
+            options = (feature_type("points").label,)
         with self.syncing_widgets():
             if tuple(self.features.options) != options:
                 self.features.options = options
