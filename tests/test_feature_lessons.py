@@ -292,10 +292,12 @@ def test_eye_to_hand_text_numbers():
     in_hand = run("ibvs-four-points")
     assert exact.iterations == in_hand.iterations == 419
     assert np.abs(exact.features - in_hand.features).max() < 1e-12
-    # the recorded twist is the end-effector's: v_e = -eVc v
+    # the command is the end-effector's twist v_e = -eVc v; the recorded velocity is the camera's
+    # twist relative to the target (DESIGN.md), the same as the eye-in-hand run's
     for k in (0, 100):
         expected = -(twist_transform(inverse(in_hand.cMo[k])) @ in_hand.velocity[k])
-        assert np.allclose(exact.velocity[k], expected, atol=1e-12)
+        assert np.allclose(exact.command[k], expected, atol=1e-12)
+        assert np.allclose(exact.velocity[k], in_hand.velocity[k], atol=1e-12)
     assert run("eye-to-hand").iterations == 453
     assert run("eye-to-hand", {"camera.extrinsic_error_deg": [0.0, 0.0, 60.0]}).iterations == 920
     failed = run("eye-to-hand", {"camera.extrinsic_error_deg": [0.0, 0.0, 100.0]})

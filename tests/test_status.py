@@ -157,7 +157,10 @@ def test_eye_to_hand_words_describe_the_target_moving_relative_to_the_camera():
     moving = vsdemo.simulate(lesson)
     assert fixed.iterations == moving.iterations == 38
     relative = np.array([camera_twist(fixed, i) for i in range(fixed.iterations)])
-    np.testing.assert_allclose(relative, moving.velocity, atol=1e-12)
+    # the law inverts L J (J = -cVo), not L: the same twist up to rounding (relative 1e-11 at the last
+    # steps, where the retreat has reached 1000 m/s)
+    difference = np.abs(relative - moving.velocity).max(axis=1)
+    assert (difference <= 1e-10 * np.linalg.norm(moving.velocity, axis=1)).all()
     status = describe(fixed, 10)
     assert any(w.startswith("the target moves away along the optical axis") for w in status.warnings)
     assert not any("advancing" in w for w in status.warnings)

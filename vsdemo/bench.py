@@ -62,18 +62,19 @@ def ibvs_step_seconds(calls: int = 5000, repeats: int = 7) -> float:
 
 def step_seconds(scenario: Any, calls: int = 2000, repeats: int = 5) -> float:
     """One control step of any scenario at its start pose: measure, L-hat, solve, integrate."""
-    sim = Simulation(scenario)
-    task, law, s_star, platform_ = sim.task, sim.law, sim.s_star, sim.platform
-    dt = sim.scenario.control.dt
-    cMo = sim.scenario.cMo
+    parts = Simulation(scenario).parts
+    sensor, task, reference, law, platform = parts.sensor, parts.task, parts.reference, parts.law, parts.platform
+    interaction, dt, state = law.interaction, parts.dt, parts.start_state
 
-    def step() -> None:
-        obs = sim.observe(cMo)
+    def step() -> None:  # the loop's own calls, in its order (vsdemo/sim/loop.py)
+        obs = sensor.observe(platform.camera_pose(state))
         s = task.value(obs)
-        e = task.error(s, s_star)
-        L_hat = law.estimate(s, task.params(obs))
-        v, _ = law.velocity(L_hat, e, 0.0)
-        platform_.move(cMo, v, dt)
+        e = task.error(s, reference.at(0.0)[0])
+        params = task.params(obs)
+        interaction.update(s, None, dt)
+        command = law.command(e, interaction.estimate(s, params), platform.jacobian(state), 0.0, 0, dt)
+        platform.camera_twist(state, command.value)
+        platform.step(state, command.value, dt)
 
     return _median_time(step, calls, repeats)
 

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import twist_transform
 from .sim import Result, StereoRun
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
@@ -127,14 +126,10 @@ def eye_to_hand(result: Result) -> bool:
 
 
 def camera_twist(result: Result, i: int) -> np.ndarray:
-    """The camera twist that step i amounts to, relative to the target (camera frame).
-
-    Eye-in-hand it is the applied twist. Eye-to-hand the applied twist v_e moves the target
-    (``cMo <- cMo exp(v_e dt)``), which is the camera moving by ``v = -cVo v_e`` with
-    ``cVo = twist_transform(cMo)`` at that step: the words then describe the same relative motion.
-    """
-    v = result.velocity[i]
-    return -(twist_transform(result.cMo[i]) @ v) if eye_to_hand(result) else v
+    """The camera twist that step i amounts to, relative to the target (camera frame): the recorded
+    ``velocity``, whatever the platform was commanded (eye-to-hand: the flange's twist v_e moves the
+    target, which is the camera moving by ``v = -cVo v_e``), so the words describe the relative motion."""
+    return result.velocity[i]
 
 
 def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[str, ...]:

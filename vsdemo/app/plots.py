@@ -163,16 +163,16 @@ class Plots:
                                                                        range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
         self.error.axes = _log_axes("||e||", decades)
 
-        v = np.concatenate([r.velocity.reshape(-1) for r in runs])
+        v = np.concatenate([r.command.reshape(-1) for r in runs])
         v = v[np.isfinite(v)]
         top = float(np.abs(v).max()) * 1.1 if v.size and np.abs(v).max() > 0 else 1.0
         velocity_series = (up.Series(label="t (s)"), *self._velocity_series(len(runs)))
         if velocity_series != tuple(self.velocity.series):
             self.velocity.series = velocity_series
         self.velocity.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
-        # eye-to-hand and stereo runs record the end-effector's twist (the rig's, the target carrier's)
-        scenario = runs[0].scenario
-        mover = "End-effector" if scenario.stereo is not None or scenario.camera_mount == "eye_to_hand" else "Camera"
+        # the plot shows the platform's command: the camera's twist, or the end-effector's (the rig's, the
+        # target carrier's) for a platform that moves a flange
+        mover = runs[0].command_name.split()[0].capitalize()
         self.velocity.title = (f"{mover} velocity v (m/s), ω (rad/s): ① " + labels[0] + " solid, ② " + labels[1]
                                + " dashed") if len(runs) > 1 else f"{mover} velocity: v (m/s), ω (rad/s)"
 
@@ -231,7 +231,7 @@ class Plots:
             self.estimate.data = (t, *estimates)
 
         # velocities v_0 .. v_(m-1) over t_0 .. t_(m-1); each run stops after its last step
-        m = int(min(k, max(len(r.velocity) for r in self.runs)))
+        m = int(min(k, max(len(r.command) for r in self.runs)))
         if m == 0:
             self.velocity.data = (np.zeros(2), *[np.zeros(2)] * (6 * len(self.runs)))
             return
@@ -240,7 +240,7 @@ class Plots:
             vidx = np.repeat(vidx, 2)
         columns = []
         for run in self.runs:
-            n = len(run.velocity)
+            n = len(run.command)
             for j in range(6):
-                columns.append(_column(run.velocity[:, j], vidx, n - 1) if n else np.full(len(vidx), GAP))
+                columns.append(_column(run.command[:, j], vidx, n - 1) if n else np.full(len(vidx), GAP))
         self.velocity.data = (longest.t[vidx], *columns)

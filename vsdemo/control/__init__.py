@@ -1,12 +1,20 @@
-"""Control: the law v = -lambda L-hat^+ e with its choices of L-hat, and the gains.
+"""Control: the law ``q_dot = -lambda (L-hat J)^+ e`` and the pieces it is made of.
 
-- ``laws.py``: the least-squares solve, the servo law (current / desired / mean
-  interaction; true / desired / constant depths; continuous sequencing;
-  saturation);
-- ``gains.py``: constant and adaptive gains.
+- ``laws.py``: the least-squares solve, the proportional law and its pieces
+  (continuous sequencing, saturation, the secondary task);
+- ``interaction.py``: the L-hat strategies (current, desired, mean, learned,
+  Broyden) and the depths they use;
+- ``gains.py``: constant and adaptive gains;
+- ``estimation.py``: learning L-hat off-line, Broyden's update;
+- ``reference.py``: the desired features s*(t).
 """
 
 from .gains import AdaptiveGain, ConstantGain
-from .laws import ServoLaw, saturate, solve_least_squares
+from .interaction import (BroydenInteraction, CurrentInteraction, Depths, DesiredInteraction, LearnedInteraction,
+                          MeanInteraction)
+from .laws import ContinuousSequencing, ProportionalLaw, Saturation, SecondaryTask, saturate, solve_least_squares
+from .reference import ConstantReference
 
-__all__ = ["AdaptiveGain", "ConstantGain", "ServoLaw", "saturate", "solve_least_squares"]
+__all__ = ["AdaptiveGain", "BroydenInteraction", "ConstantGain", "ConstantReference", "ContinuousSequencing",
+           "CurrentInteraction", "Depths", "DesiredInteraction", "LearnedInteraction", "MeanInteraction",
+           "ProportionalLaw", "Saturation", "SecondaryTask", "saturate", "solve_least_squares"]

@@ -1,41 +1,44 @@
-"""The control law v = -lambda L-hat^+ (s - s*) and its variants (course 001, "Control law").
+"""The law: the platform's command from the task error, ``q_dot = -lambda (L-hat J)^+ e`` (course 001, "Control law").
 
-With ``e = s - s*`` and an estimate ``L-hat`` of the interaction matrix, the
-closed loop is ``de/dt = -lambda L L-hat^+ e``: it behaves perfectly when
-``L L-hat^+ = I``, and ||e|| decreases while ``L L-hat^+ > 0``. What the laws
-below change is the estimate (course 001, "Choice of L-hat"):
+With ``e = s - s*``, an estimate ``L-hat`` of the interaction matrix and the
+platform's Jacobian ``J`` (``cVe eJe``: command -> camera twist, the identity
+for a free-flying camera), the closed loop is ``de/dt = -lambda L J (L-hat J)^+ e``:
+it behaves perfectly when ``L J (L-hat J)^+ = I``, and ||e|| decreases while
+that product is positive definite. This is ViSP's ``vpServo`` with
+``L cVe eJe``.
 
-- ``current``: L-hat = L(s, Z-hat), recomputed at each iteration;
-- ``desired``: L-hat = L(s*, Z*), constant;
-- ``mean``: L-hat = (L(s, Z-hat) + L(s*, Z*)) / 2;
-- ``learned``: L-hat (or L-hat^+) learned off-line from test motions around
-  the goal, constant (``estimation.py``);
-- ``broyden``: L-hat updated on-line by Broyden's rule, from L(s*) or the
-  learned matrix;
+A law is composed of small pieces, each optional:
 
-and, for image points, which depths Z-hat go into it: the true ones, the
-desired ones Z*, or one constant guess.
+- the gain lambda (``gains.py``: constant or adaptive);
+- the L-hat strategy (``interaction.py``), which the loop asks for L-hat and
+  tells of each motion;
+- ``ContinuousSequencing``: ``+ lambda e1(0) exp(-mu t)``, which starts the
+  motion from zero (ViSP's ``vpServo::computeControlLaw(t)``);
+- ``Saturation``: the command scaled uniformly under a linear and an angular
+  speed;
+- ``SecondaryTask``: ``+ gain (I - W^+ W) g(t)``, a motion g projected on the
+  null space of the main task W = L-hat J (the redundancy framework,
+  ``vpServo::secondaryTask``).
 
-Options from ViSP's vpServo: an adaptive gain, the continuous sequencing term
-``+ lambda e1(0) exp(-mu t)`` that starts the motion from v = 0, and a uniform
-velocity saturation.
+``ProportionalLaw`` composes them; PI, feed-forward and torque-level laws are
+other classes with the same ``command`` call.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 from scipy.linalg.lapack import get_lapack_funcs
 
-from ..features.base import Array, Task
-from .estimation import broyden_update
+from ..features.base import Array
 from .gains import ConstantGain
+from .interaction import DEPTHS, INTERACTIONS, InteractionEstimate
 
-INTERACTIONS = ("current", "desired", "mean", "learned", "broyden")
-DEPTHS = ("true", "desired", "constant")
-
+__all__ = ["DEPTHS", "INTERACTIONS", "ContinuousSequencing", "Command", "ProportionalLaw", "Saturation",
+           "SecondaryTask", "pseudo_inverse", "saturate", "solve_least_squares"]
 
 _gelss, _gelss_lwork, _gesvd = get_lapack_funcs(("gelss", "gelss_lwork", "gesvd"), (np.zeros((2, 2)),))
 _workspace: dict[tuple[int, int], int] = {}
@@ -81,11 +84,32 @@ def solve_least_squares(L: Array, e: Array, rank: int | None = None) -> tuple[Ar
     return x[:n], cond
 
 
+def pseudo_inverse(L: Array, rank: int | None = None) -> tuple[Array, float]:
+    """(L^+, its condition number): with ``rank``, the singular values past it are dropped; without, those
+    below ``RCOND`` of the largest (numpy's pinv). The condition number is sigma_1 over the smallest kept one.
+
+    >>> P, cond = pseudo_inverse(np.array([[2.0, 0.0], [0.0, 1e-14]]))
+    >>> P, cond
+    (array([[0.5, 0. ],
+           [0. , 0. ]]), 1.0)
+    """
+    if not np.isfinite(L).all():
+        return np.zeros(L.shape[::-1]), math.nan
+    U, S, Vt = np.linalg.svd(L, full_matrices=False)
+    kept = rank if rank is not None else int(np.count_nonzero(S > RCOND * S[0])) if S[0] > 0 else 0
+    if kept == 0:
+        return np.zeros(L.shape[::-1]), math.inf
+    return (Vt[:kept].T / S[:kept]) @ U[:, :kept].T, float(S[0] / S[kept - 1])
+
+
 def saturate(v: Array, max_linear_speed: float | None, max_angular_speed: float | None) -> Array:
     """Scale the whole twist uniformly so that ||v|| <= max_linear and ||w|| <= max_angular.
 
     Uniform scaling keeps the direction of the motion, so the decoupling the law
     was designed for survives saturation.
+
+    >>> saturate(np.array([3.0, 4.0, 0.0, 0.0, 0.0, 1.0]), 1.0, None)
+    array([0.6, 0.8, 0. , 0. , 0. , 0.2])
     """
     scale = 1.0
     if max_linear_speed is not None:
@@ -99,117 +123,103 @@ def saturate(v: Array, max_linear_speed: float | None, max_angular_speed: float 
     return v * scale if scale < 1.0 else v
 
 
-class ServoLaw:
-    """v = -lambda(x) L-hat^+ e (+ continuous sequencing), for one run.
+@dataclass(frozen=True)
+class Saturation:
+    """The command of a twist-driven platform scaled uniformly under ``max_linear`` (m/s) and
+    ``max_angular`` (rad/s); None leaves that part free."""
 
-    It is built once per run with the desired features and their parameters,
-    then asked for an interaction estimate and a velocity at each iteration.
-    It keeps one piece of state: e1(0) for the continuous sequencing term.
+    max_linear: float | None = None
+    max_angular: float | None = None
+
+    def __call__(self, command: Array) -> Array:
+        return saturate(command, self.max_linear, self.max_angular)
+
+
+class ContinuousSequencing:
+    """ViSP's continuous sequencing: ``+ lambda e1(0) exp(-mu t)`` with e1(0) = (L-hat J)^+ e at the first
+    command, so that the motion starts from zero instead of jumping (the one piece of a law with state)."""
+
+    def __init__(self, mu: float):
+        self.mu = mu
+        self.start_direction: Array | None = None
+
+    def __call__(self, direction: Array, gain: float, t: float) -> Array:
+        if self.start_direction is None:
+            self.start_direction = direction
+        return gain * math.exp(-self.mu * t) * self.start_direction
+
+
+@dataclass(frozen=True)
+class SecondaryTask:
+    """``gain (I - W^+ W) g(t)``: the motion ``g`` (a command, e.g. an end-effector twist) projected on the
+    null space of the main task W = L-hat J, from ``start_iteration`` on (t counted from there)."""
+
+    motion: Callable[[float], Array]
+    gain: float
+    start_iteration: int = 0
+
+    def active(self, k: int) -> bool:
+        return k >= self.start_iteration
+
+    def __call__(self, W_pinv: Array, W: Array, k: int, dt: float) -> Array:
+        g = self.motion((k - self.start_iteration) * dt)
+        return self.gain * (g - W_pinv @ (W @ g))
+
+
+@dataclass
+class Command:
+    """What a law gives at one iteration: the platform command, the condition number of the matrix it
+    inverted (W = L-hat J), and whether a secondary task acted."""
+
+    value: Array
+    condition: float
+    secondary: bool = False
+
+
+class ProportionalLaw:
+    """``q_dot = -lambda (L-hat J)^+ e`` (+ continuous sequencing, saturation, a secondary task).
+
+    ``rank`` is the rank the task has by design (``Task.rank``): the law
+    inverts W on that many singular values. The L-hat strategy is the law's
+    ``interaction``; the loop asks it for L-hat and tells it of each motion.
     """
 
-    def __init__(self, task: Task, s_star: Array, params_star: list[Array], *,
-                 interaction: str = "current", depth: str = "true", depth_value: float = 1.0,
-                 gain: Callable[[float], float], continuous: bool = False, mu: float = 4.0,
-                 max_linear_speed: float | None = None, max_angular_speed: float | None = None,
-                 learned: tuple[Array, Array] | None = None, learned_matrix: str = "pseudo_inverse",
-                 broyden_alpha: float = 0.1, broyden_start: str = "desired", dt: float = 0.04):
-        if interaction not in INTERACTIONS:
-            raise ValueError(f"interaction must be one of {INTERACTIONS}, not {interaction!r}")
-        if depth not in DEPTHS:
-            raise ValueError(f"depth must be one of {DEPTHS}, not {depth!r}")
-        self.task = task
-        self.s_star = s_star
+    def __init__(self, interaction: InteractionEstimate, gain: Callable[[float], float], *,
+                 rank: int | None = None, continuous: ContinuousSequencing | None = None,
+                 saturation: Saturation | None = None, secondary: SecondaryTask | None = None,
+                 L_star: Array | None = None):
         self.interaction = interaction
-        self.depth = depth
-        self.depth_value = depth_value
+        #: L(s*, Z*) with the chosen depths: what L-hat "desired" uses throughout, kept for comparisons
+        self.L_star = L_star
         self.gain = gain
         self.gain_varies = not isinstance(gain, ConstantGain)
+        self.rank = rank
         self.continuous = continuous
-        self.mu = mu
-        self.max_linear_speed = max_linear_speed
-        self.max_angular_speed = max_angular_speed
-        self.saturates = max_linear_speed is not None or max_angular_speed is not None
-        self.params_star = params_star
-        self._L_star = task.interaction(s_star, self._depths(params_star, params_star))
-        self._e1_at_start: Array | None = None
-        # estimated matrices
-        self.dt = dt
-        self.broyden_alpha = broyden_alpha
-        self._fixed_pinv: Array | None = None
-        self._fixed_cond = math.nan
-        self._estimate: Array | None = None
-        self._last_s: Array | None = None
-        self._last_v: Array | None = None
-        if interaction in ("learned", "broyden") and (interaction == "learned" or broyden_start == "learned"):
-            if learned is None:
-                raise ValueError("a learned interaction matrix needs the learned (L, L^+) pair")
-            L_learned, pinv_learned = learned
-            if interaction == "learned":
-                if learned_matrix == "pseudo_inverse":
-                    self._fixed_pinv = pinv_learned
-                    self._fixed_cond = float(np.linalg.cond(pinv_learned))
-                    self._estimate = np.linalg.pinv(pinv_learned)
-                else:
-                    self._estimate = L_learned
-            else:
-                self._estimate = L_learned.copy()
-        elif interaction == "broyden":
-            self._estimate = self._L_star.copy()
+        self.saturation = saturation
+        self.secondary = secondary
 
-    def _depths(self, params: list[Array], params_star: list[Array]) -> list[Array]:
-        """The parameters L-hat uses: true ones, or depths replaced as ``depth`` says."""
-        if self.depth == "true":
-            return params
-        out = []
-        for feature, p, p_star in zip(self.task.features, params, params_star):
-            if not feature.params_are_depths:
-                out.append(p)
-            elif self.depth == "desired":
-                out.append(p_star)
-            elif hasattr(feature, "params_for_depth"):
-                out.append(feature.params_for_depth(p, self.depth_value))
-            else:
-                out.append(np.full_like(p, self.depth_value))
-        return out
 
-    @property
-    def L_star(self) -> Array:
-        """L-hat at the desired features (what ``interaction = "desired"`` uses throughout)."""
-        return self._L_star
-
-    def estimate(self, s: Array, params: list[Array]) -> Array:
-        """L-hat at the current measurement, as ``interaction`` and ``depth`` say."""
-        if self.interaction == "desired":
-            return self._L_star
-        if self.interaction == "learned":
-            return self._estimate
-        if self.interaction == "broyden":
-            if self._last_s is not None and self._last_v is not None:
-                ds = self.task.error(s, self._last_s)
-                self._estimate = broyden_update(self._estimate, ds, self._last_v * self.dt, self.broyden_alpha)
-            self._last_s = s
-            return self._estimate
-        L = self.task.interaction(s, self._depths(params, self.params_star))
-        if self.interaction == "mean":
-            return 0.5 * (L + self._L_star)
-        return L
-
-    def velocity(self, L_hat: Array, e: Array, t: float) -> tuple[Array, float]:
-        """(v, cond(L-hat)) for the error e at time t."""
-        if self._fixed_pinv is not None:  # a learned pseudo-inverse is used as it is
-            direction, cond = self._fixed_pinv @ e, self._fixed_cond
+    def command(self, e: Array, L_hat: Array, J: Array | None, t: float, k: int, dt: float) -> Command:
+        """The command for the error e at iteration k (time t): W = L-hat J, q = -lambda W^+ e + ..."""
+        W = L_hat if J is None else L_hat @ J
+        secondary = self.secondary is not None and self.secondary.active(k)
+        fixed = self.interaction.fixed_inverse
+        if fixed is not None:  # a learned pseudo-inverse is used as it is
+            W_pinv = fixed if J is None else np.linalg.pinv(J) @ fixed
+            direction, cond = W_pinv @ e, self.interaction.fixed_condition
+        elif secondary:
+            W_pinv, cond = pseudo_inverse(W, self.rank)
+            direction = W_pinv @ e
         else:
-            direction, cond = solve_least_squares(L_hat, e, self.task.rank)  # L-hat^+ e
-        if self.gain_varies:
-            lam = self.gain(float(np.max(np.abs(direction))))
-        else:
-            lam = self.gain.value
-        v = -lam * direction
-        if self.continuous:
-            if self._e1_at_start is None:
-                self._e1_at_start = direction
-            v = v + lam * math.exp(-self.mu * t) * self._e1_at_start
-        if self.saturates:
-            v = saturate(v, self.max_linear_speed, self.max_angular_speed)
-        self._last_v = v
-        return v, cond
+            direction, cond = solve_least_squares(W, e, self.rank)
+        if not (np.isfinite(W).all() and np.isfinite(e).all()):
+            cond = math.nan
+        lam = self.gain(float(np.max(np.abs(direction)))) if self.gain_varies else self.gain.value
+        q = -lam * direction
+        if self.continuous is not None:
+            q = q + self.continuous(direction, lam, t)
+        if self.saturation is not None:
+            q = self.saturation(q)
+        if secondary:
+            q = q + self.secondary(W_pinv, W, k, dt)
+        return Command(q, cond, secondary)

@@ -1,9 +1,14 @@
-"""Platforms: what turns the law's camera twist into motion.
+"""Platforms: what turns the law's command into motion (``base.py`` says what a platform is).
 
-For now the free-flying camera (``free_camera.py``); pan-tilt, SCARA and a
-6-dof arm come with their lessons.
+- ``free_camera.py``: the free-flying camera (command: the camera twist);
+- ``end_effector.py``: a free-flying flange carrying the camera or a stereo rig
+  (eye-in-hand), or carrying the target in front of a fixed camera (eye-to-hand).
+
+Pan-tilt, SCARA and arms come with their lessons.
 """
 
+from .base import Platform
+from .end_effector import CameraOnEndEffector, TargetOnEndEffector
 from .free_camera import FreeFlyingCamera
 
-__all__ = ["FreeFlyingCamera"]
+__all__ = ["CameraOnEndEffector", "FreeFlyingCamera", "Platform", "TargetOnEndEffector"]

@@ -1,0 +1,42 @@
+"""References: the desired features s*(t) and their rate ds*/dt.
+
+A reference is asked at each measurement for ``at(t) -> (s*, ds*/dt)``; the
+error the law regulates is then ``e = s - s*(t)``. Every run so far regulates
+to a constant reference (``ConstantReference``); a planned image path (the
+helix of seed 003) and a moving target are other references with the same
+call, and a feed-forward law uses ds*/dt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ..features.base import Array
+
+
+class Reference(Protocol):
+    """s*(t) and ds*/dt for the task's features."""
+
+    def at(self, t: float) -> tuple[Array, Array]: ...
+
+
+@dataclass(frozen=True, eq=False)
+class ConstantReference:
+    """s*(t) = s*, ds*/dt = 0.
+
+    >>> s_star, rate = ConstantReference(np.array([0.1, -0.2])).at(3.0)
+    >>> s_star, rate
+    (array([ 0.1, -0.2]), array([0., 0.]))
+    """
+
+    value: Array
+    rate: Array = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate", np.zeros_like(self.value))
+
+    def at(self, t: float) -> tuple[Array, Array]:
+        return self.value, self.rate

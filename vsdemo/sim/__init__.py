@@ -1,0 +1,16 @@
+"""The simulation: a Scenario becomes a recorded Result.
+
+- ``build.py``: the Scenario's parts (sensor, task, reference, law, platform);
+  the only reader of a Scenario here;
+- ``measure.py``: sensors, what the controller measures at a camera pose;
+- ``loop.py``: the one servo loop (``Simulation``, ``simulate``);
+- ``result.py``: the ``Result`` and its JSON.
+"""
+
+from .build import UNDEFINED_AT_GOAL, Parts, build, build_task
+from .loop import Simulation, simulate
+from .result import Result
+from .stereo_run import STEREO_LABELS, StereoRun, simulate_stereo_scenario, stereo_config
+
+__all__ = ["Parts", "Result", "Simulation", "StereoRun", "STEREO_LABELS", "UNDEFINED_AT_GOAL", "build",
+           "build_task", "simulate", "simulate_stereo_scenario", "stereo_config"]

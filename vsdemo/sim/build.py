@@ -1,0 +1,203 @@
+"""Build: a Scenario becomes the parts of a run (the only reader of a Scenario in the simulation).
+
+``build(scenario)`` returns ``Parts``: the sensor, the task (the stacked
+features), the reference s*(t), the law (gain, L-hat strategy, sequencing,
+saturation, secondary task) and the platform with its start state. The loop
+(``loop.py``) knows nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.estimation import learn_interaction
+from ..control.gains import AdaptiveGain, ConstantGain
+from ..control.interaction import (BroydenInteraction, CurrentInteraction, Depths, DesiredInteraction,
+                                   InteractionEstimate, LearnedInteraction, MeanInteraction)
+from ..control.laws import ContinuousSequencing, ProportionalLaw, Saturation
+from ..control.reference import ConstantReference, Reference
+from ..features import LogDepth, Observation, OriginPoint, PixelPoints, Points3D, Task, ThetaU, Translation, ImagePoints
+from ..features import observe
+from ..features.lines import CylinderLimbs, Lines
+from ..features.moments import EllipseMoments, PolygonMoments, plane_parameters, polygon_moments
+from ..features.points import PolarPoints, SphericalPoints, UnifiedPoints
+from ..features.segments import Segments
+from ..geometry import pose
+from ..robots import FreeFlyingCamera, Platform, TargetOnEndEffector
+from ..scenario import Scenario, ScenarioError
+from ..targets import Target
+from .measure import CameraSensor, Sensor
+
+Array = np.ndarray
+
+#: why a feature type can be undefined at the goal, for the message
+UNDEFINED_AT_GOAL = {
+    "points_polar": "(a point at the principal point has no angle theta)",
+    "moments": "(a centrally symmetric target, such as a square, has no invariants r1, r2 nor orientation: "
+               "use a polygon without symmetry)",
+    "moments_cog_area_alpha": "(a target with no principal axis, such as a square seen head-on, has no "
+                              "orientation alpha: use a polygon)",
+}
+
+
+def build_task(scenario: Scenario, target: Target) -> Task:
+    """The features a scenario's law regulates (README, "Laws and their features")."""
+    control = scenario.control
+    n = target.n_points
+    if control.law == "pbvs":
+        return Task([Translation(control.pbvs_translation), ThetaU(control.pbvs_rotation)])
+    if control.law == "2.5d":
+        return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
+    kind = scenario.features
+    if kind == "points" and scenario.camera.xi != 0.0:
+        return Task([UnifiedPoints(n, scenario.camera.xi)])
+    if kind == "points":
+        return Task([ImagePoints(n)])
+    if kind == "points_pixels":
+        return Task([PixelPoints(n, scenario.believed_camera)])
+    if kind == "points_3d":
+        return Task([Points3D(n)])
+    if kind == "points_polar":
+        return Task([PolarPoints(n)])
+    if kind == "points_spherical":
+        return Task([SphericalPoints(n)])
+    if kind in ("segments", "segments_normalized"):
+        return Task([Segments(target.edges, normalized=kind == "segments_normalized")])
+    if kind == "lines":
+        if target.lines is not None:
+            return Task([Lines(target.lines[:, :3], target.lines[:, 3:])])
+        ends = np.array(target.edges)
+        return Task([Lines(target.points[ends[:, 0]], target.points[ends[:, 1]] - target.points[ends[:, 0]])])
+    if kind == "ellipse":
+        return Task([EllipseMoments(target.kind, target.center, target.radius,
+                                    target.normal if target.normal is not None else np.array([0.0, 0.0, 1.0]))])
+    if kind == "cylinder":
+        return Task([CylinderLimbs(target.center, target.direction, target.radius)])
+    if kind in ("moments", "moments_cog_area_alpha"):
+        # the normalised area an = Z* sqrt(a* / a) needs the goal's depth and image area
+        cdMo = scenario.cdMo
+        goal = observe(cdMo, cdMo, target.points, scenario.camera, None if scenario.calibration.is_exact
+                       else scenario.believed_camera)
+        area = float(polygon_moments(goal.xy, 0)[0, 0])
+        depth = 1.0 / plane_parameters(cdMo, target.normal, target.points[0])[2]
+        family = "moments" if kind == "moments" else "cog_area_alpha"
+        return Task([PolygonMoments(target.points, target.normal, family, desired_depth=depth, desired_area=area)])
+    raise ValueError(f"unknown feature type {kind!r}")
+
+
+@dataclass
+class Parts:
+    """What a run is made of; the loop reads nothing else."""
+
+    sensor: Sensor
+    task: Task
+    reference: Reference
+    law: ProportionalLaw
+    platform: Platform
+    start_state: Any
+    #: the desired features' 3D parameters (the depths Z* of the goal)
+    params_star: list[Array]
+    dt: float
+    max_iterations: int
+    tolerance: float
+    max_condition: float
+    stop_out_of_view: bool
+    #: the target's centroid in its own frame, for the divergence test
+    centroid: Array
+
+
+def build_interaction(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array],
+                      sensor: CameraSensor) -> InteractionEstimate:
+    """The L-hat strategy ``control.interaction`` names, with the depths ``control.depth`` chooses."""
+    c = scenario.control
+    depths = Depths(task, params_star, c.depth, c.depth_value)
+    L_star = task.interaction(s_star, depths(params_star))
+    learned = None
+    if c.interaction == "learned" or (c.interaction == "broyden" and c.broyden_start == "learned"):
+        learned = learn_interaction(lambda cMo: task.value(sensor.observe(cMo, noisy=True)), task.error,
+                                    scenario.cdMo, c.learned_samples, c.learned_step, c.learned_seed)
+    if c.interaction == "current":
+        return CurrentInteraction(task, depths)
+    if c.interaction == "desired":
+        return DesiredInteraction(L_star)
+    if c.interaction == "mean":
+        return MeanInteraction(task, depths, L_star)
+    if c.interaction == "learned":
+        return LearnedInteraction(learned, c.learned_matrix)
+    return BroydenInteraction(task, learned[0] if learned is not None else L_star, c.broyden_alpha)
+
+
+def build_law(scenario: Scenario, task: Task, interaction: InteractionEstimate,
+              L_star: Array | None = None) -> ProportionalLaw:
+    """The proportional law with the gain, sequencing and saturation of ``[control]``."""
+    c = scenario.control
+    if c.adaptive_gain is not None:
+        a = c.adaptive_gain
+        gain = AdaptiveGain(a.at_zero, a.at_infinity, a.slope_at_zero)
+    else:
+        gain = ConstantGain(c.gain)
+    saturation = None
+    if c.max_linear_speed is not None or c.max_angular_speed_deg is not None:
+        max_angular = None if c.max_angular_speed_deg is None else math.radians(c.max_angular_speed_deg)
+        saturation = Saturation(c.max_linear_speed, max_angular)
+    return ProportionalLaw(interaction, gain, rank=task.rank,
+                           continuous=ContinuousSequencing(c.mu) if c.continuous else None, saturation=saturation,
+                           L_star=L_star)
+
+
+def build_platform(scenario: Scenario) -> Platform:
+    """The free-flying camera, or for ``camera.mount = "eye_to_hand"`` the target on a free flange."""
+    if scenario.camera_mount == "eye_to_hand":
+        return TargetOnEndEffector(pose((0.0, 0.0, 0.0), np.radians(scenario.extrinsic_error_deg)))
+    return FreeFlyingCamera()
+
+
+def build_sensor(scenario: Scenario, target: Target) -> CameraSensor:
+    m = scenario.measurement
+    return CameraSensor(scenario.camera, None if scenario.calibration.is_exact else scenario.believed_camera,
+                        target, scenario.cdMo, seed=scenario.noise.seed, from_image=m.source == "image",
+                        pose_method=m.pose_method if m.pose == "estimated" else None,
+                        image_noise=m.image_noise, blur_sigma=m.blur_sigma)
+
+
+def desired_observation(scenario: Scenario, sensor: CameraSensor) -> Observation:
+    """What the camera measures at the goal (noise-free): where s* comes from."""
+    if sensor.from_image:
+        # teaching by showing: the desired features are measured on the (noise-free) image at the goal
+        goal = sensor.observe_image(scenario.cdMo, noisy=False)
+        sensor.forget_tracks()
+        if goal.lost is not None:
+            raise ScenarioError(scenario.source, 'measurement.source = "image"',
+                                f"the dots cannot be measured in the image at the goal pose: {goal.lost}")
+        return goal
+    return observe(scenario.cdMo, scenario.cdMo, sensor.points_o, sensor.camera, sensor.believed)
+
+
+def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
+    """The parts of a single-camera run; ``platform`` replaces the one the scenario describes."""
+    platform = platform or build_platform(scenario)
+    target = scenario.target.build()
+    sensor = build_sensor(scenario, target)
+    task = build_task(scenario, target)
+    goal = desired_observation(scenario, sensor)
+    s_star = task.value(goal).copy()
+    params_star = [p.copy() for p in task.params(goal)]
+    L_star = task.interaction(s_star, params_star)
+    if not (np.isfinite(s_star).all() and np.isfinite(L_star).all()):
+        raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
+                            "the features or their interaction matrix are undefined at the goal pose "
+                            + UNDEFINED_AT_GOAL.get(scenario.features, ""))
+    image_based = (task.uses_image or sensor.pose_method) and not sensor.from_image
+    sensor.pixel_sigma = scenario.noise.pixel_sigma if image_based else 0.0
+    interaction = build_interaction(scenario, task, s_star, params_star, sensor)
+    c = scenario.control
+    L_star_hat = task.interaction(s_star, Depths(task, params_star, c.depth, c.depth_value)(params_star))
+    return Parts(sensor=sensor, task=task, reference=ConstantReference(s_star),
+                 law=build_law(scenario, task, interaction, L_star_hat), platform=platform,
+                 start_state=platform.initial_state(scenario.cMo), params_star=params_star, dt=c.dt, max_iterations=c.max_iterations,
+                 tolerance=c.tolerance, max_condition=c.max_condition, stop_out_of_view=c.stop_out_of_view,
+                 centroid=target.points.mean(axis=0))

@@ -1,0 +1,183 @@
+"""The one servo loop: from the parts of a run to a recorded Result.
+
+Loop semantics (DESIGN.md), at iteration k = 0, 1, ... (t = k dt):
+
+1. the sensor measures at the platform's camera pose k: the features s_k,
+   the error e_k = s_k - s*(t_k) to the reference, and its norm, recorded;
+2. the run stops when the measurement failed (``features_lost``), when the
+   target is at depth <= 1 mm (``behind_camera``), or when the camera is 100
+   times farther from the target than at the start or a number is not finite
+   (``diverged``);
+3. the L-hat strategy learns from the last motion and gives L-hat_k; the law
+   gives the command q_k = -lambda (L-hat_k J_k)^+ e_k (+ its other terms)
+   and the condition number of what it inverted, recorded;
+4. the run stops with ``iterations = k`` when ||e_k|| < tolerance
+   (``converged``; never while a secondary task runs: such a run lasts
+   max_iterations), when a target point left the image and
+   ``stop_out_of_view`` is set (``out_of_view``), when k = max_iterations
+   (``max_iterations``), or when the condition number exceeds max_condition
+   or the command is not finite (``singular``);
+5. otherwise the platform applies q_k for dt; the camera's twist relative to
+   the target (``velocity``) and the command are recorded.
+
+So a result holds iterations + 1 measurements and iterations steps. Nothing
+here knows which feature, law, reference or platform it runs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from ..control.estimation import relative_error
+from ..limits import DIVERGENCE_FACTOR, MIN_DEPTH
+from ..robots import Platform
+from ..scenario import Scenario
+from .build import Parts, build
+from .result import Result
+
+
+class Simulation:
+    """One run of a scenario: its parts (``build.py``) and the loop that runs them."""
+
+    def __init__(self, scenario: Scenario, platform: Platform | None = None):
+        if scenario.stereo is not None:
+            raise ValueError('a camera.model = "stereo" scenario runs the stereo loop: use vsdemo.simulate(scenario)')
+        self.scenario = scenario
+        self.parts: Parts = build(scenario, platform)
+        self.sensor = self.parts.sensor
+        self.task = self.parts.task
+        self.law = self.parts.law
+        self.platform = self.parts.platform
+        self.s_star = self.parts.reference.at(0.0)[0]
+        self.params_star = self.parts.params_star
+        self.target = self.sensor.target
+        self.points_o = self.sensor.points_o
+        self.camera = self.sensor.camera
+        self.lost_reason: str | None = None
+
+    def observe(self, cMo, noisy: bool = True):  # type: ignore[no-untyped-def]
+        """What the controller measures at pose cMo (``CameraSensor.observe``)."""
+        return self.sensor.observe(cMo, noisy)
+
+    def render(self, cMo, noisy: bool = True):  # type: ignore[no-untyped-def]
+        """The camera image at pose cMo (``CameraSensor.render``)."""
+        return self.sensor.render(cMo, noisy)
+
+    def count_in_view(self, cMo):  # type: ignore[no-untyped-def]
+        return self.sensor.count_in_view(cMo)
+
+    def run(self, progress: Callable[[int], None] | None = None) -> Result:
+        """Run the loop to its stop and return the recorded Result."""
+        p = self.parts
+        sensor, task, reference, law, platform = p.sensor, p.task, p.reference, p.law, p.platform
+        interaction = law.interaction
+        dt, tolerance, max_iterations, max_condition = p.dt, p.tolerance, p.max_iterations, p.max_condition
+        stop_out_of_view, n_points = p.stop_out_of_view, sensor.n_points
+        secondary = law.secondary
+        track_estimate = interaction.name in ("learned", "broyden")
+
+        state = p.start_state
+        cMo = platform.camera_pose(state)
+        centroid_h = np.append(p.centroid, 1.0)
+        max_distance = DIVERGENCE_FACTOR * float(np.linalg.norm((cMo @ centroid_h)[:3]))
+        poses, values, errors, norms, conds = [], [], [], [], []
+        velocities, commands, estimate_errors, joints, active = [], [], [], [], []
+        has_joints = platform.joints(state) is not None
+        moved = None  # the camera twist (as the controller believes it) applied since the last measurement
+        stop_reason = "max_iterations"
+        k = 0
+        while True:
+            t = k * dt
+            obs = sensor.observe(cMo)
+            s = task.value(obs)
+            s_star = reference.at(t)[0]
+            e = task.error(s, s_star)
+            norm = math.sqrt(float(e @ e))
+            poses.append(cMo)
+            values.append(s)
+            errors.append(e)
+            norms.append(norm)
+            if has_joints:
+                joints.append(platform.joints(state))
+            if obs.lost is not None:
+                stop_reason, self.lost_reason = "features_lost", obs.lost
+                break
+            if sensor.min_depth(obs) <= MIN_DEPTH:
+                stop_reason = "behind_camera"
+                break
+            centroid_c = cMo @ centroid_h
+            distance = math.sqrt(centroid_c[0] ** 2 + centroid_c[1] ** 2 + centroid_c[2] ** 2)
+            if not (distance <= max_distance and math.isfinite(norm)):
+                stop_reason = "diverged"
+                break
+            params = task.params(obs)
+            interaction.update(s, moved, dt)
+            L_hat = interaction.estimate(s, params)
+            J = platform.jacobian(state)
+            command = law.command(e, L_hat, J, t, k, dt)
+            conds.append(command.condition)
+            active.append(command.secondary)
+            if track_estimate:
+                estimate_errors.append(relative_error(L_hat, task.interaction(s, params)))
+            if norm < tolerance and secondary is None:
+                stop_reason = "converged"
+                break
+            if stop_out_of_view and sensor.count_in_view(cMo[None])[0] < n_points:
+                stop_reason = "out_of_view"
+                break
+            if k >= max_iterations:
+                stop_reason = "max_iterations"
+                break
+            q = command.value
+            if not (command.condition <= max_condition and np.isfinite(q).all()):
+                stop_reason = "singular"
+                break
+            velocities.append(platform.camera_twist(state, q))
+            commands.append(q)
+            moved = q if J is None else J @ q
+            state = platform.step(state, q, dt)
+            cMo = platform.camera_pose(state)
+            k += 1
+            if progress is not None and k % 256 == 0:
+                progress(k)
+
+        measured = len(poses)
+        while len(conds) < measured:  # the measurement that stopped the run before the law
+            conds.append(math.nan)
+            active.append(False)
+            if track_estimate:
+                estimate_errors.append(math.nan)
+        cMo_all = np.array(poses)
+        velocity = np.array(velocities).reshape(-1, 6)
+        command_series = np.array(commands).reshape(-1, platform.dof)
+        if platform.command_name == "camera twist":
+            command_series = None
+        series = {"secondary_active": np.array(active, dtype=bool)} if secondary is not None else {}
+        return Result(
+            title=self.scenario.title, scenario=self.scenario, stop_reason=stop_reason, iterations=k, dt=dt,
+            feature_labels=task.labels, desired_features=reference.at(0.0)[0],
+            t=np.arange(k + 1) * dt, cMo=cMo_all, features=np.array(values), error=np.array(errors),
+            error_norm=np.array(norms), velocity=velocity, condition=np.array(conds),
+            in_view=sensor.count_in_view(cMo_all), n_points=n_points,
+            estimate_error=np.array(estimate_errors) if track_estimate else None,
+            extra={"lost_reason": self.lost_reason} if self.lost_reason else {},
+            command_series=command_series, command_labels=platform.command_labels,
+            command_name=platform.command_name, joints=np.array(joints) if has_joints else None, series=series,
+        )
+
+
+def simulate(scenario: Scenario, progress: Callable[[int], None] | None = None,
+             platform: Platform | None = None) -> Result:
+    """Run a scenario headless: ``simulate(load_scenario("lessons/ibvs-four-points.toml"))``.
+
+    ``platform`` replaces the platform the scenario describes (a platform of your own: README,
+    "Extending vsdemo").
+    """
+    if scenario.stereo is not None:
+        from .stereo_run import simulate_stereo_scenario
+
+        return simulate_stereo_scenario(scenario)
+    return Simulation(scenario, platform).run(progress)

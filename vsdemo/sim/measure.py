@@ -1,0 +1,140 @@
+"""Sensors: what the controller measures at a camera pose.
+
+A sensor turns the pose of the target in the camera frame into an
+``Observation`` (``vsdemo.features.base``), from which every feature computes
+its value. It also says how deep the target lies (a run stops ``behind_camera``
+at 1 mm) and how many target points the image holds.
+
+``CameraSensor`` is the single camera: exact projection with seeded pixel
+noise and the camera the controller believes in, or the features measured on
+the rendered image (dots found by ``vision.extraction``), and the pose
+estimated from the image points when PBVS and 2.5D ask for it.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from ..camera import PinholeCamera
+from ..features import Observation, observe
+from ..features.base import Array
+from ..targets import Target
+
+
+class Sensor(Protocol):
+    """The interface of a sensor (see the module docstring)."""
+
+    #: how many target points a full view holds
+    n_points: int
+
+    def observe(self, cMo: Array, noisy: bool = True) -> Observation: ...
+
+    def min_depth(self, obs: Observation) -> float: ...
+
+    def count_in_view(self, cMo: Array) -> Array: ...
+
+
+class CameraSensor:
+    """One camera looking at the target's points (the true camera forms the image; the believed one reads it)."""
+
+    def __init__(self, camera: PinholeCamera, believed: PinholeCamera | None, target: Target, cdMo: Array, *,
+                 pixel_sigma: float = 0.0, seed: int = 0, from_image: bool = False, pose_method: str | None = None,
+                 image_noise: float = 0.0, blur_sigma: float = 0.0):
+        self.camera = camera
+        self.believed = believed
+        self.target = target
+        self.points_o = target.points
+        self.n_points = int(target.points.shape[0])
+        self.cdMo = cdMo
+        self.pixel_sigma = pixel_sigma
+        self.from_image = from_image
+        self.pose_method = pose_method
+        self.image_noise, self.blur_sigma = image_noise, blur_sigma
+        self.rng = np.random.default_rng(seed)
+        self._last_pose: Array | None = None
+        self._last_pixels: Array | None = None
+        self._view_low = np.array([-camera.cx / camera.fx, -camera.cy / camera.fy])
+        self._view_high = np.array([(camera.width - camera.cx) / camera.fx, (camera.height - camera.cy) / camera.fy])
+        # a unified camera sees what lies in front of its mirror: Z + xi rho > 0, not Z > 0
+        self._unified = camera.projection_depth if camera.xi != 0.0 else None
+
+    def observe(self, cMo: Array, noisy: bool = True) -> Observation:
+        """What the controller measures at pose cMo (noise drawn from the sensor's seeded generator)."""
+        noise = None
+        if noisy and self.pixel_sigma > 0.0:
+            noise = self.rng.normal(0.0, self.pixel_sigma, (self.n_points + 1, 2))
+        if self.from_image:
+            obs = self.observe_image(cMo, noisy)
+        else:
+            obs = observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+        if self.pose_method is not None and obs.lost is None:
+            self._estimate_pose(obs)
+        return obs
+
+    def min_depth(self, obs: Observation) -> float:
+        return float(obs.points_c[:, 2].min() if self._unified is None else self._unified(obs.points_c).min())
+
+    def render(self, cMo: Array, noisy: bool = True) -> np.ndarray:
+        """The camera image at pose cMo (vsdemo/vision/render.py), with the scenario's image noise and blur."""
+        from ..vision.render import render_target
+
+        seed = int(self.rng.integers(2**31)) if noisy else 0
+        return render_target(self.camera, self.target, cMo, noise_sigma=self.image_noise if noisy else 0.0,
+                             blur_sigma=self.blur_sigma, seed=seed)
+
+    def observe_image(self, cMo: Array, noisy: bool = True) -> Observation:
+        """The observation measured on the rendered image: dot centroids matched to the target points.
+
+        Each dot is looked for near where it was last measured (at the first
+        image, near its projection: the tracker's initialisation); the pixels
+        are turned into normalised coordinates with the camera the controller
+        believes in.
+        """
+        from ..vision.extraction import measure_dots
+
+        image = self.render(cMo, noisy)
+        points_c = self.points_o @ cMo[:3, :3].T + cMo[:3, 3]
+        predicted = self._last_pixels
+        if predicted is None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                predicted = self.camera.normalized_to_pixel(points_c[:, :2] / points_c[:, 2:3])
+        measured = measure_dots(image, self.camera, predicted)
+        believed = self.believed or self.camera
+        xy = believed.pixel_to_normalized(measured.pixels)
+        obs = Observation(cMo, self.cdMo, points_c, xy)
+        if measured.lost is not None:
+            obs.lost = measured.lost
+        else:
+            self._last_pixels = measured.pixels
+        return obs
+
+    def forget_tracks(self) -> None:
+        """Start the next image measurement afresh (the goal image is measured before the run)."""
+        self._last_pixels = None
+
+    def _estimate_pose(self, obs: Observation) -> None:
+        """The pose from the measured image points (vsdemo/vision/pose.py), started from the last estimate."""
+        from ..vision.pose import estimate_pose
+
+        try:
+            with np.errstate(all="ignore"):
+                estimated = estimate_pose(self.points_o, obs.xy, self.pose_method, self._last_pose)
+        except (np.linalg.LinAlgError, ValueError) as error:
+            obs.lost = f"pose estimation failed ({error})"
+            return
+        if not np.isfinite(estimated).all():
+            obs.lost = "pose estimation gave non-finite numbers"
+            return
+        obs.estimated_cMo = self._last_pose = estimated
+        if self.from_image:  # the origin's image point, for 2.5D, from the estimated pose
+            obs._origin_xy = estimated[:2, 3] / estimated[2, 3]
+
+    def count_in_view(self, cMo: Array) -> Array:
+        """(K,) how many target points project inside the image at each of the (K, 4, 4) poses."""
+        points_c = np.einsum("kij,nj->kni", cMo[:, :3, :3], self.points_o) + cMo[:, None, :3, 3]
+        xy = self.camera.project_normalized(points_c)
+        with np.errstate(invalid="ignore"):
+            inside = ((xy >= self._view_low) & (xy <= self._view_high)).all(axis=-1)
+        return inside.sum(axis=1)

@@ -1,0 +1,194 @@
+"""The Result of a run: what the loop recorded, as numpy arrays, and its JSON.
+
+Arrays have one row per measured iteration k = 0..K (K = ``iterations``) and,
+for what was applied between measurements, one row per step (K rows):
+
+- ``cMo`` (K+1, 4, 4): the target in the camera frame (the platform's camera);
+- ``features``, ``error`` (s - s*), ``error_norm``, ``condition`` (of the
+  matrix the law inverts, L-hat J), ``in_view``;
+- ``velocity`` (K, 6): always the camera's twist relative to the target, in
+  the camera frame (eye-to-hand: the equivalent camera twist -cVo v_e);
+- ``command`` (K, n): what the platform was commanded (the camera twist of a
+  free camera, an end-effector twist, joint velocities), ``command_labels``;
+- ``joints`` (K+1, n) for a platform with joints, else None;
+- ``series``: named extra series (the L-hat error of learned and Broyden
+  estimates, the singular values of the inverted matrix, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from ..camera import transform_points
+from ..geometry import inverse, thetau_from_rotation
+from ..scenario import Scenario
+
+Array = np.ndarray
+
+
+@dataclass(eq=False)
+class Result:
+    """A recorded run. Arrays have one row per measured iteration (0..iterations), velocities one per step."""
+
+    title: str
+    scenario: Scenario
+    stop_reason: str
+    iterations: int
+    dt: float
+    feature_labels: tuple[str, ...]
+    desired_features: Array  # (k,)
+    t: Array  # (K+1,)
+    cMo: Array  # (K+1, 4, 4)
+    features: Array  # (K+1, k)
+    error: Array  # (K+1, k)
+    error_norm: Array  # (K+1,)
+    velocity: Array  # (K, 6)
+    condition: Array  # (K+1,) condition number of L-hat
+    in_view: Array  # (K+1,) how many target points project inside the image
+    n_points: int
+    #: (K+1,) ||L-hat - L||_F / ||L||_F at each iteration, for learned and Broyden estimates (else None)
+    estimate_error: Array | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+    #: (K, n) the platform's command at each step (None: the same as ``velocity``)
+    command_series: Array | None = None
+    command_labels: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz")
+    #: what the command is, in words ("camera twist", "end-effector twist", "joint velocities")
+    command_name: str = "camera twist"
+    #: (K+1, n) joint positions of a platform with joints, else None
+    joints: Array | None = None
+    #: named extra series, one row per measurement or per step
+    series: dict[str, Array] = field(default_factory=dict)
+
+    @property
+    def command(self) -> Array:
+        """(K, n) what the platform was commanded at each step."""
+        return self.velocity if self.command_series is None else self.command_series
+
+    @property
+    def converged(self) -> bool:
+        return self.stop_reason == "converged"
+
+    @property
+    def time(self) -> float:
+        """Time of the last measurement, s (iterations x dt)."""
+        return self.iterations * self.dt
+
+    @property
+    def final_cMo(self) -> Array:
+        return self.cMo[-1]
+
+    @property
+    def final_error_norm(self) -> float:
+        return float(self.error_norm[-1])
+
+    @property
+    def wMc(self) -> Array:
+        """(K+1, 4, 4) camera poses in the world (= object) frame."""
+        R = self.cMo[:, :3, :3]
+        t = self.cMo[:, :3, 3]
+        out = np.zeros_like(self.cMo)
+        Rt = np.transpose(R, (0, 2, 1))
+        out[:, :3, :3] = Rt
+        out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, t)
+        out[:, 3, 3] = 1.0
+        return out
+
+    @cached_property
+    def image_points(self) -> Array:
+        """(K+1, N, 2) pixel coordinates of the target points in the true image (what the camera sees)."""
+        points_c = np.einsum("kij,nj->kni", self.cMo[:, :3, :3], self.scenario.target.build().points)
+        points_c += self.cMo[:, None, :3, 3]
+        camera = self.scenario.camera
+        return camera.normalized_to_pixel(camera.project_normalized(points_c))
+
+    @cached_property
+    def desired_image_points(self) -> Array:
+        """(N, 2) pixel coordinates of the target points seen from the goal pose."""
+        points_c = transform_points(self.scenario.cdMo, self.scenario.target.build().points)
+        camera = self.scenario.camera
+        return camera.normalized_to_pixel(camera.project_normalized(points_c))
+
+    @property
+    def camera_path(self) -> Array:
+        """(K+1, 3) camera origin in the world (= object) frame, m."""
+        return self.wMc[:, :3, 3]
+
+    @property
+    def final_pose_error(self) -> tuple[float, float]:
+        """(translation m, rotation deg) between the final camera and the goal camera."""
+        cdMc = self.scenario.cdMo @ inverse(self.final_cMo)
+        return float(np.linalg.norm(cdMc[:3, 3])), float(np.degrees(np.linalg.norm(thetau_from_rotation(cdMc[:3, :3]))))
+
+    @property
+    def local_minimum(self) -> bool:
+        """True when the camera stopped moving while the error did not vanish: L-hat^+ e ~ 0, e != 0.
+
+        Rule: the run hit max_iterations, the last velocity is below 1% of the
+        largest one relative to how much the error decreased
+        (||v_K|| / max ||v|| < 0.01 ||e_K|| / ||e_0||), and ||e_K|| is still
+        above 10 x tolerance.
+        """
+        if self.stop_reason != "max_iterations" or len(self.velocity) == 0:
+            return False
+        speeds = np.linalg.norm(self.velocity, axis=1)
+        if speeds.max() == 0.0 or self.error_norm[0] == 0.0:
+            return False
+        error_ratio = self.error_norm[-1] / self.error_norm[0]
+        return bool(speeds[-1] / speeds.max() < 0.01 * error_ratio
+                    and self.error_norm[-1] > 10 * self.scenario.control.tolerance)
+
+    def to_dict(self, trajectory: bool = True) -> dict[str, Any]:
+        """The JSON structure of DESIGN.md (non-finite numbers become None)."""
+        translation_error, rotation_error = self.final_pose_error
+        out: dict[str, Any] = {
+            "title": self.title,
+            "source": self.scenario.source,
+            "law": self.scenario.control.law,
+            "features_type": self.scenario.features,
+            "camera_mount": self.scenario.camera_mount,
+            "stop_reason": self.stop_reason,
+            "converged": self.converged,
+            "local_minimum": self.local_minimum,
+            "iterations": self.iterations,
+            "time": self.time,
+            "final_error_norm": self.final_error_norm,
+            "final_cMo": self.final_cMo.tolist(),
+            "final_translation_error": translation_error,
+            "final_rotation_error_deg": rotation_error,
+            "feature_labels": list(self.feature_labels),
+            "desired_features": self.desired_features.tolist(),
+            "notes": list(self.scenario.notes),
+            **self.extra,
+        }
+        if trajectory:
+            out["trajectory"] = {
+                "t": self.t.tolist(),
+                "error_norm": self.error_norm.tolist(),
+                "cMo": self.cMo.tolist(),
+                "velocity": self.velocity.tolist(),
+                "features": self.features.tolist(),
+                "condition": self.condition.tolist(),
+                "in_view": self.in_view.tolist(),
+            }
+            if self.estimate_error is not None:
+                out["trajectory"]["estimate_error"] = self.estimate_error.tolist()
+            out["trajectory"]["command"] = self.command.tolist()
+            if self.joints is not None:
+                out["trajectory"]["joints"] = self.joints.tolist()
+        return finite_or_none(out)
+
+
+def finite_or_none(value: Any) -> Any:
+    """A JSON-ready copy where every non-finite float is None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [finite_or_none(v) for v in value]
+    return value
