@@ -20,12 +20,8 @@ from ..control.interaction import (BroydenInteraction, CurrentInteraction, Depth
                                    InteractionEstimate, LearnedInteraction, MeanInteraction)
 from ..control.laws import ContinuousSequencing, ProportionalLaw, Saturation
 from ..control.reference import ConstantReference, Reference
-from ..features import LogDepth, Observation, OriginPoint, PixelPoints, Points3D, Task, ThetaU, Translation, ImagePoints
-from ..features import observe
-from ..features.lines import CylinderLimbs, Lines
-from ..features.moments import EllipseMoments, PolygonMoments, plane_parameters, polygon_moments
-from ..features.points import PolarPoints, SphericalPoints, UnifiedPoints
-from ..features.segments import Segments
+from ..features import LogDepth, Observation, OriginPoint, Task, ThetaU, Translation, observe
+from ..features.registry import FEATURE_TYPES, BuildContext, feature_type
 from ..geometry import pose
 from ..robots import FreeFlyingCamera, Platform, TargetOnEndEffector
 from ..scenario import Scenario, ScenarioError
@@ -34,59 +30,22 @@ from .measure import CameraSensor, Sensor
 
 Array = np.ndarray
 
-#: why a feature type can be undefined at the goal, for the message
-UNDEFINED_AT_GOAL = {
-    "points_polar": "(a point at the principal point has no angle theta)",
-    "moments": "(a centrally symmetric target, such as a square, has no invariants r1, r2 nor orientation: "
-               "use a polygon without symmetry)",
-    "moments_cog_area_alpha": "(a target with no principal axis, such as a square seen head-on, has no "
-                              "orientation alpha: use a polygon)",
-}
-
-
 def build_task(scenario: Scenario, target: Target) -> Task:
-    """The features a scenario's law regulates (README, "Laws and their features")."""
+    """The features a scenario's law regulates (README, "Laws and their features"): PBVS's and 2.5D's own,
+    or the feature type ``features.type`` names, built by its registry entry (``features/registry.py``)."""
     control = scenario.control
-    n = target.n_points
     if control.law == "pbvs":
         return Task([Translation(control.pbvs_translation), ThetaU(control.pbvs_rotation)])
     if control.law == "2.5d":
         return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
-    kind = scenario.features
-    if kind == "points" and scenario.camera.xi != 0.0:
-        return Task([UnifiedPoints(n, scenario.camera.xi)])
-    if kind == "points":
-        return Task([ImagePoints(n)])
-    if kind == "points_pixels":
-        return Task([PixelPoints(n, scenario.believed_camera)])
-    if kind == "points_3d":
-        return Task([Points3D(n)])
-    if kind == "points_polar":
-        return Task([PolarPoints(n)])
-    if kind == "points_spherical":
-        return Task([SphericalPoints(n)])
-    if kind in ("segments", "segments_normalized"):
-        return Task([Segments(target.edges, normalized=kind == "segments_normalized")])
-    if kind == "lines":
-        if target.lines is not None:
-            return Task([Lines(target.lines[:, :3], target.lines[:, 3:])])
-        ends = np.array(target.edges)
-        return Task([Lines(target.points[ends[:, 0]], target.points[ends[:, 1]] - target.points[ends[:, 0]])])
-    if kind == "ellipse":
-        return Task([EllipseMoments(target.kind, target.center, target.radius,
-                                    target.normal if target.normal is not None else np.array([0.0, 0.0, 1.0]))])
-    if kind == "cylinder":
-        return Task([CylinderLimbs(target.center, target.direction, target.radius)])
-    if kind in ("moments", "moments_cog_area_alpha"):
-        # the normalised area an = Z* sqrt(a* / a) needs the goal's depth and image area
-        cdMo = scenario.cdMo
-        goal = observe(cdMo, cdMo, target.points, scenario.camera, None if scenario.calibration.is_exact
-                       else scenario.believed_camera)
-        area = float(polygon_moments(goal.xy, 0)[0, 0])
-        depth = 1.0 / plane_parameters(cdMo, target.normal, target.points[0])[2]
-        family = "moments" if kind == "moments" else "cog_area_alpha"
-        return Task([PolygonMoments(target.points, target.normal, family, desired_depth=depth, desired_area=area)])
-    raise ValueError(f"unknown feature type {kind!r}")
+    context = BuildContext(target=target, camera=scenario.camera, cdMo=scenario.cdMo,
+                           believed=None if scenario.calibration.is_exact else scenario.believed_camera)
+    return Task(feature_type(scenario.features).build(context))
+
+
+def undefined_at_goal(features: str) -> str:
+    """Why a feature type can be undefined at the goal, for the message ("" when it has no known reason)."""
+    return FEATURE_TYPES[features].undefined_at_goal if features in FEATURE_TYPES else ""
 
 
 @dataclass
@@ -190,7 +149,7 @@ def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
     if not (np.isfinite(s_star).all() and np.isfinite(L_star).all()):
         raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
                             "the features or their interaction matrix are undefined at the goal pose "
-                            + UNDEFINED_AT_GOAL.get(scenario.features, ""))
+                            + undefined_at_goal(scenario.features))
     image_based = (task.uses_image or sensor.pose_method) and not sensor.from_image
     sensor.pixel_sigma = scenario.noise.pixel_sigma if image_based else 0.0
     interaction = build_interaction(scenario, task, s_star, params_star, sensor)
