@@ -421,6 +421,7 @@ def test_feature_plot_is_labelled_by_the_core():
 # ---------------------------------------------------------------------------------------------- camera images
 
 from vsdemo import views as core_views  # noqa: E402
+from vsdemo.stereo import figures as study_figures, phase as study_phase  # noqa: E402
 from vsdemo.app import image_view as app_image_view  # noqa: E402
 from vsdemo.app.session import CAMERA_IMAGES  # noqa: E402
 from vsdemo.vision import layers as core_layers  # noqa: E402
@@ -556,7 +557,7 @@ def test_a_stereo_lesson_shows_both_cameras_both_images_and_the_seven_laws(app):
         assert run.label == "2. Simplified stereo 2D point"
         # the run's frustum is the true left camera, its child the right one, a baseline apart
         assert session.scene.right_cameras[0] is not None
-        wMl, wMr = run.stereo.camera_poses()
+        wMl, wMr = core_views.stereo_world_cameras(run.result)
         np.testing.assert_allclose(run.wMc, wMl)
         np.testing.assert_allclose(wMl[0] @ run.lMr, wMr[0], atol=1e-12)
         np.testing.assert_allclose(session.scene.right_cameras[0].position, run.lMr[:3, 3])
@@ -583,19 +584,19 @@ def test_stereo_compare_and_the_rig_error_switch(app):
         session.panel.lesson.value = STEREO_TITLE
         session.panel.compare.value = True
         assert session.panel.compare_with.value == "law 1. Stereo 2D point"
-        first, second = (run.result.study.summary() for run in session.runs)
+        first, second = (study_figures(run.result) for run in session.runs)
         assert first["omega_z_secondary"] > 0.05 > 1e-3 > second["omega_z_secondary"]
         session.panel.compare_with.value = "rig: perfectly calibrated"
         assert session.runs[1].label.endswith("perfect rig")
-        assert session.runs[1].result.study.summary()["image_error_positioning"] < 0.01
+        assert study_figures(session.runs[1].result)["image_error_positioning"] < 0.01
         session.panel.compare_with.value = "no secondary task"
-        assert session.runs[1].result.study.phase.max() == 0 and session.runs[0].result.study.phase.max() == 1
+        assert study_phase(session.runs[1].result).max() == 0 and study_phase(session.runs[0].result).max() == 1
         assert session.runs[1].label == "2. Simplified stereo 2D point (no secondary task)"
         session.panel.compare.value = False
         session.panel.rig_error.value = 0.0
-        assert session.runs[0].result.study.summary()["omega_z_positioning"] < 1e-6
+        assert study_figures(session.runs[0].result)["omega_z_positioning"] < 1e-6
         session.panel.rig_error.value = 2.0                     # twice the error: the rotation doubles
-        assert round(session.runs[0].result.study.summary()["omega_z_positioning"], 3) == 0.126
+        assert round(study_figures(session.runs[0].result)["omega_z_positioning"], 3) == 0.126
         session.panel.inverse.value = "plain pseudo-inverse L⁺"
         session.panel.rig_error.value = 1.0
         session.panel.law.value = "1. Stereo 2D point"
@@ -768,7 +769,7 @@ def test_dragging_the_stereo_rig_starts_the_run_from_there(app):
         session._start_moved(np.array(gizmo.wxyz), moved, "update")
         run = session.runs[0]
         np.testing.assert_allclose(inverse(run.result.cMo[0])[:3, 3], moved, atol=1e-9)   # the end-effector
-        np.testing.assert_allclose(run.wMc[0], inverse(run.result.cMo[0]) @ run.stereo.true_rig.eMl, atol=1e-9)
+        np.testing.assert_allclose(run.wMc[0], inverse(run.result.cMo[0]) @ run.scenario.stereo.true_rig.eMl, atol=1e-9)
         assert session.error is None and run.result.stop_reason == "max_iterations"
     finally:
         tab.close()

@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 from vsdemo.geometry import exp_se3, inverse, pose
-from vsdemo.stereo import (LAWS, PAPER_DESIRED_CENTRED, REPRESENTATIVE_ERROR, CalibrationError, StereoConfig,
-                           StereoRig, compare_laws, degrees, depth_from_disparity, paper_rig,
+from vsdemo.stereo import (LAWS, PAPER_DESIRED_CENTRED, REPRESENTATIVE_ERROR, CalibrationError, StereoRig,
+                           degrees, depth_from_disparity, figures, mean_abs_omega_z, paper_rig, phase,
                            point_depth_direct_interaction, point_from_disparity,
-                           point_from_disparity_jacobian, rig_fundamental, secondary_velocity,
-                           simulate_stereo)
+                           point_from_disparity_jacobian, rig_fundamental, secondary_velocity)
 from vsdemo.vision.epipolar import epipolar_lines, epipolar_residuals, essential_from_pose
 from vsdemo.vision.triangulation import triangulate, triangulate_parallel_rig
 
@@ -221,6 +220,41 @@ def test_secondary_velocity_is_the_papers_circle():
 
 
 # ---------------------------------------------------------------- the simulation and the finding
+#
+# The study's run is the stereo-seven-laws lesson on the one loop (vsdemo.simulate); ``study_run``
+# sets its law, its rig error (a CalibrationError, written as the scenario's [calibration] table),
+# its inverse and its phases.
+
+
+def _calibration_table(error):
+    return {"left_misalignment_deg": np.degrees(error.left_misalignment).tolist(),
+            "right_misalignment_deg": np.degrees(error.right_misalignment).tolist(),
+            "left_focal_scale": list(error.left_focal_scale), "right_focal_scale": list(error.right_focal_scale),
+            "left_principal_offset": list(error.left_principal_offset),
+            "right_principal_offset": list(error.right_principal_offset), "baseline_error": error.baseline_error}
+
+
+def study_run(law, error=None, *, plain=False, secondary=True, gain=1.0, rank=None):
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+
+    overrides = {"control.law": law, "control.gain": gain, "calibration": _calibration_table(error or CalibrationError())}
+    if plain:
+        overrides["control.inverse"] = "plain"
+    if not secondary:
+        overrides.update({"secondary": None, "control.max_iterations": 300})
+    simulation = vsdemo.Simulation(load_lesson("stereo-seven-laws").with_overrides(overrides))
+    if rank is not None:  # a rank of our own choosing, past the scenario's design_rank | plain
+        simulation.parts.law.rank = rank
+    return simulation.run()
+
+
+def compare_laws(error):
+    return {name: study_run(name, error) for name in LAWS}
+
+
+def omega_z_last_50(r):
+    return mean_abs_omega_z(r.command[:, 5], phase(r)[:r.iterations], 0, 50)
 
 
 @pytest.fixture(scope="module")
@@ -234,23 +268,25 @@ def miscalibrated():
 
 
 def test_simulation_records_one_entry_per_iteration(calibrated):
+    from vsdemo.views import stereo_world_cameras
+
     r = calibrated["stereo_2d_point"]
     assert r.iterations == 600 and r.stop_reason == "max_iterations"
     # DESIGN.md's loop: measurements 0..600, steps 0..599
-    assert r.wMe.shape == (601, 4, 4) and r.s.shape == (601, 4) and r.velocity.shape == (600, 6)
-    assert r.error.shape == (601, 4) and calibrated["point_3d"].error.shape == (601, 3)
-    assert np.allclose(np.diff(r.t), 0.033) and np.array_equal(r.omega_z, r.velocity[:, 5])
-    assert r.phase.sum() == 301 and r.step_phase.sum() == 300 and r.in_view
-    wMl, wMr = r.camera_poses()
+    assert r.cMo.shape == (601, 4, 4) and r.features.shape == (601, 4) and r.command.shape == (600, 6)
+    assert r.series["law_error"].shape == (601, 4) and calibrated["point_3d"].series["law_error"].shape == (601, 3)
+    assert np.allclose(np.diff(r.t), 0.033)
+    assert phase(r).sum() == 301 and phase(r)[:r.iterations].sum() == 300 and r.in_view.all()
+    wMl, wMr = stereo_world_cameras(r)
     assert np.allclose(np.linalg.norm(wMl[:, :3, 3] - wMr[:, :3, 3], axis=1), 0.118)
-    # the first step applies v_0 exactly: wMe_1 = wMe_0 exp(v_0 dt)
-    assert np.allclose(r.wMe[1], r.wMe[0] @ exp_se3(r.velocity[0] * 0.033))
+    # the first step applies v_0 exactly: wMe_1 = wMe_0 exp(v_0 dt) (the rig frame is e here)
+    wMe = [inverse(eMo) for eMo in r.cMo[:2]]
+    assert np.allclose(wMe[1], wMe[0] @ exp_se3(r.command[0] * 0.033))
 
 
 @pytest.mark.parametrize("name", list(LAWS))
 def test_every_law_converges_and_stops_rotating_without_calibration_error(calibrated, name):
-    r = calibrated[name]
-    summary = r.summary()
+    summary = figures(calibrated[name])
     assert summary["image_error_positioning"] < 0.01                 # pixels, after 300 iterations
     assert summary["omega_z_positioning"] < 1e-6
     assert summary["omega_z_secondary"] < 3e-3
@@ -258,29 +294,29 @@ def test_every_law_converges_and_stops_rotating_without_calibration_error(calibr
 
 def test_secondary_task_moves_the_rig_on_a_sphere_about_the_point(calibrated):
     r = calibrated["stereo_2d_point"]
-    origins = r.wMe[r.phase == 1][:, :3, 3]
+    origins = np.array([inverse(eMo)[:3, 3] for eMo in r.cMo[phase(r) == 1]])
     distance = np.linalg.norm(origins, axis=1)                      # the point is the world origin
     assert np.abs(distance - 0.4425).max() < 1e-3
     # min-norm projection: the orbit's radius is about 0.2 A Z*^2 / (1 + Z*^2) = 2 cm
     radius = np.linalg.norm(origins - origins.mean(axis=0), axis=1).mean()
     assert 0.015 < radius < 0.025
-    assert r.summary()["image_error_secondary"] < 0.01
+    assert figures(r)["image_error_secondary"] < 0.01
 
 
 def test_simplified_stereo_law_keeps_rotating_about_the_optical_axis_with_a_miscalibrated_rig(miscalibrated):
     r = miscalibrated["simplified_stereo_2d_point"]
-    summary = r.summary()
+    summary = figures(r)
     assert 0.05 < summary["omega_z_positioning"] < 0.08             # rad/s, measured 0.062
     assert 0.05 < summary["omega_z_secondary"] < 0.08
     # the image converges (to a residual set by the calibration error), the rotation does not stop
     assert summary["image_error_positioning"] < 6.0
     assert summary["speed_positioning"] == pytest.approx(summary["omega_z_positioning"], rel=1e-2)
-    assert np.degrees(np.sum(r.omega_z * r.config.dt)) > 60.0     # more than 60 degrees over the run
+    assert np.degrees(np.sum(r.command[:, 5] * r.dt)) > 60.0     # more than 60 degrees over the run
 
 
 @pytest.mark.parametrize("name", [n for n in LAWS if n != "simplified_stereo_2d_point"])
 def test_the_other_laws_stop_rotating_with_a_miscalibrated_rig(miscalibrated, name):
-    summary = miscalibrated[name].summary()
+    summary = figures(miscalibrated[name])
     assert summary["omega_z_positioning"] < 1e-5
     assert summary["omega_z_secondary"] < 3e-3                      # laws (17), (18): a 2e-3 oscillation
     assert summary["speed_positioning"] < 1e-3
@@ -291,10 +327,10 @@ def test_simplified_rotation_matches_the_closed_form():
     """A right camera pitched by a: v_r - v_l = Fv a at the goal; only the omega_z column of
     eq. (11) separates v_l from v_r, with weight u* Fv / Fu each, so omega_z = lambda Fu a / (2 u*)."""
     for angle_deg, gain in ((0.5, 1.0), (1.0, 1.0), (1.0, 0.5)):
-        config = StereoConfig(law="simplified_stereo_2d_point", gain=gain, secondary_iterations=0,
-                              error=CalibrationError(right_misalignment=degrees([angle_deg, 0.0, 0.0])))
+        error = CalibrationError(right_misalignment=degrees([angle_deg, 0.0, 0.0]))
         predicted = gain * 300.0 * math.radians(angle_deg) / (2 * 40.0)
-        assert simulate_stereo(config).mean_abs_omega_z(0, 50) == pytest.approx(predicted, rel=0.015)
+        r = study_run("simplified_stereo_2d_point", error, secondary=False, gain=gain)
+        assert omega_z_last_50(r) == pytest.approx(predicted, rel=0.015)
 
 
 @pytest.mark.parametrize("error, rotates", [
@@ -308,8 +344,7 @@ def test_simplified_rotation_matches_the_closed_form():
     (CalibrationError(left_principal_offset=(0.0, -5.0), right_principal_offset=(0.0, 5.0)), True),
 ], ids=["focal", "baseline", "yaw", "common-pitch", "relative-pitch", "relative-roll", "v0"])
 def test_only_errors_that_break_the_nominal_epipolar_constraint_make_the_simplified_law_rotate(error, rotates):
-    config = StereoConfig(law="simplified_stereo_2d_point", error=error, secondary_iterations=0)
-    omega_z = simulate_stereo(config).mean_abs_omega_z(0, 50)
+    omega_z = omega_z_last_50(study_run("simplified_stereo_2d_point", error, secondary=False))
     assert (omega_z > 5e-3) if rotates else (omega_z < 1e-5)
 
 
@@ -317,25 +352,26 @@ def test_plain_pseudo_inverse_makes_the_stereo_2d_point_law_spin_and_retreat():
     """The modelling choice that decides law (1): its L has a fourth singular value (1/1900 of the
     largest at the start, 1/680 once it spins and retreats) on miscalibrated data, and the plain
     L^+ inverts it."""
-    r = simulate_stereo(StereoConfig(law="stereo_2d_point", error=REPRESENTATIVE_ERROR, rank=None))
-    assert r.mean_abs_omega_z(0, 50) > 10.0                        # rad/s, measured 15.65
-    assert round(r.singular_values[0, 0] / r.singular_values[0, 3], -2) == 1900
-    assert r.z_hat[299] > 4.0                                      # from 0.56 m: it retreats
-    assert (r.singular_values[299, 3] / r.singular_values[299, 0]) < 2e-3
+    r = study_run("stereo_2d_point", REPRESENTATIVE_ERROR, plain=True)
+    sv = r.series["singular_values"]
+    assert omega_z_last_50(r) > 10.0                               # rad/s, measured 15.65
+    assert round(sv[0, 0] / sv[0, 3], -2) == 1900
+    assert r.series["z_hat"][299] > 4.0                            # from 0.56 m: it retreats
+    assert (sv[299, 3] / sv[299, 0]) < 2e-3
 
 
 def test_truncating_the_simplified_law_to_rank_3_removes_its_rotation():
-    r = simulate_stereo(StereoConfig(law="simplified_stereo_2d_point", error=REPRESENTATIVE_ERROR, rank=3))
-    assert r.mean_abs_omega_z(0, 50) < 1e-4 and r.mean_abs_omega_z(1) < 1e-4
+    r = study_run("simplified_stereo_2d_point", REPRESENTATIVE_ERROR, rank=3)
+    assert omega_z_last_50(r) < 1e-4 and mean_abs_omega_z(r.command[:, 5], phase(r)[:r.iterations], 1) < 1e-4
 
 
 def test_plain_pseudo_inverse_changes_nothing_for_the_other_laws():
     for name in LAWS:
         if name == "stereo_2d_point":
             continue
-        design = simulate_stereo(StereoConfig(law=name, error=REPRESENTATIVE_ERROR, secondary_iterations=0))
-        plain = simulate_stereo(StereoConfig(law=name, error=REPRESENTATIVE_ERROR, secondary_iterations=0, rank=None))
-        assert np.allclose(design.velocity, plain.velocity, atol=1e-9)
+        design = study_run(name, REPRESENTATIVE_ERROR, secondary=False)
+        plain = study_run(name, REPRESENTATIVE_ERROR, secondary=False, plain=True)
+        assert np.allclose(design.command, plain.command, atol=1e-9)
 
 
 def test_pseudo_inverse_is_numpys_or_truncated_at_the_rank():

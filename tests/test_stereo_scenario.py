@@ -11,8 +11,10 @@ import vsdemo
 from vsdemo.cli import main
 from vsdemo.lessons import find_lesson, load_lesson
 from vsdemo.scenario import STEREO_LAWS, ScenarioError, load_scenario
-from vsdemo.sim import StereoRun, stereo_config
-from vsdemo.stereo import REPRESENTATIVE_ERROR, StereoConfig, simulate_stereo
+from vsdemo.geometry import inverse
+from vsdemo.stereo import (PAPER_AMPLITUDE, PAPER_BASELINE, PAPER_DT, PAPER_FU, PAPER_FV, PAPER_GAIN, PAPER_OMEGA,
+                           PAPER_POSITIONING_ITERATIONS, PAPER_SECONDARY_GAIN, REPRESENTATIVE_ERROR, figures,
+                           paper_start_wMe, phase)
 
 LESSON = "stereo-seven-laws"
 
@@ -47,34 +49,38 @@ def minimal(**sections):
 
 def test_the_lesson_is_the_studys_representative_run(lesson, runs):
     """The lesson's keys describe exactly the study's rig, error, start, goal and phases."""
-    config = stereo_config(lesson)
-    assert config.error == REPRESENTATIVE_ERROR
-    assert np.allclose(config.desired_centred, [40.0, 0.0, -40.0, 0.0], atol=1e-9)
-    for law in ("stereo_2d_point", "simplified_stereo_2d_point", "point_2d_z_direct"):
-        study = simulate_stereo(StereoConfig(law=law, error=REPRESENTATIVE_ERROR))
-        assert np.allclose(runs[law].velocity, study.velocity, atol=1e-12)
-        assert np.allclose(runs[law].features, study.s, atol=1e-9)
+    setup, c = lesson.stereo, lesson.control
+    assert setup.error == REPRESENTATIVE_ERROR
+    assert (setup.rig.left.fx, setup.rig.left.fy, setup.rig.baseline) == (PAPER_FU, PAPER_FV, PAPER_BASELINE)
+    assert np.allclose(setup.rig.centred(runs["stereo_2d_point"].desired_features), [40.0, 0.0, -40.0, 0.0],
+                       atol=1e-9)
+    assert np.allclose(inverse(lesson.cMo), paper_start_wMe(), atol=1e-12)
+    assert (c.dt, c.gain, c.max_iterations) == (PAPER_DT, PAPER_GAIN, 600)
+    secondary = setup.secondary
+    assert (secondary.kind, secondary.start_iteration, secondary.amplitude, secondary.gain) == \
+        ("circle", PAPER_POSITIONING_ITERATIONS, PAPER_AMPLITUDE, PAPER_SECONDARY_GAIN)
+    assert math.radians(secondary.omega_deg) == pytest.approx(PAPER_OMEGA, rel=1e-12)
 
 
 def test_a_stereo_run_is_a_result_with_the_contracts_shapes(runs):
     r = runs["stereo_2d_point"]
-    assert isinstance(r, StereoRun) and r.feature_labels == ("u_l", "v_l", "u_r", "v_r")
+    assert r.scenario.stereo is not None and r.feature_labels == ("u_l", "v_l", "u_r", "v_r")
     assert r.iterations == 600 and len(r.t) == 601 and r.velocity.shape == (600, 6)
     assert r.cMo.shape == (601, 4, 4) and r.features.shape == (601, 4)
     assert np.allclose(r.error, r.features - r.desired_features)
     assert np.allclose(r.error_norm, np.linalg.norm(r.error, axis=1))
     # cMo is the point in the end-effector frame: its image through the true rig is the measurement
     P_e = r.cMo[:, :3, 3]
-    assert np.allclose([r.study.true_rig.project(P) for P in P_e[:5]], r.features[:5], atol=1e-9)
-    assert np.allclose(r.image_points[:, 0], r.features[:, :2]) and np.allclose(r.right_image_points[:, 0],
-                                                                                r.features[:, 2:])
+    assert np.allclose([r.scenario.stereo.true_rig.project(P) for P in P_e[:5]], r.features[:5], atol=1e-9)
+    # the command is the end-effector twist; with the rig at e (eMrig = I) it is the rig's twist too
+    assert np.array_equal(r.command, r.velocity)
 
 
 # ---------------------------------------------------------------- what the lesson's text says
 
 
 def test_every_law_stops_5_to_7_pixels_short_of_the_unreachable_goal(runs, lesson):
-    shortfalls = [r.study.summary()["image_error_positioning"] for r in runs.values()]
+    shortfalls = [figures(r)["image_error_positioning"] for r in runs.values()]
     assert all(r.stop_reason == "max_iterations" for r in runs.values())
     assert (round(min(shortfalls), 1), round(max(shortfalls), 1)) == (5.2, 7.2)
     assert "5.2 to 7.2 pixels short" in lesson.lesson.text
@@ -82,9 +88,9 @@ def test_every_law_stops_5_to_7_pixels_short_of_the_unreachable_goal(runs, lesso
 
 def test_the_simplified_law_keeps_turning_about_the_optical_axis(runs, lesson):
     r = runs["simplified_stereo_2d_point"]
-    summary = r.study.summary()
+    summary = figures(r)
     assert round(summary["omega_z_positioning"], 3) == 0.062 and round(summary["omega_z_secondary"], 3) == 0.062
-    turned = math.degrees(float(np.sum(r.study.omega_z)) * r.dt)
+    turned = math.degrees(float(np.sum(r.command[:, 5])) * r.dt)
     assert round(abs(turned)) == 73
     for figure in ("0.062 rad/s", "73°"):
         assert figure in lesson.lesson.text
@@ -96,7 +102,7 @@ def test_the_simplified_law_keeps_turning_about_the_optical_axis(runs, lesson):
 ])
 def test_the_other_laws_stop_turning_with_the_quoted_figures(runs, law, positioning, secondary):
     """The text quotes each figure to one significant digit (0 for what is below 1e-20)."""
-    summary = runs[law].study.summary()
+    summary = figures(runs[law])
 
     def one_digit(value):
         return 0.0 if value < 1e-20 else float(f"{value:.0e}")
@@ -108,24 +114,24 @@ def test_the_other_laws_stop_turning_with_the_quoted_figures(runs, law, position
 def test_laws_6_and_7_oscillate_with_zero_mean_also_with_a_perfect_rig(runs, calibrated_runs):
     for law in ("point_2d_z_camera", "point_2d_z_direct"):
         for r in (runs[law], calibrated_runs[law]):
-            w = r.study.omega_z[r.study.step_phase == 1]
+            w = r.command[:, 5][phase(r)[:r.iterations] == 1]
             assert np.abs(w).mean() > 1e-3 and abs(w.mean()) < 0.1 * np.abs(w).mean()
 
 
 def test_without_the_calibration_error_all_seven_converge_and_none_turns(calibrated_runs):
     for law, r in calibrated_runs.items():
-        summary = r.study.summary()
+        summary = figures(r)
         assert summary["image_error_positioning"] < 0.0055, law          # "to 0.005 pixels"
         assert summary["omega_z_positioning"] < 1e-6, law
 
 
 def test_law_1_with_the_plain_pseudo_inverse_spins_and_diverges(lesson, runs):
-    study = runs["stereo_2d_point"].study
-    sv = study.singular_values[study.phase == 0][-1]                     # at rest, end of the positioning
+    design = runs["stereo_2d_point"]
+    sv = design.series["singular_values"][phase(design) == 0][-1]       # at rest, end of the positioning
     assert round(sv[0] / sv[3], -2) == 4800                              # "1/4800 of the largest"
     r = vsdemo.simulate(lesson.with_overrides({"control.law": "stereo_2d_point", "control.inverse": "plain"}))
     assert r.stop_reason == "diverged"
-    assert round(r.study.summary()["omega_z_positioning"], 1) == 15.7
+    assert round(figures(r)["omega_z_positioning"], 1) == 15.7
     assert round(float(np.linalg.norm(r.cMo[-1, :3, 3]))) == 66         # "the point 66 m away"
     for figure in ("1/4800", "15.7 rad/s", "66 m"):
         assert figure in lesson.lesson.text
@@ -236,8 +242,8 @@ def test_mono_control_keys_on_a_stereo_scenario_are_said_in_notes():
 
 def test_without_a_secondary_task_every_frame_is_positioning(lesson):
     r = vsdemo.simulate(lesson.with_overrides({"secondary": None}))
-    assert r.stop_reason == "max_iterations" and len(r.study.phase) == 601
-    assert r.study.phase.max() == 0                                    # the last frame too
+    assert r.stop_reason == "max_iterations" and len(phase(r)) == 601
+    assert phase(r).max() == 0                                         # the last frame too
 
 
 def test_a_secondary_table_without_a_task_says_its_keys_do_not_act():
@@ -247,12 +253,13 @@ def test_a_secondary_table_without_a_task_says_its_keys_do_not_act():
 
 
 def test_the_condition_number_counts_the_inverted_singular_values_only(lesson, runs):
-    design = runs["stereo_2d_point"].study
-    sv = design.singular_values
+    design = runs["stereo_2d_point"]
+    sv = design.series["singular_values"]
     np.testing.assert_allclose(design.condition, sv[:, 0] / sv[:, 2])       # rank 3 by design
     plain = vsdemo.simulate(lesson.with_overrides({"control.law": "stereo_2d_point", "control.inverse": "plain",
-                                                    "control.max_iterations": 50, "secondary": None})).study
-    np.testing.assert_allclose(plain.condition, plain.singular_values[:, 0] / plain.singular_values[:, 3])
+                                                    "control.max_iterations": 50, "secondary": None}))
+    sv = plain.series["singular_values"]
+    np.testing.assert_allclose(plain.condition, sv[:, 0] / sv[:, 3])
 
 
 def test_vsdemo_run_says_the_study_figures_in_one_line(capsys):
@@ -279,7 +286,7 @@ def test_the_rotation_grows_with_the_rig_error(lesson):
     def omega_z(factor):
         raw = dict(lesson.raw)
         raw["calibration"] = scaled_stereo_error(lesson.raw["calibration"], factor)
-        return vsdemo.simulate(load_scenario(raw, source=lesson.source)).study.summary()["omega_z_positioning"]
+        return figures(vsdemo.simulate(load_scenario(raw, source=lesson.source)))["omega_z_positioning"]
 
     once, twice = omega_z(1.0), omega_z(2.0)
     assert round(twice, 3) == 0.126 and "0.126 rad/s" in lesson.lesson.text

@@ -16,7 +16,6 @@ import pytest
 from vsdemo import views
 from vsdemo.camera import PinholeCamera
 from vsdemo.geometry import inverse, pose, pose_from_vector, thetau_from_rotation
-from vsdemo.stereo import REPRESENTATIVE_ERROR, StereoConfig, simulate_stereo
 from vsdemo.targets import point_cloud, square
 
 CAMERA = PinholeCamera()
@@ -215,16 +214,25 @@ def test_degenerate_homographies_give_no_candidates_and_a_reason(case, c2Mo, poi
 # --------------------------------------------------------------------------- stereo frame
 
 
+def stereo_run(steps, **overrides):
+    """The stereo lesson (its representative rig error) for ``steps`` positioning steps, no secondary task."""
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+
+    return vsdemo.simulate(load_lesson("stereo-seven-laws").with_overrides(
+        {"control.law": "stereo_2d_point", "control.max_iterations": steps, "secondary": None, **overrides}))
+
+
 @pytest.fixture(scope="module")
 def misaligned_run():
-    return simulate_stereo(StereoConfig(error=REPRESENTATIVE_ERROR, positioning_iterations=40, secondary_iterations=0))
+    return stereo_run(40)
 
 
 @pytest.mark.parametrize("k", [0, 7, 39])
 def test_true_rig_epipolar_lines_pass_through_the_matching_points(misaligned_run, k):
     frame = views.stereo_frame(misaligned_run, k)
     assert frame.k == k
-    assert np.array_equal(frame.left, misaligned_run.s[k, :2]) and np.array_equal(frame.right, misaligned_run.s[k, 2:])
+    assert np.array_equal(frame.left, misaligned_run.features[k, :2]) and np.array_equal(frame.right, misaligned_run.features[k, 2:])
     assert distance_to_line(frame.right, frame.true_line_in_right) < 1e-9
     assert distance_to_line(frame.left, frame.true_line_in_left) < 1e-9
     # the misaligned rig's lines are not the nominal rows: the measured pair violates v_l = v_r
@@ -240,34 +248,34 @@ def test_nominal_rig_lines_are_image_rows(misaligned_run, k):
         (u0, v0), (u1, v1) = segment
         assert abs(v1 - v0) < 1e-9 * abs(u1 - u0)  # slope 0
         assert v0 == pytest.approx(v_other, abs=1e-9)
-        assert sorted([u0, u1]) == pytest.approx([0.0, misaligned_run.true_rig.right.width])
+        assert sorted([u0, u1]) == pytest.approx([0.0, misaligned_run.scenario.stereo.true_rig.right.width])
 
 
 def test_tracks_poses_and_clamping(misaligned_run):
     frame = views.stereo_frame(misaligned_run, 12)
     assert frame.left_track.shape == frame.right_track.shape == (13, 2)
     assert np.array_equal(frame.left_track[-1], frame.left)
-    assert np.array_equal(frame.right_track[0], misaligned_run.s[0, 2:])
-    wMl, wMr = misaligned_run.camera_poses()
+    assert np.array_equal(frame.right_track[0], misaligned_run.features[0, 2:])
+    wMl, wMr = views.stereo_world_cameras(misaligned_run)
     assert np.array_equal(frame.wMl, wMl[12]) and np.array_equal(frame.wMr, wMr[12])
     assert np.array_equal(frame.point_w, [0.0, 0.0, 0.0])
-    assert np.array_equal(frame.left_desired, misaligned_run.s_star[:2])
+    assert np.array_equal(frame.left_desired, misaligned_run.desired_features[:2])
     last = views.stereo_frame(misaligned_run, 10_000)
     # 40 steps: measurements 0..40 (DESIGN.md's loop), the last frame is k = 40
     assert last.k == 40 and last.left_track.shape == (41, 2)
     assert views.stereo_frame(misaligned_run, -3).k == 0
     # the point seen through the true left camera projects at the measured pixel
     P = (inverse(frame.wMl) @ np.append(frame.point_w, 1.0))[:3]
-    assert np.allclose(misaligned_run.true_rig.left.K @ P / P[2], [*frame.left, 1.0], atol=1e-9)
+    assert np.allclose(misaligned_run.scenario.stereo.true_rig.left.K @ P / P[2], [*frame.left, 1.0], atol=1e-9)
 
 
 def test_readout_and_the_desired_pair(misaligned_run):
     frame = views.stereo_frame(misaligned_run, 39)
-    s = misaligned_run.s[39]
+    s = misaligned_run.features[39]
     assert f"{s[0] - s[2]:.1f} px" in frame.readout and f"{s[1] - s[3]:.2f} px" in frame.readout
-    assert f"{misaligned_run.z_hat[39]:.3f} m" in frame.readout
+    assert f"{misaligned_run.series['z_hat'][39]:.3f} m" in frame.readout
     # the desired pair satisfies the nominal constraint but not the misaligned rig's
     assert distance_to_line(frame.right_desired, frame.desired_line_in_right) > 1.0
-    aligned = views.stereo_frame(simulate_stereo(StereoConfig(positioning_iterations=5, secondary_iterations=0)), 4)
+    aligned = views.stereo_frame(stereo_run(5, calibration=None), 4)
     assert distance_to_line(aligned.right_desired, aligned.desired_line_in_right) < 1e-9
     assert distance_to_line(aligned.right, aligned.nominal_line_in_right) < 1e-9

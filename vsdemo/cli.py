@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
 from .scenario import ScenarioError, load_scenario, parse_override
-from .sim import Simulation, StereoRun, simulate
+from .sim import Simulation, simulate
 
 
 def _fail(message: str, code: int = 2) -> int:
@@ -44,13 +44,16 @@ def _summary(result) -> str:
     if result.local_minimum:
         words += " (local minimum: the camera stopped while the error did not vanish)"
     head = f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
-    if isinstance(result, StereoRun) and result.has_secondary_task and result.stop_reason == "max_iterations":
+    rig = result.scenario.stereo
+    if rig is not None and rig.has_secondary_task and result.stop_reason == "max_iterations":
         head = (f"{result.title}: ran its {result.iterations} iterations, positioning then the secondary task "
                 f"({result.time:.2f} s); ")
-    if isinstance(result, StereoRun):
-        figures = result.study.summary()
+    if rig is not None:
+        from .stereo import figures as study_figures
+
+        figures = study_figures(result)
         secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
-            if result.has_secondary_task else ""
+            if rig.has_secondary_task else ""
         return (head + f"final ||s - s*|| = {result.final_error_norm:.3g} px; the point {translation * 1000:.3g} mm "
                 f"from its goal position; mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of "
                 f"the positioning{secondary}")
@@ -96,8 +99,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     for name in args.files:
         try:
             scenario = load_scenario(name)
-            if scenario.stereo is None:
-                Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
+            Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
         except ScenarioError as error:
             print(f"vsdemo: {error}", file=sys.stderr)
             bad += 1
@@ -161,13 +163,16 @@ def _run_progress(max_iterations: int):
 
 
 def cmd_stereo(args: argparse.Namespace) -> int:
-    from .stereo import LAWS, REPRESENTATIVE_ERROR, CalibrationError, compare_laws
+    from .stereo import LAWS, figures
 
-    error = CalibrationError() if args.no_error else REPRESENTATIVE_ERROR
+    # the study's run is the stereo-seven-laws lesson (its rig, error, start, goal and phases)
+    lesson = load_scenario(find_lesson("stereo-seven-laws"))
     print(f"running the {len(LAWS)} laws of the stereo study...", file=sys.stderr, flush=True)
-    results = compare_laws(error)
-    table = {name: {k: (round(v, 9) if v == v else None) for k, v in result.summary().items()}
-             for name, result in results.items()}
+    table = {}
+    for name in LAWS:
+        overrides = {"control.law": name, **({"calibration": None} if args.no_error else {})}
+        result = simulate(lesson.with_overrides(overrides))
+        table[name] = {k: (round(v, 9) if v == v else None) for k, v in figures(result).items()}
     report = {"calibration_error": not args.no_error, "laws": table}
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":

@@ -17,6 +17,7 @@ import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -200,6 +201,20 @@ class StereoSetup:
     rig: stereo.StereoRig
     error: stereo.CalibrationError
     secondary: SecondaryConfig = field(default_factory=SecondaryConfig)
+
+    @cached_property
+    def true_rig(self) -> stereo.StereoRig:
+        """The rig that forms the images: the nominal one with the calibration error."""
+        return self.error.apply(self.rig)
+
+    @property
+    def miscalibrated(self) -> bool:
+        """Does the true rig differ from the nominal one (a desired pair it may not reach)?"""
+        return self.error != stereo.CalibrationError()
+
+    @property
+    def has_secondary_task(self) -> bool:
+        return self.secondary.kind == "circle"
 
 
 @dataclass(frozen=True)

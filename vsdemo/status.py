@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sim import Result, StereoRun
+from .sim import Result
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
 NEAR_SINGULAR_CONDITION = 1e3
@@ -156,12 +156,12 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
     cond = float(result.condition[k])
     if math.isfinite(cond) and cond > NEAR_SINGULAR_CONDITION:
         out.append(f"interaction matrix near-singular (condition number {format_condition(cond)})")
-    if isinstance(result, StereoRun) and i is not None:
+    if _rig(result) and i is not None:
         turning = turning_about_optical_axis(result, k)
         if turning is not None:
             out.append(turning)
     outside = result.n_points - int(result.in_view[k])
-    if outside > 0 and isinstance(result, StereoRun):
+    if outside > 0 and _rig(result):
         out.append("the point is outside an image of the rig")
     elif outside > 0:
         if result.scenario.target.kind in POINT_TARGETS:
@@ -173,12 +173,17 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
     return tuple(out)
 
 
-def turning_about_optical_axis(result: StereoRun, k: int) -> str | None:
+def _rig(result: Result) -> bool:
+    """Is it a stereo rig's run (its error in pixels, its own symptoms)?"""
+    return result.scenario.stereo is not None
+
+
+def turning_about_optical_axis(result: Result, k: int) -> str | None:
     """The stereo study's symptom at iteration k: omega_z stays while the image error does not change."""
     i = velocity_index(result, k)
     if i is None or k < TURNING_WINDOW:
         return None
-    omega_z = float(result.velocity[i, 5])
+    omega_z = float(result.command[i, 5])
     norms = result.error_norm[k - TURNING_WINDOW:k + 1]
     if abs(omega_z) < TURNING_OMEGA_Z or not norms.max() > 0:
         return None
@@ -188,21 +193,21 @@ def turning_about_optical_axis(result: StereoRun, k: int) -> str | None:
             f"{float(result.error_norm[k]):.3g} px")
 
 
-def _stereo_phase(result: Result, k: int) -> int:
-    """0 positioning, 1 the secondary task (a stereo run with one), else 0."""
-    if isinstance(result, StereoRun):
-        return int(result.study.phase[min(k, len(result.study.phase) - 1)])
-    return 0
+def _secondary_active(result: Result, k: int) -> bool:
+    """Does the secondary task act at measurement k (a run with one)?"""
+    active = result.series.get("secondary_active")
+    return active is not None and bool(active[min(k, len(active) - 1)])
 
 
 def error_words(result: Result, norm: float) -> str:
     """``||e|| = 0.469``, or for a stereo rig ``||s - s*|| = 5.23 px`` (its error is in pixels)."""
-    return f"||s - s*|| = {norm:.3g} px" if isinstance(result, StereoRun) else f"||e|| = {norm:.3g}"
+    return f"||s - s*|| = {norm:.3g} px" if _rig(result) else f"||e|| = {norm:.3g}"
 
 
-def _stereo_at_rest(result: StereoRun, norm: float, when: str = "") -> str:
+def _stereo_at_rest(result: Result, norm: float, when: str = "") -> str:
     """The words of a stereo rig that stopped short of its goal, with the cause when the rig is miscalibrated."""
-    cause = ": the true rig cannot reach the desired pair (its calibration error)" if result.rig_miscalibrated else ""
+    miscalibrated = result.scenario.stereo is not None and result.scenario.stereo.miscalibrated
+    cause = ": the true rig cannot reach the desired pair (its calibration error)" if miscalibrated else ""
     return f"at rest{when} with {error_words(result, norm)}{cause}"
 
 
@@ -227,8 +232,8 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "features_lost":
         why = result.extra.get("lost_reason", "a measurement failed")
         return "features_lost", f"stopped: features lost ({why}) {after}", "failure"
-    stereo_run = isinstance(result, StereoRun)
-    if stereo_run and result.has_secondary_task and reason == "max_iterations":
+    stereo_run = _rig(result)
+    if "secondary_active" in result.series and reason == "max_iterations":
         return ("completed", f"ran its {n} iterations (positioning, then the secondary task; t = {t:.2f} s): "
                 f"{error_words(result, result.final_error_norm)}", "ok")
     if stereo_run and result.local_minimum:
@@ -256,10 +261,10 @@ def describe(result: Result, k: int) -> Status:
         kind, headline, severity = _final(result)
         return Status(kind, headline, warnings, severity)
     norm = float(result.error_norm[k])
-    if _stereo_phase(result, k) == 1:
+    if _secondary_active(result, k):
         return Status("secondary", f"secondary task: circling the point, {error_words(result, norm)}", warnings,
                       "warning" if warnings else "ok")
-    if stalled(result, k) and isinstance(result, StereoRun):
+    if stalled(result, k) and _rig(result):
         return Status("local_minimum", _stereo_at_rest(result, norm), warnings, "warning")
     if stalled(result, k):
         return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")

@@ -34,7 +34,7 @@ behind the rig, so the paper's sign convention for u differs from its eq. (5) so
 We keep eq. (5) and the magnitudes: ``u_l* = +40, u_r* = -40, v* = 0`` (centred pixels), a
 point on the rig's axis at ``Z* = b Fu / 80 = 0.4425 m``.
 
-The study's finding, as this simulation shows it (``compare_laws(CalibrationError(...))``;
+The study's finding, as this simulation shows it (the lesson ``stereo-seven-laws``, ``vsdemo stereo``;
 left camera misaligned by (0.5, -0.5, 1) deg, right by (-0.5, 0.5, -0.5) deg, focal lengths
 off by 3 %, baseline by +3 mm; mean |omega_z| in rad/s over the last 50 positioning
 iterations / over the secondary task; tests/test_stereo.py asserts it):
@@ -67,8 +67,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vsdemo.camera import PinholeCamera
-from vsdemo.geometry import exp_se3, inverse, pose, skew, twist_transform
-from vsdemo.limits import DIVERGENCE_FACTOR, MIN_DEPTH
+from vsdemo.geometry import inverse, pose, skew, twist_transform
 from vsdemo.vision.epipolar import essential_from_pose, fundamental_from_essential
 
 Array = NDArray[np.float64]
@@ -573,68 +572,18 @@ LAWS: dict[str, StereoLaw] = {law.name: law for law in (
     point_2d_z_end_effector, point_2d_z_camera, point_2d_z_direct)}
 
 
-# --------------------------------------------------------------------------- simulation
+# --------------------------------------------------------------------------- the study's run and figures
+#
+# A stereo run is an ordinary run of the one loop (vsdemo/sim/): each law is a feature
+# (vsdemo/features/stereo.py) computed on the nominal rig, the rig rides on a free-flying
+# end-effector (vsdemo/robots/end_effector.py), and the circle below is the law's generic
+# secondary term gain (I - L^+ L) g(t). What follows is the study's own part: its start, its
+# secondary motion, and the figures it reads off a run.
 
 
 def paper_start_wMe() -> Array:
     """Our start pose (the paper gives none): the point at (8, -5, 65) cm in F_e, rig turned by ~20 deg."""
     return inverse(pose([0.08, -0.05, 0.65], np.radians([6.0, -8.0, 17.0])))
-
-
-@dataclass(frozen=True)
-class StereoConfig:
-    """One run: a law, the nominal rig, its calibration error, the start, the two phases.
-
-    ``rank``: how L^+ is computed: ``"design"`` (default) inverts the rank the law has by
-    construction (``StereoLaw.design_rank``); None is the plain Moore-Penrose L^+ (every
-    singular value above 1e-12 of the largest); a number keeps that many singular values.
-
-    ``secondary``: ``"projected"`` adds ``secondary_gain (I - L^+ L) g(t)`` during the second
-    phase (the redundancy framework; g of ``secondary_velocity``, t counted from the start of
-    that phase); ``"none"`` keeps the positioning law for the whole run. The paper says only
-    "the gain in the control laws is fixed to 1 for the primary task (positioning) and 0.2 for
-    the secondary task"; we read it as lambda = 1 on -L^+ e throughout and 0.2 on the
-    projected g. (The other reading, lambda = 0.2 on -L^+ e during the second phase and g
-    unscaled, is ``gain``/``secondary_gain`` away, but would need two gains per phase.) With
-    the minimum-norm L^+, the projection passes only Z*^2 / (1 + Z*^2) = 16 % of the
-    translation (the rest becomes rotation about the point), so the orbit has a radius of
-    about 0.2 A 0.16 = 2 cm, not A.
-
-    The loop follows DESIGN.md: s_k is measured at pose k, the stop tests run, then v_k is
-    applied; the run makes ``positioning_iterations + secondary_iterations`` steps unless a
-    test stops it first. ``tolerance`` (pixels, on ||s - s*||) stops a run that has no
-    secondary phase when it is reached ("converged"); with a secondary phase the run lasts its
-    whole length. ``pixel_sigma`` adds seeded Gaussian noise (pixels) to the measurements;
-    ``stop_out_of_view`` stops when the point leaves either image.
-
-    The start pose and the point are ours (the paper gives neither); ``secondary_iterations``
-    (300 = one period 2 pi / omega of the circle, 9.9 s) is ours too.
-    """
-
-    law: str = "stereo_2d_point"
-    nominal: StereoRig = field(default_factory=paper_rig)
-    error: CalibrationError = field(default_factory=CalibrationError)
-    point_w: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    wMe_start: Array = field(default_factory=paper_start_wMe)
-    desired_centred: tuple[float, float, float, float] = tuple(PAPER_DESIRED_CENTRED)
-    dt: float = PAPER_DT
-    positioning_iterations: int = PAPER_POSITIONING_ITERATIONS
-    secondary_iterations: int = 300
-    gain: float = PAPER_GAIN
-    secondary_gain: float = PAPER_SECONDARY_GAIN
-    amplitude: float = PAPER_AMPLITUDE
-    omega: float = PAPER_OMEGA
-    rank: int | str | None = "design"
-    secondary: str = "projected"
-    as_printed: bool = False
-    tolerance: float | None = None
-    pixel_sigma: float = 0.0
-    seed: int = 0
-    stop_out_of_view: bool = False
-
-    @property
-    def total_iterations(self) -> int:
-        return self.positioning_iterations + self.secondary_iterations
 
 
 def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: float = PAPER_OMEGA) -> Array:
@@ -644,6 +593,12 @@ def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: floa
     task it becomes a motion on the sphere centred on the point ("describing a circle
     trajectory on a sphere"). t counts from the start of the secondary phase.
 
+    The paper says only "the gain in the control laws is fixed to 1 for the primary task
+    (positioning) and 0.2 for the secondary task"; we read it as lambda = 1 on -L^+ e throughout
+    and 0.2 on the projected g. With the minimum-norm L^+, the projection passes only
+    Z*^2 / (1 + Z*^2) = 16 % of the translation (the rest becomes rotation about the point), so
+    the orbit has a radius of about 0.2 A 0.16 = 2 cm, not A.
+
     >>> np.round(secondary_velocity(0.0), 4) + 0.0
     array([0.377, 0.   , 0.   , 0.   , 0.   , 0.   ])
     """
@@ -651,189 +606,74 @@ def secondary_velocity(t: float, amplitude: float = PAPER_AMPLITUDE, omega: floa
                      0.0, 0.0, 0.0, 0.0])
 
 
+def mean_abs_omega_z(omega_z: Array, step_phase: Array, phase: int, last: int | None = None) -> float:
+    """Mean |omega_z| (rad/s) over the steps of a phase (0 positioning, 1 secondary), or over its ``last`` steps.
 
-
-@dataclass(frozen=True, eq=False)
-class StereoResult:
-    """A recorded run, with DESIGN.md's loop semantics: K = ``iterations`` steps.
-
-    Per measurement k = 0..K (K + 1 rows): ``t`` (s), ``wMe`` (4, 4), ``s`` (4,) raw pixels
-    (u_l, v_l, u_r, v_r), ``image_error`` = s - s* (pixels), ``error`` (m,) the law's feature
-    error f - f*, ``z_hat`` the disparity depth, ``phase`` 0 = positioning, 1 = secondary,
-    ``singular_values`` (min(m, 6),) of L, ``condition`` of the inverted part of L,
-    ``in_view`` (both images see the point). Per step k = 0..K-1 (K rows): ``velocity`` (6,) the
-    applied e twist and ``omega_z``. ``true_rig`` is the rig that produced the measurements
-    (``camera_poses`` draws its two cameras); ``stop_reason`` is one of vsdemo.scenario's.
+    >>> mean_abs_omega_z(np.array([0.3, -0.1, 0.2]), np.array([0, 0, 1]), 0)
+    0.2
     """
-
-    config: StereoConfig
-    true_rig: StereoRig
-    stop_reason: str
-    t: Array
-    wMe: Array
-    s: Array
-    s_star: Array
-    image_error: Array
-    error: Array
-    velocity: Array
-    omega_z: Array
-    z_hat: Array
-    phase: Array
-    singular_values: Array
-    condition: Array
-    in_view_each: Array
-
-    @property
-    def iterations(self) -> int:
-        """K, the number of applied steps (the last measurement is at t = K dt)."""
-        return len(self.velocity)
-
-    @property
-    def in_view(self) -> bool:
-        """Did both images see the point at every measurement?"""
-        return bool(self.in_view_each.all())
-
-    @property
-    def step_phase(self) -> Array:
-        """(K,) the phase of each applied step."""
-        return self.phase[: self.iterations]
-
-    def camera_poses(self) -> tuple[Array, Array]:
-        """(wMl, wMr), (K + 1, 4, 4) each: the true cameras along the run (for drawing both frustums)."""
-        return self.wMe @ self.true_rig.eMl, self.wMe @ self.true_rig.eMr
-
-    def mean_abs_omega_z(self, phase: int, last: int | None = None) -> float:
-        """Mean |omega_z| (rad/s) over the steps of a phase, or over its ``last`` steps."""
-        w = np.abs(self.omega_z[self.step_phase == phase])
-        return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
-
-    def final_image_error(self) -> float:
-        """||s - s*|| (pixels) at the last measurement of the positioning phase (nan without one)."""
-        positioning = self.image_error[self.phase == 0]
-        return float(np.linalg.norm(positioning[-1])) if len(positioning) else math.nan
-
-    def summary(self, last: int = 50) -> dict[str, float]:
-        """The study's figures: final |omega_z| in each phase, image error, speed at the end."""
-        positioning = self.step_phase == 0
-        speeds = np.linalg.norm(self.velocity[positioning][-last:], axis=1)
-        secondary = self.phase == 1
-        return {
-            "omega_z_positioning": self.mean_abs_omega_z(0, last),
-            "omega_z_secondary": self.mean_abs_omega_z(1),
-            "image_error_positioning": self.final_image_error(),
-            "speed_positioning": float(np.mean(speeds)) if len(speeds) else math.nan,
-            "image_error_secondary": float(np.mean(np.linalg.norm(self.image_error[secondary], axis=1)))
-            if np.any(secondary) else math.nan,
-        }
+    w = np.abs(omega_z[step_phase == phase])
+    return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
 
 
-def _condition(singular_values: Array, rank: int | None) -> float:
-    """Largest over smallest of the singular values the law inverts (inf when none is)."""
-    kept = _inverted_rank(singular_values, rank)
-    return float(singular_values[0] / singular_values[kept - 1]) if kept else math.inf
+def study_figures(velocity: Array, phase: Array, image_error: Array, last: int = 50) -> dict[str, float]:
+    """The study's figures from a run's records: ``velocity`` (K, 6) the end-effector twists, ``phase``
+    (K + 1,) 0 positioning / 1 secondary per measurement, ``image_error`` (K + 1, 4) s - s* (pixels).
 
-
-def simulate_stereo(config: StereoConfig) -> StereoResult:
-    """Run one law: positioning for ``positioning_iterations`` steps, then the secondary task.
-
-    Free-flying end-effector carrying the rig: ``wMe <- wMe exp(v dt)``. At each iteration the
-    true rig measures s, the stop tests run (the point behind a camera, diverged, out of view
-    if asked, converged if a tolerance is set and there is no secondary phase, a non-finite
-    law: singular), then the law (nominal rig) computes ``v = -gain L^+ (f - f*)``; in the
-    secondary phase ``+ secondary_gain (I - L^+ L) g(t)`` with g the circular translation.
+    ``omega_z_positioning``: mean |omega_z| over the last ``last`` positioning steps (rad/s);
+    ``omega_z_secondary``: over the secondary task; ``image_error_positioning``: ||s - s*|| at the last
+    positioning measurement (pixels); ``speed_positioning``: mean ||v|| over the last positioning steps;
+    ``image_error_secondary``: mean ||s - s*|| over the secondary task (nan without one).
     """
-    law = LAWS[config.law]
-    interaction: Callable[[ArrayLike, StereoRig], Array] = law.interaction
-    if config.law == "point_2d_z_direct" and config.as_printed:
-        interaction = lambda s, rig: point_depth_direct_interaction(s, rig, as_printed=True)  # noqa: E731
-    if config.secondary not in ("projected", "none"):
-        raise ValueError(f"secondary must be 'projected' or 'none', not {config.secondary!r}")
-    nominal, true = config.nominal, config.error.apply(config.nominal)
-    P_w = np.append(np.asarray(config.point_w, dtype=float), 1.0)
-    s_star = nominal.uncentred(config.desired_centred)
-    f_star = law.feature(s_star, nominal)
-    n = config.total_iterations
-    secondary = config.secondary == "projected" and config.secondary_iterations > 0
-    tolerance = None if secondary else config.tolerance
-    rank = law.design_rank if config.rank == "design" else config.rank
-    rng = np.random.default_rng(config.seed)
-    wMe = np.array(config.wMe_start, dtype=float)
-    max_distance = DIVERGENCE_FACTOR * float(np.linalg.norm((inverse(wMe) @ P_w)[:3]))
-    identity = np.eye(6)
-    rec: dict[str, list] = {key: [] for key in ("wMe", "s", "e", "v", "z", "sv", "cond", "view")}
-    stop_reason = "max_iterations"
-    k = 0
-    while True:
-        P_e = (inverse(wMe) @ P_w)[:3]
-        P_l, P_r = true.points_in_cameras(P_e)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = true.project(P_e)
-        if config.pixel_sigma > 0.0:
-            s = s + rng.normal(0.0, config.pixel_sigma, 4)
-        rec["wMe"].append(wMe)
-        rec["s"].append(s)
-        rec["view"].append(true.in_images(s))
-        if min(P_l[2], P_r[2]) <= MIN_DEPTH:
-            stop_reason = "behind_camera"
-        elif not np.linalg.norm(P_e) <= max_distance:
-            stop_reason = "diverged"
-        with np.errstate(divide="ignore", invalid="ignore"):
-            L = interaction(s, nominal)
-            e = law.feature(s, nominal) - f_star
-            finite = bool(np.isfinite(L).all() and np.isfinite(e).all())
-            U, sv, Vt = np.linalg.svd(L, full_matrices=False) if finite else (None, np.full(min(L.shape), math.nan),
-                                                                               None)
-        rec["e"].append(e)
-        rec["z"].append(depth_from_disparity(s, nominal) if finite else math.nan)
-        rec["sv"].append(sv)
-        rec["cond"].append(_condition(sv, rank) if finite else math.nan)
-        if stop_reason != "max_iterations":
-            break
-        if not finite:
-            stop_reason = "singular"
-            break
-        if tolerance is not None and np.linalg.norm(s - s_star) < tolerance:
-            stop_reason = "converged"
-            break
-        if config.stop_out_of_view and not rec["view"][-1]:
-            stop_reason = "out_of_view"
-            break
-        if k >= n:
-            break
-        L_pinv = pseudo_inverse_from_svd(U, sv, Vt, rank)  # = law.inverse(L, config.rank)
-        v = -config.gain * L_pinv @ e
-        if secondary and k >= config.positioning_iterations:
-            g = secondary_velocity((k - config.positioning_iterations) * config.dt, config.amplitude, config.omega)
-            v = v + config.secondary_gain * (identity - L_pinv @ L) @ g
-        if not np.isfinite(v).all():
-            stop_reason = "singular"
-            break
-        rec["v"].append(v)
-        wMe = wMe @ exp_se3(v * config.dt)
-        k += 1
-    s_arr, v_arr = np.array(rec["s"]), np.array(rec["v"]).reshape(-1, 6)
-    measured = len(s_arr)
-    return StereoResult(
-        config=config,
-        true_rig=true,
-        stop_reason=stop_reason,
-        t=np.arange(measured) * config.dt,
-        wMe=np.array(rec["wMe"]),
-        s=s_arr,
-        s_star=s_star,
-        image_error=s_arr - s_star,
-        error=np.array(rec["e"]),
-        velocity=v_arr,
-        omega_z=v_arr[:, 5].copy(),
-        z_hat=np.array(rec["z"]),
-        phase=((np.arange(measured) >= config.positioning_iterations) & secondary).astype(int),
-        singular_values=np.array(rec["sv"]),
-        condition=np.array(rec["cond"]),
-        in_view_each=np.array(rec["view"], dtype=bool),
-    )
+    step_phase = phase[: len(velocity)]
+    positioning = step_phase == 0
+    speeds = np.linalg.norm(velocity[positioning][-last:], axis=1)
+    secondary = phase == 1
+    measured_positioning = image_error[phase == 0]
+    return {
+        "omega_z_positioning": mean_abs_omega_z(velocity[:, 5], step_phase, 0, last),
+        "omega_z_secondary": mean_abs_omega_z(velocity[:, 5], step_phase, 1),
+        "image_error_positioning": float(np.linalg.norm(measured_positioning[-1])) if len(measured_positioning)
+        else math.nan,
+        "speed_positioning": float(np.mean(speeds)) if len(speeds) else math.nan,
+        "image_error_secondary": float(np.mean(np.linalg.norm(image_error[secondary], axis=1)))
+        if np.any(secondary) else math.nan,
+    }
 
 
-def compare_laws(error: CalibrationError | None = None, **overrides) -> dict[str, StereoResult]:
-    """Every law on the same setup (``overrides`` go to ``StereoConfig``), keyed by law name."""
-    error = CalibrationError() if error is None else error
-    return {name: simulate_stereo(StereoConfig(law=name, error=error, **overrides)) for name in LAWS}
+def camera_poses(result) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(lMo, rMo), (K + 1, 4, 4) each: the point's frame in the true left and right cameras along a stereo
+    run (``result.cMo`` is it in the rig frame)."""
+    true = result.scenario.stereo.true_rig
+    eMo = np.asarray(true.eMrig) @ result.cMo
+    return true.lMe @ eMo, true.rMe @ eMo
+
+
+def phase(result) -> Array:  # type: ignore[no-untyped-def]
+    """(K + 1,) 0 positioning, 1 the secondary task, per measurement."""
+    active = result.series.get("secondary_active")
+    return np.zeros(len(result.t), dtype=int) if active is None else active.astype(int)
+
+
+def figures(result) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    """``study_figures`` of a stereo run."""
+    return study_figures(result.command, phase(result), result.error)
+
+
+def json_section(result, trajectory: bool) -> dict:  # type: ignore[no-untyped-def,type-arg]
+    """The ``stereo`` section of a stereo run's JSON: the law, the study's figures, both true cameras at the
+    end and, per measurement, the phase, z-hat and the law's own error (per step: omega_z)."""
+    scenario = result.scenario
+    law = LAWS[scenario.control.law]
+    lMo, rMo = camera_poses(result)
+    section = {
+        "law": law.name, "law_title": law.title, "equations": law.equations, "twist_frame": law.twist_frame,
+        "inverse": scenario.control.inverse, "design_rank": law.design_rank,
+        "secondary": scenario.stereo.secondary.kind, **figures(result),
+        "final_left_cMo": lMo[-1].tolist(), "final_right_cMo": rMo[-1].tolist(),
+    }
+    if trajectory:
+        section["trajectory"] = {"phase": phase(result).tolist(), "z_hat": result.series["z_hat"].tolist(),
+                                 "law_error": result.series["law_error"].tolist(),
+                                 "omega_z": result.command[:, 5].tolist()}
+    return {"stereo": section}

@@ -19,7 +19,7 @@ import viser
 from ..features.registry import FEATURE_TYPES, allowed_for, default_for, feature_type
 from ..lessons import LessonEntry
 from ..scenario import Scenario
-from ..stereo import LAWS as STEREO_STUDY_LAWS, CalibrationError
+from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
 
@@ -108,7 +108,7 @@ class Setup:
             return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
                        adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
-                       inverse=c.inverse, rig_error=1.0 if s.stereo.error != CalibrationError() else 0.0)
+                       inverse=c.inverse, rig_error=1.0 if s.stereo.miscalibrated else 0.0)
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", default_for(s.target.kind))
         return cls(features=ibvs_features,

@@ -20,6 +20,7 @@ import numpy as np
 import viser
 import viser.uplot as up
 
+from ..features.registry import FEATURE_TYPES
 from ..sim import Result
 from . import palette
 
@@ -28,8 +29,10 @@ SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 VELOCITY_LABELS = ("vx (m/s)", "vy (m/s)", "vz (m/s)", "ωx (rad/s)", "ωy (rad/s)", "ωz (rad/s)")
 #: what uPlot leaves undrawn after a run's end (it draws NaN as a plunge; +inf maps off the canvas)
 GAP = math.inf
-#: feature types whose components are one quantity each (not per point or per line): one colour per component
-WHOLE_IMAGE_FEATURES = ("moments", "moments_cog_area_alpha", "ellipse", "pbvs", "2.5d")
+#: feature types whose components are one quantity each (not per point or per line): one colour per component;
+#: the registry's types drawn as one ellipse or one region (their overlay), and the 3D features of PBVS and 2.5D
+WHOLE_IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items()
+                             if entry.overlay in ("ellipse", "moments")) + ("pbvs", "2.5d")
 
 
 def _samples(n: int) -> np.ndarray:

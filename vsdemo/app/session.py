@@ -38,12 +38,11 @@ import viser
 from ..geometry import pose_to_vector
 from ..lessons import LessonEntry, catalogue
 from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
-from ..sim import Result, StereoRun
+from ..sim import Result
 from ..sim import simulate as core_simulate
 from .. import views
 from ..targets import Target
 from ..status import describe, error_words
-from ..stereo import CalibrationError
 from . import image_view, palette, two_views
 from .panel import RIG_ERROR_MAX, SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
 from .plots import Plots
@@ -123,17 +122,17 @@ class Run:
     def __post_init__(self) -> None:
         scenario, result = self.scenario, self.result
         self.target = result_target(result)
-        #: a stereo run: the study's record (both true cameras), the right camera in the left one's frame
-        self.stereo = result.study if isinstance(result, StereoRun) else None
+        #: a stereo run: its rig (the true one draws both cameras), the right camera in the left one's frame
+        self.stereo = scenario.stereo
         self._stereo_frames: dict[int, views.StereoFrame] = {}
         self._epipolar: tuple[int, views.EpipolarView] | None = None
         if self.stereo is not None:
-            rig = self.stereo.true_rig
-            self.wMc = self.stereo.camera_poses()[0]  # the frustum is the left camera, the right one its child
-            self.lMr = rig.lMr
-            self.track, self.right_track = result.image_points, result.right_image_points
+            self._stereo_cameras = views.stereo_world_cameras(result)
+            self.wMc = self._stereo_cameras[0]  # the frustum is the left camera, the right one its child
+            self.lMr = self.stereo.true_rig.lMr
+            self.track, self.right_track = result.features[:, None, :2], result.features[:, None, 2:]
             self.track_front = np.ones(self.track.shape[:2], dtype=bool)
-            self.desired_track = result.desired_image_points
+            self.desired_track = result.desired_features[None, :2]
             self.wMo = views.world_poses(scenario, result.cMo)[1]
             self.path = result.camera_path  # the end-effector (rig centre)
         else:
@@ -189,7 +188,7 @@ class Run:
     def stereo_frame(self, f: int) -> views.StereoFrame:
         """A stereo run's drawing at frame f (both images, epipolar lines, readout), made once per frame."""
         if f not in self._stereo_frames:
-            self._stereo_frames[f] = views.stereo_frame(self.stereo, f)
+            self._stereo_frames[f] = views.stereo_frame(self.result, f, self._stereo_cameras)
         return self._stereo_frames[f]
 
     def rendered(self, f: int) -> np.ndarray | None:
@@ -225,7 +224,7 @@ def simulate(scenario: Scenario) -> Result:
 def run_label(scenario: Scenario) -> str:
     c = scenario.control
     if scenario.stereo is not None:
-        rig = "" if scenario.stereo.error != CalibrationError() else ", perfect rig"
+        rig = "" if scenario.stereo.miscalibrated else ", perfect rig"
         inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
         return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
     law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]

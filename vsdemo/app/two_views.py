@@ -41,8 +41,8 @@ def stereo_rays(run: Run, f: int) -> np.ndarray | None:
 
 
 def omega_z(run: Run, f: int) -> float:
-    """The rotation about the optical axis applied after frame f (the last applied one at the end)."""
-    v = run.result.velocity
+    """The rotation about the optical axis commanded after frame f (the last applied one at the end)."""
+    v = run.result.command
     return float(v[min(f, len(v) - 1), 5]) if len(v) else 0.0
 
 

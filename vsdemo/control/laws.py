@@ -38,7 +38,8 @@ from .gains import ConstantGain
 from .interaction import DEPTHS, INTERACTIONS, InteractionEstimate
 
 __all__ = ["DEPTHS", "INTERACTIONS", "ContinuousSequencing", "Command", "ProportionalLaw", "Saturation",
-           "SecondaryTask", "pseudo_inverse", "saturate", "solve_least_squares"]
+           "SecondaryTask", "least_squares_and_spectrum", "saturate", "solve_least_squares",
+           "truncated_pseudo_inverse"]
 
 _gelss, _gelss_lwork, _gesvd = get_lapack_funcs(("gelss", "gelss_lwork", "gesvd"), (np.zeros((2, 2)),))
 _workspace: dict[tuple[int, int], int] = {}
@@ -63,15 +64,21 @@ def solve_least_squares(L: Array, e: Array, rank: int | None = None) -> tuple[Ar
     >>> v, cond
     (array([1., 3.]), 2.0)
     """
+    x, cond, _ = least_squares_and_spectrum(L, e, rank)
+    return x, cond
+
+
+def least_squares_and_spectrum(L: Array, e: Array, rank: int | None = None) -> tuple[Array, float, Array]:
+    """``solve_least_squares`` and the singular values of L (which its SVD gives for free)."""
     m, n = L.shape
     full = min(m, n)
     if rank is not None and rank < full:
         if not np.isfinite(L).all():
-            return np.zeros(n), math.inf
+            return np.zeros(n), math.inf, np.full(full, math.nan)
         U, S, Vt, info = _gesvd(L, full_matrices=0)
         if info != 0 or S[rank - 1] <= RCOND * S[0]:
-            return np.zeros(n), math.inf
-        return Vt[:rank].T @ ((U[:, :rank].T @ e) / S[:rank]), float(S[0] / S[rank - 1])
+            return np.zeros(n), math.inf, S
+        return Vt[:rank].T @ ((U[:, :rank].T @ e) / S[:rank]), float(S[0] / S[rank - 1]), S
     lwork = _workspace.get((m, n))
     if lwork is None:
         lwork = _workspace[(m, n)] = int(_gelss_lwork(m, n, 1)[0].real)
@@ -79,27 +86,28 @@ def solve_least_squares(L: Array, e: Array, rank: int | None = None) -> tuple[Ar
         e = np.concatenate([e, np.zeros(n - m)])
     _, x, S, rank_found, _, info = _gelss(L, e, cond=RCOND, lwork=lwork)
     if info != 0 or not math.isfinite(S[0]) or S[0] == 0.0:
-        return np.zeros(n), math.inf
+        return np.zeros(n), math.inf, S
     cond = math.inf if rank_found < full else float(S[0] / S[full - 1])
-    return x[:n], cond
+    return x[:n], cond, S
 
 
-def pseudo_inverse(L: Array, rank: int | None = None) -> tuple[Array, float]:
-    """(L^+, its condition number): with ``rank``, the singular values past it are dropped; without, those
-    below ``RCOND`` of the largest (numpy's pinv). The condition number is sigma_1 over the smallest kept one.
+def truncated_pseudo_inverse(L: Array, rank: int | None = None) -> tuple[Array, float, Array]:
+    """(L^+, its condition number, the singular values of L): with ``rank``, the singular values past it
+    are dropped; without, those below ``RCOND`` of the largest (numpy's pinv). The condition number is
+    sigma_1 over the smallest kept one.
 
-    >>> P, cond = pseudo_inverse(np.array([[2.0, 0.0], [0.0, 1e-14]]))
+    >>> P, cond, S = truncated_pseudo_inverse(np.array([[2.0, 0.0], [0.0, 1e-14]]))
     >>> P, cond
     (array([[0.5, 0. ],
            [0. , 0. ]]), 1.0)
     """
     if not np.isfinite(L).all():
-        return np.zeros(L.shape[::-1]), math.nan
+        return np.zeros(L.shape[::-1]), math.nan, np.full(min(L.shape), math.nan)
     U, S, Vt = np.linalg.svd(L, full_matrices=False)
     kept = rank if rank is not None else int(np.count_nonzero(S > RCOND * S[0])) if S[0] > 0 else 0
     if kept == 0:
-        return np.zeros(L.shape[::-1]), math.inf
-    return (Vt[:kept].T / S[:kept]) @ U[:, :kept].T, float(S[0] / S[kept - 1])
+        return np.zeros(L.shape[::-1]), math.inf, S
+    return (Vt[:kept].T / S[:kept]) @ U[:, :kept].T, float(S[0] / S[kept - 1]), S
 
 
 def saturate(v: Array, max_linear_speed: float | None, max_angular_speed: float | None) -> Array:
@@ -166,13 +174,14 @@ class SecondaryTask:
         return self.gain * (g - W_pinv @ (W @ g))
 
 
-@dataclass
+@dataclass(slots=True)
 class Command:
     """What a law gives at one iteration: the platform command, the condition number of the matrix it
-    inverted (W = L-hat J), and whether a secondary task acted."""
+    inverted (W = L-hat J), its singular values, and whether a secondary task acted."""
 
     value: Array
     condition: float
+    singular_values: Array | None = None
     secondary: bool = False
 
 
@@ -204,14 +213,15 @@ class ProportionalLaw:
         W = L_hat if J is None else L_hat @ J
         secondary = self.secondary is not None and self.secondary.active(k)
         fixed = self.interaction.fixed_inverse
+        S = None
         if fixed is not None:  # a learned pseudo-inverse is used as it is
             W_pinv = fixed if J is None else np.linalg.pinv(J) @ fixed
             direction, cond = W_pinv @ e, self.interaction.fixed_condition
         elif secondary:
-            W_pinv, cond = pseudo_inverse(W, self.rank)
+            W_pinv, cond, S = truncated_pseudo_inverse(W, self.rank)
             direction = W_pinv @ e
         else:
-            direction, cond = solve_least_squares(W, e, self.rank)
+            direction, cond, S = least_squares_and_spectrum(W, e, self.rank)
         if not (np.isfinite(W).all() and np.isfinite(e).all()):
             cond = math.nan
         lam = self.gain(float(np.max(np.abs(direction)))) if self.gain_varies else self.gain.value
@@ -222,4 +232,4 @@ class ProportionalLaw:
             q = self.saturation(q)
         if secondary:
             q = q + self.secondary(W_pinv, W, k, dt)
-        return Command(q, cond, secondary)
+        return Command(q, cond, S, secondary)

@@ -95,12 +95,22 @@ class Task:
         self.dim = len(self.labels)
         self.uses_image = any(f.uses_image for f in self.features)
         self.has_depths = any(f.params_are_depths for f in self.features)
-        #: the rank of L by design when a feature declares it (a sphere's ellipse: 3), else None (full rank)
+        #: the rank of L by design when a feature declares it (a sphere's ellipse: 3), else None (full rank);
+        #: a stack keeps each feature's declared rank and counts the rows of the others
         declared = [getattr(f, "rank", None) for f in self.features]
-        self.rank = declared[0] if len(self.features) == 1 else None
+        if all(r is None for r in declared):
+            self.rank = None
+        elif len(self.features) == 1:
+            self.rank = declared[0]
+        else:
+            self.rank = min(6, sum(len(f.labels) if r is None else r for f, r in zip(self.features, declared)))
         sizes = [len(f.labels) for f in self.features]
         self._slices = [slice(a, a + n) for a, n in zip(np.cumsum([0] + sizes[:-1]), sizes)]
         self._single = self.features[0] if len(self.features) == 1 else None
+        #: False when a feature regulates a function f(s) of what it measures (the stereo laws): the law's
+        #: error is then ``law_error`` = f(s) - f(s*), and ``error`` = s - s* is what is recorded
+        self.regulates_measurement = not any(hasattr(f, "law_error") for f in self.features)
+        self._series = [f for f in self.features if hasattr(f, "series")]
 
     def value(self, obs: Observation) -> Array:
         if self._single is not None:
@@ -119,6 +129,21 @@ class Task:
         if self._single is not None:
             return self._single.error(s, s_star)
         return np.concatenate([f.error(s[sl], s_star[sl]) for f, sl in zip(self.features, self._slices)])
+
+    def law_error(self, s: Array, s_star: Array) -> Array:
+        """The error the law drives to zero, whose rows the interaction matrix has: ``error`` unless a
+        feature regulates f(s), then its f(s) - f(s*)."""
+        if self.regulates_measurement:
+            return self.error(s, s_star)
+        return np.concatenate([(f.law_error if hasattr(f, "law_error") else f.error)(s[sl], s_star[sl])
+                               for f, sl in zip(self.features, self._slices)])
+
+    def series(self, s: Array) -> dict[str, float]:
+        """Named figures the features report at each measurement (the stereo laws' disparity depth z-hat)."""
+        out: dict[str, float] = {}
+        for f in self._series:
+            out.update(f.series(s[self._slices[self.features.index(f)]]))
+        return out
 
 
 def observe(cMo: Array, cdMo: Array, points_o: Array, camera: PinholeCamera,

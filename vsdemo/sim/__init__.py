@@ -10,7 +10,5 @@
 from .build import Parts, build, build_task
 from .loop import Simulation, simulate
 from .result import Result
-from .stereo_run import STEREO_LABELS, StereoRun, simulate_stereo_scenario, stereo_config
 
-__all__ = ["Parts", "Result", "Simulation", "StereoRun", "STEREO_LABELS", "build",
-           "build_task", "simulate", "simulate_stereo_scenario", "stereo_config"]
+__all__ = ["Parts", "Result", "Simulation", "build", "build_task", "simulate"]

@@ -18,15 +18,19 @@ from ..control.estimation import learn_interaction
 from ..control.gains import AdaptiveGain, ConstantGain
 from ..control.interaction import (BroydenInteraction, CurrentInteraction, Depths, DesiredInteraction,
                                    InteractionEstimate, LearnedInteraction, MeanInteraction)
-from ..control.laws import ContinuousSequencing, ProportionalLaw, Saturation
+from ..control.laws import ContinuousSequencing, ProportionalLaw, Saturation, SecondaryTask
 from ..control.reference import ConstantReference, Reference
 from ..features import LogDepth, Observation, OriginPoint, Task, ThetaU, Translation, observe
+from ..camera import transform_points
 from ..features.registry import FEATURE_TYPES, BuildContext, feature_type
+from ..features.stereo import StereoLawFeature
 from ..geometry import pose
-from ..robots import FreeFlyingCamera, Platform, TargetOnEndEffector
+from .. import stereo
+from ..robots import CameraOnEndEffector, FreeFlyingCamera, Platform, TargetOnEndEffector
 from ..scenario import Scenario, ScenarioError
 from ..targets import Target
-from .measure import CameraSensor, Sensor
+from ..stereo import secondary_velocity
+from .measure import CameraSensor, Sensor, StereoSensor
 
 Array = np.ndarray
 
@@ -67,6 +71,8 @@ class Parts:
     stop_out_of_view: bool
     #: the target's centroid in its own frame, for the divergence test
     centroid: Array
+    #: what these parts add to the run's JSON (``Result.reports``)
+    reports: tuple = ()
 
 
 def build_interaction(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array],
@@ -137,7 +143,9 @@ def desired_observation(scenario: Scenario, sensor: CameraSensor) -> Observation
 
 
 def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
-    """The parts of a single-camera run; ``platform`` replaces the one the scenario describes."""
+    """The parts of a run; ``platform`` replaces the one the scenario describes."""
+    if scenario.stereo is not None:
+        return build_rig(scenario, platform)
     platform = platform or build_platform(scenario)
     target = scenario.target.build()
     sensor = build_sensor(scenario, target)
@@ -160,3 +168,31 @@ def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
                  start_state=platform.initial_state(scenario.cMo), params_star=params_star, dt=c.dt, max_iterations=c.max_iterations,
                  tolerance=c.tolerance, max_condition=c.max_condition, stop_out_of_view=c.stop_out_of_view,
                  centroid=target.points.mean(axis=0))
+
+
+def build_rig(scenario: Scenario, platform: Platform | None = None) -> Parts:
+    """``camera.model = "stereo"``: the stereo study's run (vsdemo/stereo.py) on the one loop.
+
+    The rig rides on a free-flying end-effector (``start.cMo`` is the point's frame in e); the true rig
+    forms the images; the law is the proportional one on the chosen stereo feature (its f and L on the
+    nominal rig), with the study's circle as the secondary task; s* is the goal point projected through the
+    nominal rig. ``max_condition`` does not act (README).
+    """
+    setup, c = scenario.stereo, scenario.control
+    point_o = np.array(scenario.target.position, dtype=float)
+    platform = platform or CameraOnEndEffector(setup.rig.eMrig)
+    sensor = StereoSensor(setup.true_rig, point_o, pixel_sigma=scenario.noise.pixel_sigma, seed=scenario.noise.seed)
+    task = Task([StereoLawFeature(c.law, setup.rig, plain_inverse=c.inverse == "plain", as_printed=c.as_printed)])
+    s_star = setup.rig.project(transform_points(scenario.cdMo, point_o[None])[0])
+    secondary = None
+    if setup.secondary.kind == "circle":
+        sec = setup.secondary
+        amplitude, omega = sec.amplitude, math.radians(sec.omega_deg)
+        secondary = SecondaryTask(lambda t: secondary_velocity(t, amplitude, omega), sec.gain, sec.start_iteration)
+    params_star = [np.empty(0)]
+    law = ProportionalLaw(CurrentInteraction(task, Depths(task, params_star)), ConstantGain(c.gain), rank=task.rank,
+                          secondary=secondary, L_star=task.interaction(s_star, params_star))
+    return Parts(sensor=sensor, task=task, reference=ConstantReference(s_star), law=law, platform=platform,
+                 start_state=platform.initial_state(scenario.cMo), params_star=params_star, dt=c.dt,
+                 max_iterations=c.max_iterations, tolerance=c.tolerance, max_condition=math.inf,
+                 stop_out_of_view=c.stop_out_of_view, centroid=point_o, reports=(stereo.json_section,))

@@ -12,8 +12,8 @@ Loop semantics (DESIGN.md), at iteration k = 0, 1, ... (t = k dt):
    gives the command q_k = -lambda (L-hat_k J_k)^+ e_k (+ its other terms)
    and the condition number of what it inverted, recorded;
 4. the run stops with ``iterations = k`` when ||e_k|| < tolerance
-   (``converged``; never while a secondary task runs: such a run lasts
-   max_iterations), when a target point left the image and
+   (``converged``; never while a secondary task runs, such a run lasts
+   max_iterations, nor while the reference s*(t) still moves), when a target point left the image and
    ``stop_out_of_view`` is set (``out_of_view``), when k = max_iterations
    (``max_iterations``), or when the condition number exceeds max_condition
    or the command is not finite (``singular``);
@@ -43,20 +43,20 @@ class Simulation:
     """One run of a scenario: its parts (``build.py``) and the loop that runs them."""
 
     def __init__(self, scenario: Scenario, platform: Platform | None = None):
-        if scenario.stereo is not None:
-            raise ValueError('a camera.model = "stereo" scenario runs the stereo loop: use vsdemo.simulate(scenario)')
         self.scenario = scenario
+        #: the run's parts; replace ``parts.law`` or ``parts.reference`` before ``run()`` to try your own
         self.parts: Parts = build(scenario, platform)
-        self.sensor = self.parts.sensor
-        self.task = self.parts.task
-        self.law = self.parts.law
-        self.platform = self.parts.platform
-        self.s_star = self.parts.reference.at(0.0)[0]
-        self.params_star = self.parts.params_star
-        self.target = self.sensor.target
-        self.points_o = self.sensor.points_o
-        self.camera = self.sensor.camera
         self.lost_reason: str | None = None
+
+    sensor = property(lambda self: self.parts.sensor)
+    task = property(lambda self: self.parts.task)
+    law = property(lambda self: self.parts.law)
+    platform = property(lambda self: self.parts.platform)
+    params_star = property(lambda self: self.parts.params_star)
+    s_star = property(lambda self: self.parts.reference.at(0.0)[0], doc="s* at t = 0")
+    target = property(lambda self: getattr(self.parts.sensor, "target", None))
+    points_o = property(lambda self: getattr(self.parts.sensor, "points_o", None))
+    camera = property(lambda self: getattr(self.parts.sensor, "camera", None))
 
     def observe(self, cMo, noisy: bool = True):  # type: ignore[no-untyped-def]
         """What the controller measures at pose cMo (``CameraSensor.observe``)."""
@@ -78,6 +78,9 @@ class Simulation:
         stop_out_of_view, n_points = p.stop_out_of_view, sensor.n_points
         secondary = law.secondary
         track_estimate = interaction.name in ("learned", "broyden")
+        law_error_differs = not task.regulates_measurement
+        has_figures = bool(task._series)
+        law_errors, spectra, figures = [], [], []
 
         state = p.start_state
         cMo = platform.camera_pose(state)
@@ -93,7 +96,7 @@ class Simulation:
             t = k * dt
             obs = sensor.observe(cMo)
             s = task.value(obs)
-            s_star = reference.at(t)[0]
+            s_star, s_star_rate = reference.at(t)
             e = task.error(s, s_star)
             norm = math.sqrt(float(e @ e))
             poses.append(cMo)
@@ -117,12 +120,18 @@ class Simulation:
             interaction.update(s, moved, dt)
             L_hat = interaction.estimate(s, params)
             J = platform.jacobian(state)
-            command = law.command(e, L_hat, J, t, k, dt)
+            e_law = task.law_error(s, s_star) if law_error_differs else e
+            command = law.command(e_law, L_hat, J, t, k, dt)
             conds.append(command.condition)
             active.append(command.secondary)
+            spectra.append(command.singular_values)
+            if law_error_differs:
+                law_errors.append(e_law)
+            if has_figures:
+                figures.append(task.series(s))
             if track_estimate:
                 estimate_errors.append(relative_error(L_hat, task.interaction(s, params)))
-            if norm < tolerance and secondary is None:
+            if norm < tolerance and secondary is None and not s_star_rate.any():
                 stop_reason = "converged"
                 break
             if stop_out_of_view and sensor.count_in_view(cMo[None])[0] < n_points:
@@ -145,20 +154,31 @@ class Simulation:
                 progress(k)
 
         measured = len(poses)
-        while len(conds) < measured:  # the measurement that stopped the run before the law
+        if len(conds) < measured:  # the measurement that stopped the run before the law
             conds.append(math.nan)
             active.append(False)
+            spectra.append(None)
             if track_estimate:
                 estimate_errors.append(math.nan)
+            if law_error_differs:
+                law_errors.append(np.full(len(law_errors[0]) if law_errors else len(s), math.nan))
+            if has_figures:
+                figures.append(task.series(s))
         cMo_all = np.array(poses)
         velocity = np.array(velocities).reshape(-1, 6)
         command_series = np.array(commands).reshape(-1, platform.dof)
         if platform.command_name == "camera twist":
             command_series = None
-        series = {"secondary_active": np.array(active, dtype=bool)} if secondary is not None else {}
+        series: dict[str, np.ndarray] = {"singular_values": _rows(spectra)}
+        if secondary is not None:
+            series["secondary_active"] = np.array(active, dtype=bool)
+        if law_error_differs:
+            series["law_error"] = _rows(law_errors)
+        for name in (figures[0] if figures else {}):
+            series[name] = np.array([f[name] for f in figures])
         return Result(
             title=self.scenario.title, scenario=self.scenario, stop_reason=stop_reason, iterations=k, dt=dt,
-            feature_labels=task.labels, desired_features=reference.at(0.0)[0],
+            feature_labels=task.labels, desired_features=reference.at(k * dt)[0],
             t=np.arange(k + 1) * dt, cMo=cMo_all, features=np.array(values), error=np.array(errors),
             error_norm=np.array(norms), velocity=velocity, condition=np.array(conds),
             in_view=sensor.count_in_view(cMo_all), n_points=n_points,
@@ -166,7 +186,14 @@ class Simulation:
             extra={"lost_reason": self.lost_reason} if self.lost_reason else {},
             command_series=command_series, command_labels=platform.command_labels,
             command_name=platform.command_name, joints=np.array(joints) if has_joints else None, series=series,
+            reports=p.reports,
         )
+
+
+def _rows(values: list) -> np.ndarray:  # type: ignore[type-arg]
+    """Rows of equal length from a list where None (a measurement the law did not reach) becomes nan."""
+    width = max((len(v) for v in values if v is not None), default=0)
+    return np.array([np.full(width, math.nan) if v is None else v for v in values]).reshape(len(values), width)
 
 
 def simulate(scenario: Scenario, progress: Callable[[int], None] | None = None,
@@ -176,8 +203,4 @@ def simulate(scenario: Scenario, progress: Callable[[int], None] | None = None,
     ``platform`` replaces the platform the scenario describes (a platform of your own: README,
     "Extending vsdemo").
     """
-    if scenario.stereo is not None:
-        from .stereo_run import simulate_stereo_scenario
-
-        return simulate_stereo_scenario(scenario)
     return Simulation(scenario, platform).run(progress)

@@ -138,3 +138,44 @@ class CameraSensor:
         with np.errstate(invalid="ignore"):
             inside = ((xy >= self._view_low) & (xy <= self._view_high)).all(axis=-1)
         return inside.sum(axis=1)
+
+
+class StereoSensor:
+    """A stereo rig looking at one point: the true rig forms both images (plus seeded pixel noise).
+
+    The pose it is given is the point's frame in the rig frame (``rigMo``); the rig sits at
+    ``eMrig`` on the end-effector, the same on the true and the nominal rig.
+    """
+
+    n_points = 1
+
+    def __init__(self, true_rig, point_o: Array, *, pixel_sigma: float = 0.0, seed: int = 0):  # type: ignore[no-untyped-def]
+        from ..features.stereo import StereoObservation
+
+        self._observation = StereoObservation
+        self.true_rig = true_rig
+        self.point_h = np.append(np.asarray(point_o, dtype=float), 1.0)
+        self.eMrig = np.asarray(true_rig.eMrig, dtype=float)
+        self.pixel_sigma = pixel_sigma
+        self.rng = np.random.default_rng(seed)
+
+    def observe(self, cMo: Array, noisy: bool = True) -> Observation:
+        P_e = (self.eMrig @ (cMo @ self.point_h))[:3]
+        P_l, P_r = self.true_rig.points_in_cameras(P_e)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = self.true_rig.project(P_e)
+        if noisy and self.pixel_sigma > 0.0:
+            s = s + self.rng.normal(0.0, self.pixel_sigma, 4)
+        return self._observation(cMo, s, P_l, P_r)
+
+    def min_depth(self, obs: Observation) -> float:
+        return float(min(obs.P_left[2], obs.P_right[2]))  # type: ignore[attr-defined]
+
+    def count_in_view(self, cMo: Array) -> Array:
+        """(K,) 1 where both true images see the point, else 0."""
+        out = np.zeros(len(cMo), dtype=int)
+        for k, pose_k in enumerate(cMo):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = self.true_rig.project((self.eMrig @ (pose_k @ self.point_h))[:3])
+            out[k] = int(self.true_rig.in_images(s))
+        return out

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -63,6 +63,9 @@ class Result:
     joints: Array | None = None
     #: named extra series, one row per measurement or per step
     series: dict[str, Array] = field(default_factory=dict)
+    #: what the run's parts add to its JSON: functions (result, trajectory) -> {key: value} (the stereo study's
+    #: section)
+    reports: tuple[Callable[["Result", bool], dict[str, Any]], ...] = ()
 
     @property
     def command(self) -> Array:
@@ -120,7 +123,12 @@ class Result:
 
     @property
     def final_pose_error(self) -> tuple[float, float]:
-        """(translation m, rotation deg) between the final camera and the goal camera."""
+        """(translation m, rotation deg) between the final camera and the goal camera; for a single point
+        (target kind "point"), the point's distance from its goal position and nan (it has no orientation)."""
+        if self.scenario.target.kind == "point":
+            position = np.array(self.scenario.target.position, dtype=float)[None]
+            final, goal = transform_points(self.final_cMo, position)[0], transform_points(self.scenario.cdMo, position)[0]
+            return float(np.linalg.norm(final - goal)), math.nan
         cdMc = self.scenario.cdMo @ inverse(self.final_cMo)
         return float(np.linalg.norm(cdMc[:3, 3])), float(np.degrees(np.linalg.norm(thetau_from_rotation(cdMc[:3, :3]))))
 
@@ -180,6 +188,8 @@ class Result:
             out["trajectory"]["command"] = self.command.tolist()
             if self.joints is not None:
                 out["trajectory"]["joints"] = self.joints.tolist()
+        for report in self.reports:
+            out.update(report(self, trajectory))
         return finite_or_none(out)
 
 

@@ -38,7 +38,7 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   clipped epipolar lines of two views), ``homography_candidates(camera, c1Mo,
   c2Mo, points_o)`` (the candidate motions of a plane's homography drawn as
   ghost cameras: true, visible impostor, rejected) and
-  ``stereo_frame(stereo_result, k)`` (a stereo run's images at iteration k
+  ``stereo_frame(result, k)`` (a stereo run's images at iteration k
   with the true and the nominal rig's epipolar lines).
 
 Imports go downwards: ``meshes`` <- ``outlines`` <- ``overlays`` and
@@ -63,7 +63,7 @@ from .poses import (OVERVIEW_DIRECTION, goal_camera_pose, lesson_viewpoint, over
 from .two_views import (MAX_DRAWN_TRIANGULATION_ERROR, MIN_BASELINE, MIN_HOMOGRAPHY_SPREAD,
                         MIN_TRIANGULATION_BASELINE, SAME_VIEW_ANGLE, TRIANGULATION_NOISE_PX, EpipolarView,
                         GhostCamera, HomographyCandidates, StereoFrame, TriangulationView, epipolar_view,
-                        homography_candidates, stereo_frame, triangulation_view)
+                        homography_candidates, stereo_frame, stereo_world_cameras, triangulation_view)
 
 __all__ = [
     "Array",
@@ -83,5 +83,6 @@ __all__ = [
     "MAX_DRAWN_TRIANGULATION_ERROR", "MIN_BASELINE", "MIN_HOMOGRAPHY_SPREAD", "MIN_TRIANGULATION_BASELINE",
     "SAME_VIEW_ANGLE", "TRIANGULATION_NOISE_PX", "EpipolarView", "GhostCamera", "HomographyCandidates",
     "StereoFrame", "TriangulationView", "epipolar_view", "homography_candidates", "stereo_frame",
+    "stereo_world_cameras",
     "triangulation_view",
 ]

@@ -2,10 +2,12 @@
 
 - ``feature_overlay(feature_type, labels, values, camera)``: the image
   primitives that a feature vector stands for (image lines, ellipses,
-  segments, centre of gravity with orientation), so that the current and the
+  segments, centre of gravity with orientation), drawn as the feature type's
+  registry entry says (``FeatureType.overlay``), so that the current and the
   desired features of a run can be drawn from ``Result.features`` and
   ``Result.desired_features``; ``overlay_camera(scenario)`` the camera their
-  normalised coordinates refer to;
+  normalised coordinates refer to (the believed one for the types the
+  registry says are measured in the image);
 - ``tracked_points(target)``: the object points whose image trajectories the
   image view draws (the points of a point target; the centre of a circle or
   sphere; the axis point of a cylinder; a point of each line), and
@@ -23,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..camera import PinholeCamera
+from ..features.registry import FEATURE_TYPES
 from ..targets import Target
 from .outlines import clip_normalized_lines, ellipse_points
 
@@ -58,50 +61,70 @@ class Overlay:
 AXIS_HALF_LENGTH = 0.1
 
 
+def _lines(labels: tuple[str, ...], s: Array, camera: PinholeCamera) -> Overlay:
+    """Image lines clipped to the image, from (rho, theta) per line."""
+    return Overlay(lines=clip_normalized_lines(s.reshape(-1, 2), camera))
+
+
+def _ellipse(labels: tuple[str, ...], s: Array, camera: PinholeCamera) -> Overlay:
+    """The ellipse and its centre, from (xg, yg, n20, n11, n02)."""
+    xy = ellipse_points(*s[:5])
+    curves = () if xy is None else (camera.normalized_to_pixel(xy),)
+    return Overlay(curves=curves, centres=camera.normalized_to_pixel(s[None, :2]))
+
+
+def _segments(labels: tuple[str, ...], s: Array, camera: PinholeCamera) -> Overlay:
+    """Image segments from (xm, ym, l, alpha) per segment, or (xm/l, ym/l, 1/l, alpha) when the labels say so."""
+    rows = s.reshape(-1, 4)
+    if any(label.startswith("1/l") for label in labels):
+        length = 1.0 / rows[:, 2]
+        middle = rows[:, :2] * length[:, None]
+    else:
+        length, middle = rows[:, 2], rows[:, :2]
+    half = 0.5 * length[:, None] * np.column_stack([np.cos(rows[:, 3]), np.sin(rows[:, 3])])
+    ends = np.stack([middle + half, middle - half], axis=1)
+    return Overlay(segments=camera.normalized_to_pixel(ends.reshape(-1, 2)).reshape(-1, 2, 2))
+
+
+def _moments(labels: tuple[str, ...], s: Array, camera: PinholeCamera) -> Overlay:
+    """The region's centre and orientation axis: centre (xn / an, yn / an) when there is an an, else (xg, yg)."""
+    named = dict(zip(labels, s))
+    if "an" in named:
+        an = named["an"]
+        centre = np.array([named["xn"] / an, named["yn"] / an])
+    else:
+        centre = np.array([named["xg"], named["yg"]])
+    alpha = named["alpha"]
+    half = AXIS_HALF_LENGTH * np.array([np.cos(alpha), np.sin(alpha)])
+    axis = camera.normalized_to_pixel(np.array([centre - half, centre + half]))
+    return Overlay(centres=camera.normalized_to_pixel(centre[None, :]), axes=axis[None])
+
+
+#: how each ``FeatureType.overlay`` (``vsdemo.features.registry.OVERLAYS``) is drawn; "points" draws nothing
+_DRAWINGS = {"lines": _lines, "ellipse": _ellipse, "segments": _segments, "moments": _moments}
+
+
 def feature_overlay(feature_type: str, labels: tuple[str, ...], values: Array, camera: PinholeCamera) -> Overlay:
     """The drawable primitives of a feature vector ``values`` (with ``labels``), in pixels of ``camera``.
 
-    Feature types without a picture of their own (points: the points are drawn
-    from the image points) give an empty overlay. ``camera`` is the camera the
-    features' normalised coordinates refer to (the believed camera for
-    features measured in the image).
+    The registry entry of ``feature_type`` says how it is drawn (its
+    ``overlay``). Feature types without a picture of their own (points: the
+    points are drawn from the image points) and names the registry does not
+    hold (PBVS's and 2.5D's features, the stereo point) give an empty overlay.
+    ``camera`` is the camera the features' normalised coordinates refer to
+    (the believed camera for features measured in the image).
     """
-    s = np.asarray(values, dtype=float)
-    if feature_type in ("lines", "cylinder"):
-        return Overlay(lines=clip_normalized_lines(s.reshape(-1, 2), camera))
-    if feature_type == "ellipse":
-        xy = ellipse_points(*s[:5])
-        curves = () if xy is None else (camera.normalized_to_pixel(xy),)
-        return Overlay(curves=curves, centres=camera.normalized_to_pixel(s[None, :2]))
-    if feature_type in ("segments", "segments_normalized"):
-        rows = s.reshape(-1, 4)
-        if feature_type == "segments_normalized":
-            length = 1.0 / rows[:, 2]
-            middle = rows[:, :2] * length[:, None]
-        else:
-            length, middle = rows[:, 2], rows[:, :2]
-        half = 0.5 * length[:, None] * np.column_stack([np.cos(rows[:, 3]), np.sin(rows[:, 3])])
-        ends = np.stack([middle + half, middle - half], axis=1)
-        return Overlay(segments=camera.normalized_to_pixel(ends.reshape(-1, 2)).reshape(-1, 2, 2))
-    if feature_type in ("moments", "moments_cog_area_alpha"):
-        named = dict(zip(labels, s))
-        if feature_type == "moments":
-            an = named["an"]
-            centre = np.array([named["xn"] / an, named["yn"] / an])
-        else:
-            centre = np.array([named["xg"], named["yg"]])
-        alpha = named["alpha"]
-        half = AXIS_HALF_LENGTH * np.array([np.cos(alpha), np.sin(alpha)])
-        axis = camera.normalized_to_pixel(np.array([centre - half, centre + half]))
-        return Overlay(centres=camera.normalized_to_pixel(centre[None, :]), axes=axis[None])
-    return Overlay()
+    entry = FEATURE_TYPES.get(feature_type)
+    drawing = None if entry is None else _DRAWINGS.get(entry.overlay)
+    if drawing is None:
+        return Overlay()
+    return drawing(tuple(labels), np.asarray(values, dtype=float), camera)
 
 
 def overlay_camera(scenario) -> PinholeCamera:  # type: ignore[no-untyped-def]
     """The camera whose normalised coordinates a scenario's features use: the believed one if measured in the image."""
-    from ..scenario import IMAGE_MEASURED
-
-    return scenario.believed_camera if scenario.features in IMAGE_MEASURED else scenario.camera
+    entry = FEATURE_TYPES.get(scenario.features)
+    return scenario.believed_camera if entry is not None and entry.measured_in_image else scenario.camera
 
 
 # --------------------------------------------------------------------------- trajectories
@@ -129,8 +152,15 @@ def project_track(camera: PinholeCamera, cMo: Array, points_o: Array) -> tuple[A
 
 # --------------------------------------------------------------------------- rendered camera image
 
-#: feature types measured on a region (its moments): the target is printed as a dark blob, not as dots
-REGION_FEATURES = ("moments", "moments_cog_area_alpha")
+#: feature types measured on a region (its moments): the target is printed as a dark blob, not as dots. The
+#: registry's view when this module was imported; ``image_style`` asks the registry itself, so that a type
+#: registered at run time counts too
+REGION_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items() if entry.region)
+
+
+def _measured_on_a_region(feature_type: str) -> bool:
+    entry = FEATURE_TYPES.get(feature_type)
+    return entry is not None and entry.region
 
 
 def image_style(scenario) -> str:  # type: ignore[no-untyped-def]
@@ -141,7 +171,7 @@ def image_style(scenario) -> str:  # type: ignore[no-untyped-def]
     look) use "dots", the only print that ``[measurement] source = "image"`` measures.
     """
     kind = scenario.target.kind
-    if kind == "polygon" or (kind == "square" and scenario.features in REGION_FEATURES):
+    if kind == "polygon" or (kind == "square" and _measured_on_a_region(scenario.features)):
         return "blob" if scenario.measurement.source != "image" else "dots"
     return "dots"
 

@@ -340,7 +340,7 @@ def homography_candidates(camera: PinholeCamera, c1Mo: Array, c2Mo: Array, point
 
 @dataclass(frozen=True)
 class StereoFrame:
-    """What the stereo lesson draws at one iteration k of a ``vsdemo.stereo.StereoResult``.
+    """What the stereo lesson draws at one iteration k of a stereo run (``camera.model = "stereo"``).
 
     Pixels of the left and right images: ``left``, ``right`` (2,) the measured
     point, ``left_desired``, ``right_desired`` (2,) the desired pair s*,
@@ -378,15 +378,35 @@ class StereoFrame:
     readout: str
 
 
-def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
-    """The stereo lesson's drawing at iteration k (clamped to the run) of ``result`` (a ``StereoResult``)."""
+def stereo_world_cameras(result) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(wMl, wMr), (K + 1, 4, 4) each: a stereo run's true left and right cameras in the world (the point's
+    frame), for drawing both frustums."""
+    from ..stereo import camera_poses
+
+    lMo, rMo = camera_poses(result)
+    return _inverse_all(lMo), _inverse_all(rMo)
+
+
+def _inverse_all(aMb: Array) -> Array:
+    out = np.zeros_like(aMb)
+    Rt = np.transpose(aMb[:, :3, :3], (0, 2, 1))
+    out[:, :3, :3] = Rt
+    out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, aMb[:, :3, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def stereo_frame(result, k: int, cameras: tuple[Array, Array] | None = None) -> StereoFrame:  # type: ignore[no-untyped-def]
+    """The stereo lesson's drawing at iteration k (clamped to the run) of a stereo run ``result``;
+    ``cameras`` are its ``stereo_world_cameras`` when already computed."""
     from ..stereo import depth_from_disparity, rig_fundamental
 
-    k = int(min(max(k, 0), len(result.s) - 1))
-    s, s_star = np.asarray(result.s[k], dtype=float), np.asarray(result.s_star, dtype=float)
-    point_w = np.asarray(result.config.point_w, dtype=float)
-    true, nominal = result.true_rig, result.config.nominal
-    wMl, wMr = (poses[k] for poses in result.camera_poses())
+    k = int(min(max(k, 0), len(result.features) - 1))
+    s, s_star = np.asarray(result.features[k], dtype=float), np.asarray(result.desired_features, dtype=float)
+    setup = result.scenario.stereo
+    point_w = np.asarray(result.scenario.target.position, dtype=float)
+    true, nominal = setup.true_rig, setup.rig
+    wMl, wMr = (poses[k] for poses in (cameras or stereo_world_cameras(result)))
     F_true, F_nominal = rig_fundamental(true), rig_fundamental(nominal)
 
     def line(F: Array, point: Array, from_image: int) -> Array | None:
@@ -397,7 +417,7 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
     centred = nominal.centred(s)  # the paper's pixels: relative to each camera's principal point
     disparity = centred[0] - centred[2]
     depth = depth_from_disparity(s, nominal) if disparity != 0.0 else np.inf
-    true_depth = float((inverse(wMl) @ np.append(np.asarray(result.config.point_w, dtype=float), 1.0))[2])
+    true_depth = float((inverse(wMl) @ np.append(point_w, 1.0))[2])
     readout = (f"disparity u_l − u_r = {disparity:.1f} px → Z = {depth:.3f} m (nominal rig, Z = b F_u / disparity; "
                f"true depth {true_depth:.3f} m); "
                f"vertical offset v_l − v_r = {centred[1] - centred[3]:.2f} px (the nominal rig's epipolar constraint "
@@ -406,7 +426,7 @@ def stereo_frame(result, k: int) -> StereoFrame:  # type: ignore[no-untyped-def]
     return StereoFrame(
         k=k, left=s[:2], right=s[2:], left_desired=s_star[:2], right_desired=s_star[2:],
         # views into the run's record, not copies: a frame per iteration must not cost K^2 memory
-        left_track=result.s[:k + 1, :2], right_track=result.s[:k + 1, 2:],
+        left_track=result.features[:k + 1, :2], right_track=result.features[:k + 1, 2:],
         wMl=wMl, wMr=wMr, point_w=point_w, rays=np.array([[wMl[:3, 3], point_w], [wMr[:3, 3], point_w],
                                                           [wMl[:3, 3], wMr[:3, 3]]]),
         F_true=F_true, F_nominal=F_nominal,
