@@ -173,9 +173,12 @@ class StereoSensor:
 
     def count_in_view(self, cMo: Array) -> Array:
         """(K,) 1 where both true images see the point, else 0."""
-        out = np.zeros(len(cMo), dtype=int)
-        for k, pose_k in enumerate(cMo):
+        rig = self.true_rig
+        P_e = np.einsum("ij,kj->ki", self.eMrig, cMo @ self.point_h)  # (K, 4) homogeneous, frame e
+        seen = np.ones(len(cMo), dtype=bool)
+        for xMe, camera in ((rig.lMe, rig.left), (rig.rMe, rig.right)):
+            P = P_e @ xMe.T
             with np.errstate(divide="ignore", invalid="ignore"):
-                s = self.true_rig.project((self.eMrig @ (pose_k @ self.point_h))[:3])
-            out[k] = int(self.true_rig.in_images(s))
-        return out
+                uv = np.column_stack([camera.cx + camera.fx * P[:, 0] / P[:, 2], camera.cy + camera.fy * P[:, 1] / P[:, 2]])
+            seen &= camera.in_image(uv)
+        return seen.astype(int)
