@@ -550,10 +550,10 @@ class Session:
                     self.position = min(self.position + self.speed * period / dt, float(self.last))
                     frame += 1
                     done = self.position >= self.last
-                    if done:
-                        self.playing = False
                     self._show(int(self.position), plots=done or frame % PLOT_EVERY == 0,
                                processing=done or frame % PROCESSING_EVERY == 0)
+                    if done:  # after the last frame is shown: whoever sees playing = False sees the end too
+                        self.playing = False
             deadline += period
             delay = deadline - time.perf_counter()
             if delay < -period:  # fell behind (a busy machine): drop the backlog, keep the pace
