@@ -204,6 +204,22 @@ def inverse(T: ArrayLike) -> Array:
     return Ti
 
 
+def inverse_all(aMb: ArrayLike) -> Array:
+    """``inverse`` of each of a stack of poses (K, 4, 4), at once.
+
+    >>> T = pose([1.0, 2.0, 3.0], [0.0, 0.0, 0.5])
+    >>> bool(np.allclose(inverse_all(np.stack([T, T]))[1], inverse(T)))
+    True
+    """
+    aMb = np.asarray(aMb, dtype=float)
+    out = np.zeros_like(aMb)
+    Rt = np.transpose(aMb[:, :3, :3], (0, 2, 1))
+    out[:, :3, :3] = Rt
+    out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, aMb[:, :3, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
 def twist_transform(aMb: ArrayLike) -> Array:
     """The 6x6 velocity twist transform ``aVb = [[aRb, [atb]x aRb], [0, aRb]]`` (course 001, p. 12).
 

@@ -182,6 +182,20 @@ class StereoRig:
             out[2 * i + 1] = cam.cy + cam.fy * P[1] / P[2]
         return out
 
+    def project_all(self, P_e: ArrayLike) -> Array:
+        """``project`` of each of (K, 3) points of frame e at once: (K, 4) pixels.
+
+        >>> paper_rig().project_all([[0.0, 0.0, 0.4425]] * 2)[1] - [160, 120, 160, 120]
+        array([ 40.,   0., -40.,   0.])
+        """
+        P = np.column_stack([np.asarray(P_e, dtype=float).reshape(-1, 3), np.ones(len(np.atleast_2d(P_e)))])
+        out = np.empty((len(P), 4))
+        for i, (xMe, cam) in enumerate(((self.lMe, self.left), (self.rMe, self.right))):
+            X = P @ xMe.T
+            out[:, 2 * i] = cam.cx + cam.fx * X[:, 0] / X[:, 2]
+            out[:, 2 * i + 1] = cam.cy + cam.fy * X[:, 1] / X[:, 2]
+        return out
+
     def centred(self, s: ArrayLike) -> Array:
         """Pixels relative to the principal points, the paper's (u_l, v_l, u_r, v_r) of eqs. 5-18."""
         s = np.asarray(s, dtype=float).reshape(4)
@@ -192,9 +206,11 @@ class StereoRig:
         s_centred = np.asarray(s_centred, dtype=float).reshape(4)
         return s_centred + (self.left.cx, self.left.cy, self.right.cx, self.right.cy)
 
-    def in_images(self, s: ArrayLike) -> bool:
-        s = np.asarray(s, dtype=float).reshape(4)
-        return bool(self.left.in_image(s[:2]) and self.right.in_image(s[2:]))
+    def in_images(self, s: ArrayLike) -> bool | Array:
+        """Do both images see the point(s) s (4,) or (K, 4)?"""
+        s = np.asarray(s, dtype=float)
+        seen = self.left.in_image(s[..., :2]) & self.right.in_image(s[..., 2:])
+        return bool(seen) if s.ndim == 1 else seen
 
 
 def rig_fundamental(rig: StereoRig) -> Array:

@@ -111,6 +111,8 @@ class Task:
         #: error is then ``law_error`` = f(s) - f(s*), and ``error`` = s - s* is what is recorded
         self.regulates_measurement = not any(hasattr(f, "law_error") for f in self.features)
         self._series = [f for f in self.features if hasattr(f, "series")]
+        #: True when a feature reports named figures at each measurement (``series``)
+        self.has_series = bool(self._series)
 
     def value(self, obs: Observation) -> Array:
         if self._single is not None:

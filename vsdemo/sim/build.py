@@ -75,12 +75,11 @@ class Parts:
     reports: tuple = ()
 
 
-def build_interaction(scenario: Scenario, task: Task, s_star: Array, params_star: list[Array],
+def build_interaction(scenario: Scenario, task: Task, depths: Depths, L_star: Array,
                       sensor: CameraSensor) -> InteractionEstimate:
-    """The L-hat strategy ``control.interaction`` names, with the depths ``control.depth`` chooses."""
+    """The L-hat strategy ``control.interaction`` names, with the depths ``control.depth`` chooses
+    (``L_star`` = L(s*) with those depths)."""
     c = scenario.control
-    depths = Depths(task, params_star, c.depth, c.depth_value)
-    L_star = task.interaction(s_star, depths(params_star))
     learned = None
     if c.interaction == "learned" or (c.interaction == "broyden" and c.broyden_start == "learned"):
         learned = learn_interaction(lambda cMo: task.value(sensor.observe(cMo, noisy=True)), task.error,
@@ -121,11 +120,17 @@ def build_platform(scenario: Scenario) -> Platform:
     return FreeFlyingCamera()
 
 
-def build_sensor(scenario: Scenario, target: Target) -> CameraSensor:
+def build_sensor(scenario: Scenario, target: Target, task: Task) -> CameraSensor:
+    """The camera as ``[measurement]`` says; pixel noise acts on what is measured from image points (the
+    task's image features, or the image points a pose is estimated from), and the rendered image has its
+    own noise instead."""
     m = scenario.measurement
+    from_image = m.source == "image"
+    pose_method = m.pose_method if m.pose == "estimated" else None
+    image_based = (task.uses_image or pose_method is not None) and not from_image
     return CameraSensor(scenario.camera, None if scenario.calibration.is_exact else scenario.believed_camera,
-                        target, scenario.cdMo, seed=scenario.noise.seed, from_image=m.source == "image",
-                        pose_method=m.pose_method if m.pose == "estimated" else None,
+                        target, scenario.cdMo, pixel_sigma=scenario.noise.pixel_sigma if image_based else 0.0,
+                        seed=scenario.noise.seed, from_image=from_image, pose_method=pose_method,
                         image_noise=m.image_noise, blur_sigma=m.blur_sigma)
 
 
@@ -148,8 +153,8 @@ def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
         return build_rig(scenario, platform)
     platform = platform or build_platform(scenario)
     target = scenario.target.build()
-    sensor = build_sensor(scenario, target)
     task = build_task(scenario, target)
+    sensor = build_sensor(scenario, target, task)
     goal = desired_observation(scenario, sensor)
     s_star = task.value(goal).copy()
     params_star = [p.copy() for p in task.params(goal)]
@@ -158,15 +163,14 @@ def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
         raise ScenarioError(scenario.source, f'features.type = "{scenario.features}"',
                             "the features or their interaction matrix are undefined at the goal pose "
                             + undefined_at_goal(scenario.features))
-    image_based = (task.uses_image or sensor.pose_method) and not sensor.from_image
-    sensor.pixel_sigma = scenario.noise.pixel_sigma if image_based else 0.0
-    interaction = build_interaction(scenario, task, s_star, params_star, sensor)
     c = scenario.control
-    L_star_hat = task.interaction(s_star, Depths(task, params_star, c.depth, c.depth_value)(params_star))
+    depths = Depths(task, params_star, c.depth, c.depth_value)
+    L_star_hat = task.interaction(s_star, depths(params_star))
+    interaction = build_interaction(scenario, task, depths, L_star_hat, sensor)
     return Parts(sensor=sensor, task=task, reference=ConstantReference(s_star),
                  law=build_law(scenario, task, interaction, L_star_hat), platform=platform,
-                 start_state=platform.initial_state(scenario.cMo), params_star=params_star, dt=c.dt, max_iterations=c.max_iterations,
-                 tolerance=c.tolerance, max_condition=c.max_condition, stop_out_of_view=c.stop_out_of_view,
+                 start_state=platform.initial_state(scenario.cMo), params_star=params_star, dt=c.dt,
+                 max_iterations=c.max_iterations, tolerance=c.tolerance, max_condition=c.max_condition, stop_out_of_view=c.stop_out_of_view,
                  centroid=target.points.mean(axis=0))
 
 

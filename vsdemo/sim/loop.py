@@ -79,7 +79,7 @@ class Simulation:
         secondary = law.secondary
         track_estimate = interaction.name in ("learned", "broyden")
         law_error_differs = not task.regulates_measurement
-        has_figures = bool(task._series)
+        has_figures = task.has_series
         law_errors, spectra, figures = [], [], []
 
         state = p.start_state
@@ -167,8 +167,6 @@ class Simulation:
         cMo_all = np.array(poses)
         velocity = np.array(velocities).reshape(-1, 6)
         command_series = np.array(commands).reshape(-1, platform.dof)
-        if platform.command_name == "camera twist":
-            command_series = None
         series: dict[str, np.ndarray] = {"singular_values": _rows(spectra)}
         if secondary is not None:
             series["secondary_active"] = np.array(active, dtype=bool)

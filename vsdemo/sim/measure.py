@@ -173,12 +173,7 @@ class StereoSensor:
 
     def count_in_view(self, cMo: Array) -> Array:
         """(K,) 1 where both true images see the point, else 0."""
-        rig = self.true_rig
-        P_e = np.einsum("ij,kj->ki", self.eMrig, cMo @ self.point_h)  # (K, 4) homogeneous, frame e
-        seen = np.ones(len(cMo), dtype=bool)
-        for xMe, camera in ((rig.lMe, rig.left), (rig.rMe, rig.right)):
-            P = P_e @ xMe.T
-            with np.errstate(divide="ignore", invalid="ignore"):
-                uv = np.column_stack([camera.cx + camera.fx * P[:, 0] / P[:, 2], camera.cy + camera.fy * P[:, 1] / P[:, 2]])
-            seen &= camera.in_image(uv)
+        P_e = np.einsum("ij,kj->ki", self.eMrig, cMo @ self.point_h)[:, :3]  # the point in frame e
+        with np.errstate(divide="ignore", invalid="ignore"):
+            seen = self.true_rig.in_images(self.true_rig.project_all(P_e))
         return seen.astype(int)

@@ -25,7 +25,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..camera import transform_points
-from ..geometry import inverse, thetau_from_rotation
+from ..geometry import inverse, inverse_all, thetau_from_rotation
 from ..scenario import Scenario
 
 Array = np.ndarray
@@ -54,7 +54,7 @@ class Result:
     #: (K+1,) ||L-hat - L||_F / ||L||_F at each iteration, for learned and Broyden estimates (else None)
     estimate_error: Array | None = None
     extra: dict[str, Any] = field(default_factory=dict)
-    #: (K, n) the platform's command at each step (None: the same as ``velocity``)
+    #: (K, n) the platform's command at each step (None, for a Result made by hand: the same as ``velocity``)
     command_series: Array | None = None
     command_labels: tuple[str, ...] = ("vx", "vy", "vz", "wx", "wy", "wz")
     #: what the command is, in words ("camera twist", "end-effector twist", "joint velocities")
@@ -92,14 +92,7 @@ class Result:
     @property
     def wMc(self) -> Array:
         """(K+1, 4, 4) camera poses in the world (= object) frame."""
-        R = self.cMo[:, :3, :3]
-        t = self.cMo[:, :3, 3]
-        out = np.zeros_like(self.cMo)
-        Rt = np.transpose(R, (0, 2, 1))
-        out[:, :3, :3] = Rt
-        out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, t)
-        out[:, 3, 3] = 1.0
-        return out
+        return inverse_all(self.cMo)
 
     @cached_property
     def image_points(self) -> Array:
