@@ -266,11 +266,12 @@ def test_vsdemo_run_says_the_study_figures_in_one_line(capsys):
     lesson = str(find_lesson(LESSON))
     assert main(["run", lesson]) == 0
     line = capsys.readouterr().out.strip()
-    assert "ran its 600 iterations, positioning then the secondary task" in line
-    assert "final ||s - s*|| = 5.33 px" in line and "0.062 rad/s during the secondary task" in line
+    # the status line of the app's last frame (vsdemo/status.py), then the study's figures
+    assert "ran its 600 iterations (positioning, then the secondary task" in line
+    assert "||s - s*|| = 5.33 px" in line and "0.062 rad/s during the secondary task" in line
     assert main(["run", lesson, "--set", "secondary.kind=\"none\""]) == 0
     out = capsys.readouterr().out
-    assert "stopped at max_iterations after 600 iterations" in out and "secondary task" not in out.splitlines()[0]
+    assert "not converged at max_iterations after 600 iterations" in out and "secondary task" not in out.splitlines()[0]
 
 
 def test_find_local_minimum_refuses_a_stereo_scenario(capsys):

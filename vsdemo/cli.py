@@ -29,36 +29,24 @@ def _overrides(items: Sequence[str]) -> dict[str, Any]:
 
 
 def _summary(result) -> str:
-    translation, rotation = result.final_pose_error
-    words = {
-        "converged": "converged",
-        "max_iterations": "stopped at max_iterations",
-        "diverged": "diverged",
-        "out_of_view": "stopped: a feature left the image",
-        "behind_camera": "stopped: the target went behind the camera",
-        "singular": "stopped: singular interaction matrix",
-        "features_lost": "stopped: features lost",
-    }[result.stop_reason]
-    if result.extra.get("lost_reason"):
+    """One line: the status line of the app's last frame (vsdemo/status.py), then the figures of the run."""
+    from .status import summary
+
+    status = summary(result)
+    words = "; ".join((status.headline, *status.warnings))
+    if result.extra.get("lost_reason") and result.extra["lost_reason"] not in words:
         words += f" ({result.extra['lost_reason']})"
-    if result.local_minimum:
-        words += " (local minimum: the camera stopped while the error did not vanish)"
-    head = f"{result.title}: {words} after {result.iterations} iterations ({result.time:.2f} s); "
-    rig = result.scenario.stereo
-    if rig is not None and rig.has_secondary_task and result.stop_reason == "max_iterations":
-        head = (f"{result.title}: ran its {result.iterations} iterations, positioning then the secondary task "
-                f"({result.time:.2f} s); ")
-    if rig is not None:
+    translation, rotation = result.final_pose_error
+    if result.scenario.stereo is not None:
         from .stereo import figures as study_figures
 
         figures = study_figures(result)
         secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
-            if rig.has_secondary_task else ""
-        return (head + f"final ||s - s*|| = {result.final_error_norm:.3g} px; the point {translation * 1000:.3g} mm "
-                f"from its goal position; mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of "
-                f"the positioning{secondary}")
-    return (head + f"final ||e|| = {result.final_error_norm:.3g}; final pose error {translation * 1000:.3g} mm, "
-            f"{rotation:.3g} deg")
+            if result.scenario.stereo.has_secondary_task else ""
+        return (f"{result.title}: {words}; the point {translation * 1000:.3g} mm from its goal position; "
+                f"mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of the positioning{secondary}")
+    return (f"{result.title}: {words}; final ||e|| = {result.final_error_norm:.3g}; "
+            f"final pose error {translation * 1000:.3g} mm, {rotation:.3g} deg")
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ timeline during playback) ``syncing_widgets`` keeps the callbacks quiet.
 from __future__ import annotations
 
 import contextlib
+import copy
 import html
 import threading
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ import viser
 
 from ..features.registry import FEATURE_TYPES, allowed_for, default_for, feature_type
 from ..lessons import LessonEntry
-from ..scenario import Scenario
+from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
 from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
@@ -374,12 +375,15 @@ class Panel:
             if tuple(self.features.options) != options:
                 self.features.options = options
 
-    def comparison(self) -> tuple[str, str, str | None] | None:
-        """(label, key, value) of the second run, or None when not comparing (value None removes the key)."""
+    def comparison(self) -> tuple[str, dict[str, str | None]] | None:
+        """(label, overrides) of the second run, or None when not comparing (a value None removes the key)."""
         if not self.compare.value:
             return None
         key, value = self.comparisons[self.compare_with.value]
-        return self.compare_with.value, key, value
+        change: dict[str, str | None] = {key: value}
+        if self.stereo and key == "control.law" and value != "point_2d_z_direct":
+            change["control.as_printed"] = None  # a reading of eq. (18), meaningless for the other laws
+        return self.compare_with.value, change
 
     def show_lesson(self, title: str, scenario: Scenario) -> None:
         with self.syncing_widgets():
@@ -391,3 +395,63 @@ class Panel:
             if self.timeline.max != max(last, 1):
                 self.timeline.max = max(last, 1)
             self.timeline.value = min(k, last)
+
+
+def run_label(scenario: Scenario) -> str:
+    """A run's name in the legend and the status: its law (and L-hat), or a stereo law with its inverse and rig."""
+    c = scenario.control
+    if scenario.stereo is not None:
+        rig = "" if scenario.stereo.miscalibrated else ", perfect rig"
+        inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
+        return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
+    law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
+    return f"{law}, L-hat {c.interaction}" if c.law == "ibvs" else law
+
+
+def scenario_for(base: Scenario, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
+    """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
+    raw = copy.deepcopy(dict(base.raw))
+    if base.stereo is not None:
+        _write_rig_setup(raw, setup)
+    else:
+        _write_camera_setup(raw, setup)
+    if start is not None:
+        raw["start"] = {"cMo": [float(v) for v in start]}
+    return load_scenario(raw, source=base.source)
+
+
+def _write_camera_setup(raw: dict, setup: Setup) -> None:
+    control = dict(raw.get("control", {}))
+    control.pop("gain", None)
+    control.pop("adaptive_gain", None)
+    control.update(law=setup.law, interaction=setup.interaction, depth=setup.depth,
+                   depth_value=setup.depth_value, dt=setup.dt, learned_samples=setup.learned_samples,
+                   broyden_alpha=setup.broyden_alpha, broyden_start=setup.broyden_start)
+    if setup.adaptive:
+        control["adaptive_gain"] = {"at_zero": setup.at_zero, "at_infinity": setup.at_infinity,
+                                    "slope_at_zero": setup.slope_at_zero}
+    else:
+        control["gain"] = setup.gain
+    raw["control"] = control
+    raw["features"] = {**raw.get("features", {}), "type": setup.features}
+    raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
+    raw["calibration"] = {**raw.get("calibration", {}), "fx_scale": setup.fx_scale,
+                          "fy_scale": setup.fy_scale, "cx_offset": setup.cx_offset,
+                          "cy_offset": setup.cy_offset}
+
+
+def _write_rig_setup(raw: dict, setup: Setup) -> None:
+    """A stereo lesson's few settings: law, gain, dt, inverse, noise, rig error scale."""
+    control = dict(raw.get("control", {}))
+    control.update(law=setup.law, gain=setup.gain, dt=setup.dt, inverse=setup.inverse)
+    if setup.law != "point_2d_z_direct":
+        control.pop("as_printed", None)
+    raw["control"] = control
+    raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
+    if not 0.0 <= setup.rig_error <= RIG_ERROR_MAX:  # the browser keeps to the range; a client may not
+        raise ScenarioError("Setup", f"Rig error × = {setup.rig_error:g}",
+                            f"must be from 0 to {RIG_ERROR_MAX:g} (times the lesson's calibration error)")
+    if setup.rig_error == 0.0:
+        raw.pop("calibration", None)
+    elif setup.rig_error != 1.0 and "calibration" in raw:
+        raw["calibration"] = scaled_stereo_error(raw["calibration"], setup.rig_error)

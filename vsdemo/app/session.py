@@ -6,12 +6,9 @@ thread; scrubbing just shows another recorded frame. Every change of a
 setting, of the start pose or of the comparison re-simulates at once.
 
 The camera image (frustum and panel) is either the schematic outline or the
-image rendered by the core (``vsdemo.views.rendered_image``); renders are made
-on first use per frame and kept in a bounded cache shared by all tabs
-(``RENDER_CACHE_FRAMES``, keyed by what the image depends on: camera, target,
-print, noise, blur, pose and seed), so replaying, scrubbing, or a class
-playing the same lesson in many tabs costs one render per frame. The
-"Image processing" tab shows a layer of the notes' chain on that image.
+image rendered by the core (``vsdemo.views.rendered_image``); each run's
+drawing, renders included, is kept by its ``Run`` (``run.py``). The "Image
+processing" tab shows a layer of the notes' chain on that image.
 
 Threads: viser runs GUI callbacks in a pool, the player runs in its own
 thread; ``lock`` (re-entrant) guards the session's state and its drawing.
@@ -21,35 +18,27 @@ re-simulation runs, later requests only leave the newest value behind.
 
 from __future__ import annotations
 
-import copy
-import itertools
 import math
 import threading
 import time
-from collections import OrderedDict
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 import viser
 
 from ..geometry import pose_to_vector
 from ..lessons import LessonEntry, catalogue
-from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
-from ..sim import Result
-from ..sim import simulate as core_simulate
+from ..scenario import Scenario, ScenarioError, load_scenario
 from .. import views
-from ..targets import Target
 from ..status import describe, error_words
 from . import image_view, palette, two_views
-from .panel import RIG_ERROR_MAX, SPEEDS, DEFAULT_SPEED, STEREO_LAWS, Panel, Setup, status_html
+from .panel import SPEEDS, DEFAULT_SPEED, Panel, Setup, run_label, scenario_for, status_html
+from .run import Run, simulate
 from .plots import Plots
 from .processing_tab import ProcessingTab
-from .scene import SceneView, matrix_from_wxyz_position, wxyz_positions
+from .scene import SceneView, matrix_from_wxyz_position
 
-cv2_error = cv2.error
 
 #: scene and image updates per second during playback
 FRAME_RATE = 25.0
@@ -57,178 +46,8 @@ FRAME_RATE = 25.0
 PLOT_EVERY = 3
 #: the image-processing layer is remade every this many frames during playback (always when paused)
 PROCESSING_EVERY = 6
-#: rendered camera images kept for all the tabs together (640 x 480 gray: 0.3 MB each)
-RENDER_CACHE_FRAMES = 320
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
-_RUN_IDS = itertools.count()
-
-
-class RenderCache:
-    """The rendered camera images of every tab, least recently used dropped first; thread-safe."""
-
-    def __init__(self, capacity: int = RENDER_CACHE_FRAMES):
-        self.capacity = capacity
-        self._images: OrderedDict[tuple, np.ndarray | None] = OrderedDict()
-        self._lock = threading.Lock()
-        self.hits = self.misses = 0
-
-    def get(self, key: tuple) -> tuple[bool, np.ndarray | None]:
-        with self._lock:
-            if key in self._images:
-                self._images.move_to_end(key)
-                self.hits += 1
-                return True, self._images[key]
-            self.misses += 1
-            return False, None
-
-    def put(self, key: tuple, image: np.ndarray | None) -> None:
-        with self._lock:
-            self._images[key] = image
-            while len(self._images) > self.capacity:
-                self._images.popitem(last=False)
-
-    def clear(self) -> None:
-        with self._lock:
-            self._images.clear()
-
-
-RENDERS = RenderCache()
-
-
-#: kinds whose points are the features themselves (drawn as dots); other kinds show their centres' tracks
-POINT_TARGETS = ("square", "points", "polygon")
-
-
-@dataclass
-class Run:
-    """A simulated run and what the drawing needs of it, computed once per run (the player reads, never rebuilds).
-
-    ``track`` (K+1, P, 2) pixels and ``track_front`` (K+1, P) of the tracked
-    points (``vsdemo.views.tracked_points``); outlines and feature overlays
-    are made on first use per frame and kept.
-    """
-
-    label: str
-    scenario: Scenario
-    result: Result
-    target: Target = field(init=False)
-    wMc: np.ndarray = field(init=False)
-    track: np.ndarray = field(init=False)
-    track_front: np.ndarray = field(init=False)
-    desired_track: np.ndarray = field(init=False)
-    desired_overlay: views.Overlay = field(init=False)
-
-    def __post_init__(self) -> None:
-        scenario, result = self.scenario, self.result
-        self.target = result_target(result)
-        #: a stereo run: its rig (the true one draws both cameras), the right camera in the left one's frame
-        self.stereo = scenario.stereo
-        self._stereo_frames: dict[int, views.StereoFrame] = {}
-        self._epipolar: tuple[int, views.EpipolarView] | None = None
-        if self.stereo is not None:
-            self._stereo_cameras = views.stereo_world_cameras(result)
-            self.wMc = self._stereo_cameras[0]  # the frustum is the left camera, the right one its child
-            self.lMr = self.stereo.true_rig.lMr
-            self.track, self.right_track = result.features[:, None, :2], result.features[:, None, 2:]
-            self.track_front = np.ones(self.track.shape[:2], dtype=bool)
-            self.desired_track = result.desired_features[None, :2]
-            self.wMo = views.world_poses(scenario, result.cMo)[1]
-            self.path = result.camera_path  # the end-effector (rig centre)
-        else:
-            # eye-in-hand: the camera moves round a still target; eye-to-hand: a fixed camera, a moving target
-            self.wMc, self.wMo = views.world_poses(scenario, result.cMo)
-            self.path = (self.wMo if scenario.camera_mount == "eye_to_hand" else self.wMc)[:, :3, 3]
-            tracked = views.tracked_points(self.target)
-            self.track, self.track_front = views.project_track(scenario.camera, result.cMo, tracked)
-            self.desired_track = views.project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
-        self.wxyz, self.positions = wxyz_positions(self.wMc)
-        self.target_wxyz, self.target_positions = wxyz_positions(self.wMo)
-        self._overlay_camera = views.overlay_camera(scenario)
-        self.desired_overlay = self._overlay(result.desired_features)
-        self.point_target = self.target.kind in POINT_TARGETS
-        self.fill = palette.PLATE if self.target.kind not in ("sphere", "cylinder") else palette.IMAGE_BODY
-        self._outlines: dict[int, views.ImageOutline] = {}
-        self._overlays: dict[int, views.Overlay] = {}
-        self.id = next(_RUN_IDS)
-        self.style = views.image_style(scenario)
-        m = scenario.measurement
-        # what a rendered image depends on, besides the pose and the seed (the frame index)
-        self._render_key = (repr(scenario.camera), repr(scenario.target), self.style, m.image_noise, m.blur_sigma)
-        self.renders_made = 0
-        self.render_seconds = 0.0  # total time spent rendering this run's frames
-
-    def frame(self, k: int) -> int:
-        return int(min(k, self.result.iterations))
-
-    def _overlay(self, values: np.ndarray) -> views.Overlay:
-        try:
-            return views.feature_overlay(self.scenario.features, self.result.feature_labels, values,
-                                         self._overlay_camera)
-        except (KeyError, ValueError, FloatingPointError):  # a feature vector with no picture: draw none
-            return views.Overlay()
-
-    def outline(self, f: int) -> views.ImageOutline:
-        if f not in self._outlines:
-            self._outlines[f] = views.image_outline(self.target, self.scenario.camera, self.result.cMo[f])
-        return self._outlines[f]
-
-    def overlay(self, f: int) -> views.Overlay:
-        if f not in self._overlays:
-            self._overlays[f] = self._overlay(self.result.features[f])
-        return self._overlays[f]
-
-    def epipolar(self, f: int) -> views.EpipolarView:
-        """The goal view and the view at frame f as an epipolar pair (the last frame asked is kept)."""
-        if self._epipolar is None or self._epipolar[0] != f:
-            s = self.scenario
-            self._epipolar = (f, views.epipolar_view(s.camera, s.cdMo, s.camera, self.result.cMo[f], self.target.points))
-        return self._epipolar[1]
-
-    def stereo_frame(self, f: int) -> views.StereoFrame:
-        """A stereo run's drawing at frame f (both images, epipolar lines, readout), made once per frame."""
-        if f not in self._stereo_frames:
-            self._stereo_frames[f] = views.stereo_frame(self.result, f, self._stereo_cameras)
-        return self._stereo_frames[f]
-
-    def rendered(self, f: int) -> np.ndarray | None:
-        """The rendered camera image at frame f (None when the core cannot render it), cached."""
-        if self.stereo is not None:  # the renderer knows single cameras only: the stereo images are schematic
-            return None
-        key = (*self._render_key, self.result.cMo[f].tobytes(), f)
-        found, image = RENDERS.get(key)
-        if found:
-            return image
-        started = time.perf_counter()
-        try:
-            with np.errstate(all="ignore"):
-                image = views.rendered_image(self.scenario, self.target, self.result.cMo[f], seed=f)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError, cv2_error):
-            image = None
-        self.render_seconds += time.perf_counter() - started
-        self.renders_made += 1
-        RENDERS.put(key, image)
-        return image
-
-
-def result_target(result: Result) -> Target:
-    """The run's target, built once (``TargetConfig.build`` makes a new Target at each call)."""
-    return result.scenario.target.build()
-
-
-def simulate(scenario: Scenario) -> Result:
-    """One run of the core (raises ScenarioError when the features are undefined at the goal)."""
-    return core_simulate(scenario)
-
-
-def run_label(scenario: Scenario) -> str:
-    c = scenario.control
-    if scenario.stereo is not None:
-        rig = "" if scenario.stereo.miscalibrated else ", perfect rig"
-        inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
-        return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
-    law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
-    return f"{law}, L-hat {c.interaction}" if c.law == "ibvs" else law
 
 
 class Session:
@@ -277,7 +96,7 @@ class Session:
                          "blur), or the target's projected outline drawn in colours")
                 self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
                                                   jpeg_quality=85)
-                #: the two-view readout (stereo rig, epipolar geometry, homography candidates), per frame
+                #: the two-view readout (a rig, epipolar geometry, homography candidates), per frame
                 self.two_view_text = client.gui.add_markdown("", visible=False)
                 self.plots = Plots(client.gui, features_tab)
             with processing_tab:
@@ -323,16 +142,14 @@ class Session:
         # measured features: the learner sees the image they are measured on; else the coloured outline
         self.rendered_view = scenario.measurement.source == "image"
         self.camera_image.value = CAMERA_IMAGES["rendered" if self.rendered_view else "schematic"]
-        self.camera_image.disabled = scenario.stereo is not None
         camera = scenario.camera
-        rig = None if scenario.stereo is None else scenario.stereo.rig
         with self.client.atomic():
             wMc_goal = views.goal_camera_pose(scenario)  # for a rig, its left camera
             self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
                              camera.vertical_fov, camera.aspect, wMc_goal,
-                             views.start_gizmo_pose(scenario, scenario.cMo), rig=rig,
+                             views.start_gizmo_pose(scenario, scenario.cMo), rig=two_views.rig(scenario),
                              moving_target=scenario.camera_mount == "eye_to_hand")
-            self.two_view_text.visible = scenario.stereo is not None or bool(scenario.lesson.show)
+            self.two_view_text.visible = two_views.has_readout(scenario)
             self.two_view_text.content = ""  # the old lesson's words must not stay if this one cannot run
             self._frame_the_scene(scenario)
             self.panel.set_target_kind(scenario.target.kind)
@@ -350,48 +167,7 @@ class Session:
 
     def scenario_for(self, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
         """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
-        raw = copy.deepcopy(dict(self.base.raw))
-        if self.base.stereo is not None:
-            return self._stereo_scenario_for(raw, setup, start)
-        control = dict(raw.get("control", {}))
-        control.pop("gain", None)
-        control.pop("adaptive_gain", None)
-        control.update(law=setup.law, interaction=setup.interaction, depth=setup.depth,
-                       depth_value=setup.depth_value, dt=setup.dt, learned_samples=setup.learned_samples,
-                       broyden_alpha=setup.broyden_alpha, broyden_start=setup.broyden_start)
-        if setup.adaptive:
-            control["adaptive_gain"] = {"at_zero": setup.at_zero, "at_infinity": setup.at_infinity,
-                                        "slope_at_zero": setup.slope_at_zero}
-        else:
-            control["gain"] = setup.gain
-        raw["control"] = control
-        raw["features"] = {**raw.get("features", {}), "type": setup.features}
-        raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
-        raw["calibration"] = {**raw.get("calibration", {}), "fx_scale": setup.fx_scale,
-                              "fy_scale": setup.fy_scale, "cx_offset": setup.cx_offset,
-                              "cy_offset": setup.cy_offset}
-        if start is not None:
-            raw["start"] = {"cMo": [float(v) for v in start]}
-        return load_scenario(raw, source=self.base.source)
-
-    def _stereo_scenario_for(self, raw: dict, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
-        """A stereo lesson's scenario with its few settings: law, gain, dt, inverse, noise, rig error scale."""
-        control = dict(raw.get("control", {}))
-        control.update(law=setup.law, gain=setup.gain, dt=setup.dt, inverse=setup.inverse)
-        if setup.law != "point_2d_z_direct":
-            control.pop("as_printed", None)
-        raw["control"] = control
-        raw["noise"] = {**raw.get("noise", {}), "pixel_sigma": setup.pixel_sigma}
-        if not 0.0 <= setup.rig_error <= RIG_ERROR_MAX:  # the browser keeps to the range; a client may not
-            raise ScenarioError("Setup", f"Rig error × = {setup.rig_error:g}",
-                                f"must be from 0 to {RIG_ERROR_MAX:g} (times the lesson's calibration error)")
-        if setup.rig_error == 0.0:
-            raw.pop("calibration", None)
-        elif setup.rig_error != 1.0 and "calibration" in raw:
-            raw["calibration"] = scaled_stereo_error(raw["calibration"], setup.rig_error)
-        if start is not None:
-            raw["start"] = {"cMo": [float(v) for v in start]}
-        return load_scenario(raw, source=self.base.source)
+        return scenario_for(self.base, setup, start)
 
     def setup_changed(self) -> None:
         """A Setup widget or the comparison changed: re-simulate (coalesced)."""
@@ -449,10 +225,7 @@ class Session:
             runs = [Run(run_label(scenario), scenario, simulate(scenario))]
             comparison = self.panel.comparison()
             if comparison is not None:
-                label, key, value = comparison
-                change = {key: value}
-                if key == "control.law" and scenario.stereo is not None and value != "point_2d_z_direct":
-                    change["control.as_printed"] = None  # a reading of eq. (18), meaningless for the other laws
+                label, change = comparison
                 second = scenario.with_overrides(change)
                 second_label = run_label(second)
                 if second_label == runs[0].label:  # a setting the label does not name: say which, or that none is
@@ -469,9 +242,10 @@ class Session:
         self.simulations += 1
         self.error = None
         self.runs = runs
+        # the camera image can be the core's render only when every run's camera can be rendered
+        self.camera_image.disabled = not all(run.drawing.renders for run in runs)
         with self.client.atomic():
-            self.scene.show_runs([run.path for run in runs],
-                                 [run.lMr if run.stereo is not None else None for run in runs])
+            self.scene.show_runs([run.path for run in runs], [run.lMr for run in runs])
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs])
             self.position = 0.0
             self._show(0)
@@ -575,19 +349,14 @@ class Session:
         frames = [run.frame(k) for run in self.runs]
         with self.client.atomic():
             images = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
-            stereo = self.runs[0].stereo is not None
-            right_images = [two_views.right_camera_image(run, f) for run, f in zip(self.runs, frames)] \
-                if stereo else None
-            rays = [two_views.stereo_rays(run, f) for run, f in zip(self.runs, frames)] if stereo else None
+            right_images, rays = two_views.scene_extras(self.runs, frames)
             moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
                 if self.scene.moving_target else None
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
                                   [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
                                   right_images=right_images, rays=rays, target_poses=moving)
-            if stereo:
-                self.image.image = two_views.stereo_image(self.runs, frames, k, self.last)
-            else:
-                self.image.image = image_view.image_view(self._view_frame(k, frames))
+            own = two_views.panel_image(self.runs, frames, k, self.last)
+            self.image.image = own if own is not None else image_view.image_view(self._view_frame(k, frames))
             two_views.show(self.two_view_text, self.scene, self.runs[0], frames[0])
             self.panel.show_timeline(k, self.last)
             self._show_status()
@@ -603,9 +372,8 @@ class Session:
         """The picked layer of the chain on the first run's rendered image at frame k."""
         run = self.runs[0]
         f = run.frame(k)
-        if run.stereo is not None:
-            self.processing.show(run.id, f, k, None, run.style, why="the chain works on one camera's rendered "
-                                 "image; a stereo rig's two images are drawn schematically")
+        if not run.drawing.renders:
+            self.processing.show(run.id, f, k, None, run.style, why=run.drawing.why_not_rendered)
             return
         self.processing.show(run.id, f, k, run.rendered(f), run.style)
 

@@ -3,7 +3,7 @@ and epipole in the camera image, the homography's candidate motions as ghost cam
 triangulated points, and the readout under the image.
 
 Everything drawn comes from ``vsdemo.views`` (``stereo_frame``, ``epipolar_view``,
-``homography_candidates``, ``triangulation_view``) through the session's ``Run`` records;
+``homography_candidates``, ``triangulation_view``, ``run_drawing``) through the tab's ``Run`` records;
 this module picks colours and hands the pieces to the scene, the image and the markdown.
 """
 
@@ -19,7 +19,7 @@ from . import image_view, palette
 from .scene import SceneView
 
 if TYPE_CHECKING:
-    from .session import Run
+    from .run import Run
 
 #: the ghost cameras of the homography candidates: the true motion, a visible impostor, a rejected one
 CANDIDATE_COLORS = {"true": (152, 78, 163), "visible": (255, 127, 0), "rejected": (160, 160, 160)}
@@ -29,15 +29,15 @@ EPIPOLE_COLOR = (255, 220, 90)
 
 def right_camera_image(run: Run, f: int) -> np.ndarray | None:
     """The right camera's image on its frustum (a stereo run), or None."""
-    if run.stereo is None:
+    if run.rig is None:
         return None
-    camera = run.stereo.true_rig.right
+    camera = run.rig.true_rig.right
     return image_view.camera_view(camera.width, camera.height, None, run.right_track[f], run.track_front[f])
 
 
 def stereo_rays(run: Run, f: int) -> np.ndarray | None:
     """(3, 2, 3) world segments: each camera centre to the point, and the baseline (the epipolar plane)."""
-    return None if run.stereo is None else run.stereo_frame(f).rays
+    return None if run.rig is None else run.stereo_frame(f).rays
 
 
 def omega_z(run: Run, f: int) -> float:
@@ -46,12 +46,35 @@ def omega_z(run: Run, f: int) -> float:
     return float(v[min(f, len(v) - 1), 5]) if len(v) else 0.0
 
 
+def rig(scenario):  # type: ignore[no-untyped-def]
+    """The nominal rig the scene draws both cameras of (a stereo lesson), else None."""
+    return None if scenario.stereo is None else scenario.stereo.rig
+
+
+def has_readout(scenario) -> bool:  # type: ignore[no-untyped-def]
+    """Does the lesson print a two-view readout under the image (a rig, or ``[lesson] show``)?"""
+    return scenario.stereo is not None or bool(scenario.lesson.show)
+
+
+def scene_extras(runs: list[Run], frames: list[int]) -> tuple[list | None, list | None]:
+    """(right camera images, rays) of each run at its frame for the scene: a rig's, else (None, None)."""
+    if runs[0].rig is None:
+        return None, None
+    return ([right_camera_image(run, f) for run, f in zip(runs, frames)],
+            [stereo_rays(run, f) for run, f in zip(runs, frames)])
+
+
+def panel_image(runs: list[Run], frames: list[int], k: int, last: int) -> np.ndarray | None:
+    """The panel's camera image when the lesson draws its own (a rig's two images), else None."""
+    return stereo_image(runs, frames, k, last) if runs[0].rig is not None else None
+
+
 def stereo_image(runs: list[Run], frames: list[int], k: int, last: int) -> np.ndarray:
     """The panel image of a stereo lesson: both images of every run, and the readout."""
     first = runs[0]
     comparing = len(runs) > 1
     traces = tuple(image_view.StereoTrace(run.label, run.stereo_frame(f), palette.RUN_COLORS[r] if comparing else None)
-                   for r, (run, f) in enumerate(zip(runs, frames)) if run.stereo is not None)
+                   for r, (run, f) in enumerate(zip(runs, frames)) if run.rig is not None)
     readout = (f"iteration {k} / {last}    t = {k * first.result.dt:.2f} s",
                "||s - s*|| = " + "   ".join(f"{run.result.error_norm[f]:.3g} px" for run, f in zip(runs, frames)),
                "omega_z = " + "   ".join(f"{omega_z(run, f):+.4f} rad/s" for run, f in zip(runs, frames)))
@@ -74,7 +97,7 @@ def show(text: viser.GuiMarkdownHandle, scene: SceneView, run: Run, f: int) -> N
     show_ = run.scenario.lesson.show
     scenario = run.scenario
     texts = []
-    if run.stereo is not None:
+    if run.rig is not None:
         texts.append("**Stereo rig.** " + run.stereo_frame(f).readout)
     if "epipolar" in show_:
         texts.append("**Goal view (1) and current view (2).** " + run.epipolar(f).readout)

@@ -32,6 +32,9 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   cMo)`` (the camera and the target along a run, eye-in-hand or eye-to-hand),
   the goal camera, the draggable start gizmo and the start it stands for, the
   3D view's viewpoint on a lesson;
+- ``runs.py``: ``run_drawing(scenario, result, target)``, what a recorded run
+  looks like, made once per run: its camera (a rig's left one) and target in
+  the world, the path drawn, the image tracks of the tracked points;
 - ``two_views.py``: the two-view lessons: ``triangulation_view`` (points
   triangulated from the goal and the current view), ``epipolar_view(camera1,
   c1Mo, camera2, c2Mo, points_o)`` (the essential matrix, epipoles and
@@ -39,10 +42,11 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   c2Mo, points_o)`` (the candidate motions of a plane's homography drawn as
   ghost cameras: true, visible impostor, rejected) and
   ``stereo_frame(result, k)`` (a stereo run's images at iteration k
-  with the true and the nominal rig's epipolar lines).
+  with the true and the nominal rig's epipolar lines), and a stereo run's
+  ``run_drawing``.
 
 Imports go downwards: ``meshes`` <- ``outlines`` <- ``overlays`` and
-``two_views``; ``poses`` stands alone.
+``two_views``; ``poses`` stands alone; ``runs`` reads ``overlays`` and ``poses``.
 
 >>> from vsdemo.targets import square
 >>> from vsdemo.camera import PinholeCamera
@@ -60,10 +64,12 @@ from .overlays import (AXIS_HALF_LENGTH, REGION_FEATURES, Overlay, feature_overl
                        project_track, rendered_image, tracked_points)
 from .poses import (OVERVIEW_DIRECTION, goal_camera_pose, lesson_viewpoint, overview_viewpoint, start_from_gizmo,
                     start_gizmo_pose, world_poses)
+from .runs import RunDrawing, run_drawing
 from .two_views import (MAX_DRAWN_TRIANGULATION_ERROR, MIN_BASELINE, MIN_HOMOGRAPHY_SPREAD,
                         MIN_TRIANGULATION_BASELINE, SAME_VIEW_ANGLE, TRIANGULATION_NOISE_PX, EpipolarView,
                         GhostCamera, HomographyCandidates, StereoFrame, TriangulationView, epipolar_view,
-                        homography_candidates, stereo_frame, stereo_world_cameras, triangulation_view)
+                        homography_candidates, stereo_frame, stereo_run_drawing, stereo_world_cameras,
+                        triangulation_view)
 
 __all__ = [
     "Array",
@@ -83,6 +89,6 @@ __all__ = [
     "MAX_DRAWN_TRIANGULATION_ERROR", "MIN_BASELINE", "MIN_HOMOGRAPHY_SPREAD", "MIN_TRIANGULATION_BASELINE",
     "SAME_VIEW_ANGLE", "TRIANGULATION_NOISE_PX", "EpipolarView", "GhostCamera", "HomographyCandidates",
     "StereoFrame", "TriangulationView", "epipolar_view", "homography_candidates", "stereo_frame",
-    "stereo_world_cameras",
+    "stereo_world_cameras", "RunDrawing", "run_drawing", "stereo_run_drawing",
     "triangulation_view",
 ]

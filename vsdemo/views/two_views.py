@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..camera import PinholeCamera, project_points, transform_points
-from ..geometry import inverse, thetau_from_rotation
+from ..geometry import inverse, inverse_all, thetau_from_rotation
 from ..vision.epipolar import epipolar_lines, epipoles, essential_from_pose, fundamental_from_essential
 from ..vision.homography import (PlanarMotion, decompose_homography_in_pixels, homography_dlt,
                                  homography_in_normalised, normalise_euclidean_homography, visible_solutions)
@@ -384,16 +384,7 @@ def stereo_world_cameras(result) -> tuple[Array, Array]:  # type: ignore[no-unty
     from ..stereo import camera_poses
 
     lMo, rMo = camera_poses(result)
-    return _inverse_all(lMo), _inverse_all(rMo)
-
-
-def _inverse_all(aMb: Array) -> Array:
-    out = np.zeros_like(aMb)
-    Rt = np.transpose(aMb[:, :3, :3], (0, 2, 1))
-    out[:, :3, :3] = Rt
-    out[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, aMb[:, :3, 3])
-    out[:, 3, 3] = 1.0
-    return out
+    return inverse_all(lMo), inverse_all(rMo)
 
 
 def stereo_frame(result, k: int, cameras: tuple[Array, Array] | None = None) -> StereoFrame:  # type: ignore[no-untyped-def]
@@ -434,3 +425,20 @@ def stereo_frame(result, k: int, cameras: tuple[Array, Array] | None = None) -> 
         desired_line_in_right=line(F_true, s_star[:2], 1),
         nominal_line_in_right=line(F_nominal, s[:2], 1), nominal_line_in_left=line(F_nominal, s[2:], 2),
         readout=readout)
+
+
+def stereo_run_drawing(result):  # type: ignore[no-untyped-def]
+    """A stereo run's ``RunDrawing``: the frustum is the true left camera (the right one hangs on it at
+    lMr), the image tracks are the measured pixel pairs, the path the rig's centre."""
+    from .poses import world_poses
+    from .runs import RunDrawing
+
+    scenario = result.scenario
+    cameras = stereo_world_cameras(result)
+    track = result.features[:, None, :2]
+    return RunDrawing(wMc=cameras[0], wMo=world_poses(scenario, result.cMo)[1], path=result.camera_path,
+                      track=track, track_front=np.ones(track.shape[:2], dtype=bool),
+                      desired_track=result.desired_features[None, :2], right_track=result.features[:, None, 2:],
+                      lMr=scenario.stereo.true_rig.lMr, cameras=cameras, renders=False,
+                      why_not_rendered="the chain works on one camera's rendered image; a stereo rig's two images "
+                                       "are drawn schematically")
