@@ -222,8 +222,8 @@ class ProportionalLaw:
             direction = W_pinv @ e
         else:
             direction, cond, S = least_squares_and_spectrum(W, e, self.rank)
-        if not (np.isfinite(W).all() and np.isfinite(e).all()):
-            cond = math.nan
+        if not math.isfinite(cond) and not (np.isfinite(W).all() and np.isfinite(e).all()):
+            cond = math.nan  # not a singular matrix: numbers that are not numbers
         lam = self.gain(float(np.max(np.abs(direction)))) if self.gain_varies else self.gain.value
         q = -lam * direction
         if self.continuous is not None:
