@@ -2,25 +2,24 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import socket
 import subprocess
 import sys
-import threading
 import time
 import urllib.request
+import weakref
 from pathlib import Path
 
 import cv2
-import msgspec
 import numpy as np
 import pytest
-import viser
-import websockets.sync.client
 from viser import _messages
 
 from vsdemo.app import App
+from vsdemo.app.load import LoadTab
 from vsdemo.app.server import PortBusy, serve
 from vsdemo.lessons import find_lesson, load_lesson
 
@@ -46,40 +45,21 @@ def wait_for(condition, timeout: float = 10.0, what: str = "condition"):
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-class Tab:
-    """A browser tab as the server sees it: a websocket with viser's subprotocol that reports a viewer camera.
+class Tab(LoadTab):
+    """A browser tab as the server sees it (``vsdemo.app.load.LoadTab``), changing inputs by their handles.
 
     viser counts a client as connected at its first camera message; the tab
     keeps reading what the server sends so that the server never blocks.
     """
 
-    def __init__(self, port: int):
-        self.ws = websockets.sync.client.connect(f"ws://127.0.0.1:{port}", max_size=None,
-                                                 subprotocols=[f"viser-v{viser.__version__}"])
-        self.frames = 0
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-        self.send(_messages.ViewerCameraMessage(
-            wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, -2.0), fov=1.0, near=0.01, far=100.0,
-            image_height=720, image_width=1280, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, -1.0, 0.0)))
-
-    def send(self, message: _messages.Message) -> None:
-        self.ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+    @property
+    def frames(self) -> int:
+        """The websocket frames received."""
+        return self.windows
 
     def set_value(self, handle, value) -> None:
         """What the browser sends when the user changes a GUI input."""
         self.send(_messages.GuiUpdateMessage(handle._impl.uuid, {"value": value}))
-
-    def _read(self) -> None:
-        try:
-            while True:
-                self.ws.recv()
-                self.frames += 1
-        except Exception:
-            pass
-
-    def close(self) -> None:
-        self.ws.close()
 
 
 @pytest.fixture
@@ -193,6 +173,83 @@ def test_switching_lessons_rebuilds_the_scene_and_the_settings(app):
         tab.close()
 
 
+def test_after_a_lesson_switch_the_tab_holds_every_node_where_the_server_put_it(app):
+    """A switch is a fresh page: the goal of a tilted-goal lesson, the target moved eye-to-hand, do not stay in
+    the next lesson (viser coalesces a node's removal with its re-creation under the same name)."""
+    tab = LoadTab(app.port)
+    try:
+        wait_for(lambda: app.sessions and all(s.runs for s in app.sessions.values()), what="the first run")
+        session = next(iter(app.sessions.values()))
+        for name in ("ellipse-circle", "ibvs-four-points", "eye-to-hand", "ibvs-four-points", "local-minimum",
+                     "ibvs-four-points"):
+            session.open_lesson_by_title(load_lesson(name).title)
+            session.seek(session.last)  # the end of the run: cameras, targets and goals where they end
+
+            def mismatched() -> list[str]:
+                handles = dict(session.client.scene._handle_from_node_name)
+                wrong = []
+                for node, handle in handles.items():
+                    held = tab.pose(node)
+                    q, p = np.asarray(held["wxyz"]), np.asarray(held["position"])
+                    same_rotation = min(np.abs(q - handle.wxyz).max(), np.abs(q + handle.wxyz).max()) < 1e-6
+                    if not same_rotation or np.abs(p - handle.position).max() > 1e-6:
+                        wrong.append(node)
+                return wrong
+
+            try:
+                wait_for(lambda: not mismatched(), timeout=5, what="the tab's poses")
+            except AssertionError:
+                raise AssertionError(f"after opening {name}, the tab holds other poses for {mismatched()}")
+    finally:
+        tab.close()
+
+
+def test_a_lesson_whose_image_cannot_be_processed_shows_no_picture_of_the_last_one(app):
+    tab, session = open_tab(app)
+    try:
+        assert session.runs[0].drawing.renders  # the four points: their rendered image is processed
+        assert session.processing.image.visible and session.processing.layer is not None
+        session.open_lesson_by_title(load_lesson("stereo-seven-laws").title)
+        assert not session.runs[0].drawing.renders
+        assert session.processing.layer is None and not session.processing.image.visible
+        assert "iteration" not in session.processing.caption.content  # the words of this lesson, not the last one's
+    finally:
+        tab.close()
+
+
+def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatch, tmp_path):
+    from vsdemo import load_scenario, simulate
+
+    tab, session = open_tab(app)
+    try:
+        sent: dict[str, bytes] = {}
+        monkeypatch.setattr(session.client, "send_file_download",
+                            lambda name, content, save_immediately=False: sent.__setitem__(name, content))
+        session.panel.gain.value = 1.3
+        session.load_start((0.05, -0.03, 0.8, 4.0, -6.0, 40.0))
+        wait_for(lambda: session.runs[0].scenario.start[5] == 40.0, what="the run from the loaded start")
+        session.seek(25)
+        share = session.share
+        for make in (share.setup_file, share.data_file, share.result_file, share.image_file):
+            share.send(make)
+        names = sorted(sent)
+        assert sorted(n.rsplit(".", 1)[1] for n in names) == ["csv", "json", "png", "toml"], names
+        setup = next(n for n in names if n.endswith(".toml"))
+        (tmp_path / setup).write_bytes(sent[setup])
+        assert f"vsdemo run {setup}" in sent[setup].decode()
+        again = simulate(load_scenario(tmp_path / setup))
+        shown = session.runs[0].result
+        assert (again.iterations, again.stop_reason) == (shown.iterations, shown.stop_reason)
+        np.testing.assert_array_equal(again.cMo, shown.cMo)  # the same run, to the last bit
+        assert sent[next(n for n in names if n.endswith(".csv"))].decode().count("\n") == shown.iterations + 2
+        picture = cv2.imdecode(np.frombuffer(sent[next(n for n in names if n.endswith(".png"))], np.uint8),
+                               cv2.IMREAD_COLOR)
+        assert picture.shape[:2] == np.asarray(session.image.image).shape[:2]
+        assert "iteration-25" in next(n for n in names if n.endswith(".png"))
+    finally:
+        tab.close()
+
+
 def test_compare_runs_a_second_law_from_the_same_start(app):
     tab, session = open_tab(app)
     try:
@@ -248,22 +305,37 @@ def test_playback_advances_at_the_frame_rate_and_stops_at_the_end(app):
         tab.close()
 
 
+def play_tabs(app: App, tabs: list[LoadTab], seconds: float) -> tuple[list[float], list[float], float]:
+    """Press Play in every tab as a browser does; after ``seconds``, what reached each tab: the iterations
+    received and the last iteration seen, with the iteration the wall clock says is due."""
+    wait_for(lambda: len(app.sessions) == len(tabs) and all(s.runs for s in app.sessions.values())
+             and all(t.timeline_uuid and t.uuid_of("Playback") for t in tabs), timeout=60, what="the tabs' pages")
+    sessions = list(app.sessions.values())
+    pressed = time.monotonic()
+    for tab in tabs:
+        tab.press("Play")
+    time.sleep(seconds)
+    end = time.monotonic()
+    run = sessions[0].runs[0]
+    due = min(sessions[0].speed * (end - pressed) / run.result.dt, run.result.iterations)
+    return [t.updates_between(pressed, end) for t in tabs], [t.last_value() or 0.0 for t in tabs], due
+
+
 def test_ten_tabs_play_at_once_each_in_its_own_session(app):
-    tabs = [Tab(app.port) for _ in range(10)]
+    tabs = [LoadTab(app.port) for _ in range(10)]
     try:
         wait_for(lambda: len(app.sessions) == 10 and all(s.runs for s in app.sessions.values()), timeout=30,
                  what="ten sessions")
         sessions = list(app.sessions.values())
         sessions[0].panel.gain.value = 2.0
         assert [s.runs[0].result.iterations for s in sessions[1:]] == [419] * 9  # the others keep theirs
-        start = time.monotonic()
-        frames = [s.frames_shown for s in sessions]
-        for s in sessions:
-            s.play()
-        time.sleep(1.0)
-        elapsed = time.monotonic() - start
-        rates = [(s.frames_shown - f) / elapsed for s, f in zip(sessions, frames)]
-        assert min(rates) > 5, rates  # each tab keeps moving (25 Hz alone; this machine has 2 cores)
+        sessions[0].panel.gain.value = 0.5
+        received, reached, due = play_tabs(app, tabs, 2.0)
+        # frames counted where they arrive: every tab moves, and keeps the wall clock (frames are dropped, the
+        # playback is not slowed); the rates themselves are in `vsdemo bench` (classroom)
+        assert min(received) >= 5, received
+        assert min(reached) >= 0.7 * due, (reached, due)
+        assert not any(t.errors for t in tabs)
     finally:
         for tab in tabs:
             tab.close()
@@ -274,9 +346,58 @@ def test_a_closed_tab_releases_its_session(app):
     session.play()
     tab.close()
     wait_for(lambda: not app.sessions, what="the session to be released")
-    assert session.closed.is_set()
-    session._player.join(timeout=3)
-    assert not session._player.is_alive()
+    assert session.closed.is_set() and not session.playing
+    assert session.play_frame(time.monotonic()) is False  # the player draws nothing more for it
+    gone = weakref.ref(session)
+    del session
+    wait_for(lambda: gc.collect() is not None and gone() is None, timeout=5, what="the session to be freed")
+    assert app.player.alive  # the server's player goes on for the other tabs
+
+
+def test_memory_is_returned_when_tabs_close(app):
+    def rss_mb() -> float:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+    peaks, after = [], []
+    for _ in range(3):
+        tabs = [LoadTab(app.port) for _ in range(8)]
+        play_tabs(app, tabs, 1.0)
+        peaks.append(rss_mb())
+        for tab in tabs:
+            tab.close()
+        wait_for(lambda: not app.sessions, timeout=20, what="the sessions to be released")
+        time.sleep(0.3)
+        after.append(rss_mb())
+    # a cycle leaves nothing behind: the third ends where the first did (within the allocator's slack)
+    assert after[2] - after[0] < 25, (peaks, after)
+
+
+def test_an_error_while_playing_is_shown_in_the_tab_and_the_tab_recovers(app, monkeypatch, caplog):
+    tab, session = open_tab(app)
+    try:
+        broken = {"yes": True}
+        original = session.robots.show_frame
+
+        def show_frame(frames):
+            if broken["yes"]:
+                raise RuntimeError("a drawing bug")
+            original(frames)
+
+        monkeypatch.setattr(session.robots, "show_frame", show_frame)
+        with caplog.at_level("ERROR", logger="vsdemo.app"):
+            session.play()
+            wait_for(lambda: not session.playing, timeout=5, what="the playback to stop")
+        assert "a drawing bug" in session.panel.status.content
+        assert "this tab still works" in session.panel.status.content
+        assert any(f"tab {session.tab_id}" in r.getMessage() for r in caplog.records)
+        assert app.player.alive
+        broken["yes"] = False
+        session.play()  # the next action plays again, and the message is gone
+        wait_for(lambda: session.k > 5, timeout=5, what="the playback to go on")
+        assert "a drawing bug" not in session.panel.status.content
+    finally:
+        tab.close()
 
 
 def test_vsdemo_serve_stops_cleanly_on_sigint_and_refuses_a_busy_port():
@@ -404,12 +525,13 @@ def test_compare_shows_both_images_both_velocities_and_ends_the_shorter_run(app)
         assert short.iterations < long_.iterations
         session.seek(session.last)
         assert all(camera.image is not None for camera in session.scene.cameras)  # both frustums show an image
-        assert len(session.plots.velocity.series) == 1 + 12
+        assert len(session.plots.velocity.series) == 1 + 6  # vx, vy, vz of each run
+        assert len(session.plots.rotation.series) == 1 + 6
         t, first, second = session.plots.error.data
         after = t > short.time + 1e-9
         assert after.any() and np.all(np.isinf(first[after])) and np.all(np.isfinite(second))
         velocity = session.plots.velocity.data
-        assert np.isinf(velocity[1][-1]) and np.isfinite(velocity[7][-1])
+        assert np.isinf(velocity[1][-1]) and np.isfinite(velocity[4][-1])
         assert session.plots.features.series[1]["label"] == short.feature_labels[0]
     finally:
         tab.close()
@@ -517,21 +639,15 @@ def test_the_processing_tab_shows_every_layer_with_the_cores_numbers(app, title)
 
 
 def test_ten_tabs_play_the_rendered_image_at_once(app):
-    tabs = [Tab(app.port) for _ in range(10)]
+    tabs = [LoadTab(app.port) for _ in range(10)]
     try:
         wait_for(lambda: len(app.sessions) == 10 and all(s.runs for s in app.sessions.values()), timeout=30,
                  what="ten sessions")
-        sessions = list(app.sessions.values())
-        for s in sessions:
+        for s in app.sessions.values():
             s.set_rendered_view(True)
-        frames = [s.frames_shown for s in sessions]
-        start = time.monotonic()
-        for s in sessions:
-            s.play()
-        time.sleep(1.0)
-        elapsed = time.monotonic() - start
-        rates = [(s.frames_shown - f) / elapsed for s, f in zip(sessions, frames)]
-        assert min(rates) > 4, rates  # each tab keeps moving (2 cores; vsdemo bench-like numbers in the report)
+        received, reached, due = play_tabs(app, tabs, 2.0)
+        assert min(received) >= 4, received
+        assert min(reached) >= 0.7 * due, (reached, due)
     finally:
         for tab in tabs:
             tab.close()

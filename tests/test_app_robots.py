@@ -187,9 +187,10 @@ def test_switching_from_the_scara_to_a_free_camera_lesson_removes_the_robot(app)
         assert not session.robots.drawn and session.scene.world_floor.visible
         assert not session.plots.joints.visible and not session.plots.command_second.visible
         # the free camera's plots exactly as before the robot lesson
-        assert session.plots.velocity.title == velocity_title == "Camera velocity: v (m/s), ω (rad/s)"
+        assert session.plots.velocity.title == velocity_title == "Camera translation v (m/s)"
+        assert session.plots.rotation.visible and session.plots.rotation.title == "Camera rotation ω (rad/s)"
         assert [s["label"] for s in session.plots.velocity.series] == velocity_labels == ["t (s)", *VELOCITY_LABELS]
-        assert session.plots.velocity.axes == velocity_axes and velocity_axes[1]["label"] == "m/s, rad/s"
+        assert session.plots.velocity.axes == velocity_axes and velocity_axes[1]["label"] == "v (m/s)"
         assert not session.panel.variant.visible
         assert session.panel.features.options != (FEATURES["points"],)
     finally:

@@ -329,3 +329,52 @@ def test_world_poses_keep_the_relative_pose_and_fix_the_eye_to_hand_camera():
     # eye-to-hand: the target ends at the world origin, the camera where the goal camera is
     np.testing.assert_allclose(wMo[-1], np.eye(4), atol=2e-3)
     np.testing.assert_allclose(wMc[0], np.linalg.inv(scenario.cdMo), atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------- viewpoints
+
+
+def _in_view(position, look_at, up, points, half_fov_deg: float = 35.0) -> np.ndarray:
+    """Which points a view camera at ``position`` looking at ``look_at`` sees within ``half_fov_deg``."""
+    axis = (look_at - position) / np.linalg.norm(look_at - position)
+    rays = points - position
+    cos = rays @ axis / np.linalg.norm(rays, axis=1)
+    return cos > np.cos(np.radians(half_fov_deg))
+
+
+@pytest.mark.parametrize("name", ["ibvs-four-points", "rotation-180", "eye-to-hand", "local-minimum",
+                                  "tracking-moving-target", "stereo-seven-laws"])
+@pytest.mark.parametrize("preset", list(views.VIEWPOINTS))
+def test_every_viewpoint_frames_the_target_the_goal_the_start_and_the_nearby_path(name, preset):
+    from vsdemo.lessons import load_lesson
+    from vsdemo.sim import simulate
+
+    scenario = load_lesson(name)
+    drawing = views.run_drawing(scenario, simulate(scenario), scenario.target.build())
+    position, look_at, up = views.run_viewpoint(scenario, preset, drawing.path)
+    wMc_start, wMo_start = views.world_poses(scenario, scenario.cMo[None])
+    must = np.vstack([views.goal_camera_pose(scenario)[None, :3, 3], wMc_start[:, :3, 3],
+                      scenario.target.build().points @ wMo_start[0, :3, :3].T + wMo_start[0, :3, 3]])
+    assert _in_view(position, look_at, up, must).all(), preset
+    assert abs(np.dot(up, (look_at - position) / np.linalg.norm(look_at - position))) < 0.99  # a usable up
+    if preset == "whole":  # the camera path, as far as it stays near the lesson (a diverging one flies off)
+        centre = 0.5 * (must.min(axis=0) + must.max(axis=0))
+        near = drawing.path[np.linalg.norm(drawing.path - centre, axis=1) < 1.5 * np.linalg.norm(must - centre,
+                                                                                                    axis=1).max()]
+        assert _in_view(position, look_at, up, near).all()
+
+
+def test_following_a_camera_looks_the_way_it_looks_from_behind_and_above():
+    wMc = np.eye(4)
+    wMc[:3, 3] = (0.1, -0.2, -0.8)
+    position, look_at, up = views.follow_viewpoint(wMc, distance=0.4)
+    np.testing.assert_allclose(look_at - wMc[:3, 3], [0.0, 0.0, 0.4])
+    assert position[2] < wMc[2, 3] and position[1] < wMc[1, 3]  # behind (-z) and above (-y is up)
+    np.testing.assert_allclose(up, [0.0, -1.0, 0.0])
+
+
+def test_an_unknown_viewpoint_is_refused_by_name():
+    from vsdemo.lessons import load_lesson
+
+    with pytest.raises(ValueError, match="viewpoints: whole, behind, above, side"):
+        views.run_viewpoint(load_lesson("ibvs-four-points"), "under")

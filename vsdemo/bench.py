@@ -29,6 +29,15 @@ Figures (the four-point case of ViSP's tutorial, ``lessons/ibvs-four-points.toml
   redrawn every third frame), ``seek_ms`` with everything redrawn (a scrub),
   ``resimulate_ms`` a change of the gain, from the widget to the redrawn run.
   Target: a playback frame well within the 40 ms of the 25 Hz playback.
+- ``classroom``: a ``vsdemo serve`` process loaded by 1, 10 and 30 tabs (twice)
+  that press Play together, each a websocket client in this process speaking
+  viser's protocol (``app/load.py``): the timeline updates that *reached*
+  each tab per second (median and minimum over tabs), the delay from Play to
+  a tab's first update, the last iteration reached (the wall clock says
+  where it should be: frames are dropped, playback is not slowed), the
+  server's CPU in cores, and its resident memory idle, at the peak and 3 s
+  after the tabs closed. Target: at least 5 updates per second to each of 30
+  tabs.
 - ``sweep``: the batched simulation (``sim/batch.py``): ``run_step_us`` at
   N = 1000 and N = 10000 starts advanced together (the four-point lesson
   from starts near its own, none stopping), the same with ``exact=True``
@@ -487,6 +496,10 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
     with contextlib.redirect_stdout(sys.stderr):  # viser's banners: stdout carries the JSON only
         report["app"] = app_frame_figures(frames=10 if quick else 40)
     report["app_frame_target_ms"] = 40.0
+    say("a class on one server: 1, 10 and 30 tabs playing at once (frames counted where the tabs receive them)")
+    from .app.load import classroom_figures
+    report["classroom"] = classroom_figures((1, 10) if quick else (1, 10, 30, 30), seconds=3.0 if quick else 8.0)
+    report["classroom"]["target_updates_per_s_30_tabs"] = 5.0
     if not quick:
         say("Machine Vision Toolbox's IBVS step, if installed")
     mvtb = None if quick else mvtb_step_seconds()

@@ -2,7 +2,7 @@
 
 A feature point keeps one colour everywhere: its sphere on the target, its dot,
 cross and trajectory in the image. The two runs of a comparison are told apart
-by the colours of ``RUN_COLORS``; velocity components by ``VELOCITY_COLORS``; a robot's joints by
+by the colours of ``RUN_COLORS`` (up to four); velocity components by ``VELOCITY_COLORS``; a robot's joints by
 ``JOINT_COLORS`` (its command and its joint positions alike).
 """
 
@@ -15,8 +15,8 @@ POINT_COLORS: tuple[RGB, ...] = (
     (228, 26, 28), (55, 126, 184), (77, 175, 74), (152, 78, 163),
     (255, 127, 0), (0, 150, 150), (166, 86, 40), (247, 129, 191),
 )
-#: the run being shown, and the second run of a comparison
-RUN_COLORS: tuple[RGB, RGB] = ((30, 90, 200), (235, 120, 0))
+#: the run being shown, and the second, third and fourth runs of a comparison (blue, orange, purple, teal)
+RUN_COLORS: tuple[RGB, ...] = ((30, 90, 200), (235, 120, 0), (150, 50, 170), (0, 140, 130))
 CURRENT_CAMERA: RGB = (30, 90, 200)
 GOAL_CAMERA: RGB = (40, 170, 70)
 START_CAMERA: RGB = (120, 120, 120)
@@ -29,7 +29,8 @@ LINE_AXIS: RGB = (120, 120, 120)
 IMAGE_BODY: RGB = (150, 160, 180)
 IMAGE_BACKGROUND: RGB = (60, 60, 66)
 IMAGE_BORDER: RGB = (250, 250, 250)
-#: vx vy vz (m/s) solid, wx wy wz (rad/s) in the same hues
+#: the x, y, z components of a twist (red, green, blue as a frame's axes), in the translation and the rotation
+#: plot alike; all six colour a robot's joints
 VELOCITY_COLORS: tuple[RGB, ...] = ((228, 26, 28), (77, 175, 74), (55, 126, 184),
                                     (255, 127, 0), (152, 78, 163), (0, 150, 150))
 #: one colour per robot joint, in the command plot and the joint plot alike (the velocity hues, then two more)
@@ -49,6 +50,11 @@ SEVERITY_COLORS = {"ok": "#1e7d32", "warning": "#b26a00", "failure": "#c62828", 
 
 def point_color(i: int) -> RGB:
     return POINT_COLORS[i % len(POINT_COLORS)]
+
+
+def run_color(r: int) -> RGB:
+    """The colour of run r of a comparison (cycled past the fourth)."""
+    return RUN_COLORS[r % len(RUN_COLORS)]
 
 
 def joint_color(i: int) -> RGB:

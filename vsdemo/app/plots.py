@@ -1,25 +1,34 @@
-"""The plots of a tab (viser's uPlot): ||e|| (log scale), the camera velocity, the feature errors, the L-hat error.
+"""The plots of a tab (viser's uPlot): ||e|| (log scale), the camera velocity in two plots (translation,
+rotation), cond(L-hat), the feature errors, the L-hat and depth errors, a robot's commands and joints.
 
-All have time in seconds on x, fixed to the whole run, and grow up to the
-frame being shown, so playback draws them and scrubbing rewinds them. In a
-comparison the error, velocity and L-hat plots hold both runs (the second
-dashed in the velocity plot); a run that ended earlier stops where it ended
-(its later samples are sent as +inf, which uPlot leaves undrawn: it accepts
-no null in viser's float arrays). The feature plot names each component by
-the core's ``Result.feature_labels``. At most ``PLOT_POINTS`` samples go to
-the browser.
+What each plot shows comes from the core: the curves, titles, axis labels
+with their units and the y ranges with their ticks are made by
+``vsdemo.views.plots`` (``error_plot``, ``twist_plots``,
+``feature_error_plot``, ``condition_plot``, ``log_ticks``); this file picks
+colours and dashes and sends samples. All plots have time in seconds on x,
+fixed to the whole run, and grow up to the frame being shown, so playback
+draws them and scrubbing rewinds them. A comparison holds up to four runs:
+the error, cond and L-hat plots one curve per run in its colour
+(``palette.RUN_COLORS``); the twist plots each run in its colour with the
+components told apart by the dash (x solid, y dashed, z dotted). When the
+runs regulate different features (PBVS's pose against IBVS's image points)
+the error plot shows each one's ||e(t)|| / ||e(0)||. A run that ended
+earlier stops where it ended (its later samples are sent as +inf, which
+uPlot leaves undrawn: it accepts no null in viser's float arrays). The
+feature plot names each component by the core's ``Result.feature_labels``.
+At most ``PLOT_POINTS`` samples go to the browser.
 
 The command plot shows what the platform was commanded, named by the core
 (``Result.command_name`` and ``command_labels``) with the unit of each
-component (``vsdemo.views.robots.command_units``): a free camera's twist as
-it always was, a robot's joint velocities (rad/s or m/s by joint kind) or
-torques (N m or N), one curve per joint in the joint's colour. A comparison
-of two kinds of command (torques against joint velocities) puts the second
-run's in a plot of its own. A robot run adds the joint plot: each joint's
-position (degrees for a revolute joint on the left axis, metres for a
-prismatic one on the right) between its lower and upper limits (dotted, in
-the joint's colour), drawn over the whole run so a joint nearing its limit
-shows.
+component (``vsdemo.views.robots.command_units``): a free camera's twist
+(the translation and rotation plots), a robot's joint velocities (rad/s or
+m/s by joint kind) or torques (N m or N), one curve per joint in the joint's
+colour. A comparison of two kinds of command (torques against joint
+velocities) puts the second run's in a plot of its own. A robot run adds the
+joint plot: each joint's position (degrees for a revolute joint on the left
+axis, metres for a prismatic one on the right) between its lower and upper
+limits (dotted, in the joint's colour), drawn over the whole run so a joint
+nearing its limit shows.
 
 A run that estimates its depths on line (``control.depth = "estimated"``) adds
 the depth plot: each point's |Z-hat - Z| in metres against time, on a log scale
@@ -28,7 +37,6 @@ the depth plot: each point's |Z-hat - Z| in metres against time, on a log scale
 
 from __future__ import annotations
 
-import contextlib
 import math
 import re
 
@@ -39,12 +47,14 @@ import viser.uplot as up
 from ..features.registry import FEATURE_TYPES
 from ..sim import Result
 from ..views import DepthErrors
+from ..views.plots import (TRANSLATION_NAMES, AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot,
+                           estimate_plot, feature_error_plot, log_ticks, run_mark, twist_plots)
 from ..views.robots import RobotDrawing, command_units
 from . import palette
 
 PLOT_POINTS = 300
-SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-VELOCITY_LABELS = ("vx (m/s)", "vy (m/s)", "vz (m/s)", "ωx (rad/s)", "ωy (rad/s)", "ωz (rad/s)")
+#: the translation plot's series of one free-camera run (the rotation plot's are ωx, ωy, ωz)
+VELOCITY_LABELS = TRANSLATION_NAMES
 #: what uPlot leaves undrawn after a run's end (it draws NaN as a plunge; +inf maps off the canvas)
 GAP = math.inf
 #: feature types whose components are one quantity each (not per point or per line): one colour per component;
@@ -55,9 +65,17 @@ WHOLE_IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items()
 COMMAND_TITLES = {"joint velocities": "Joint velocities q̇", "joint torques": "Joint torques u"}
 #: the joint plot's axes: revolute joints in degrees (left), prismatic ones in metres (right)
 JOINT_AXES = {"deg": ("joint angle (deg)", 3), "m": ("joint position (m)", 1)}
-RUN_MARKS = "①②"
-#: the command plot's axes for a twist (a free camera, an end-effector)
-TWIST_AXES = (up.Axis(label="time (s)"), up.Axis(label="m/s, rad/s", ticks={"show": False}))
+#: the dash of run r where the colour tells components (joints, points) apart: the first solid
+RUN_DASHES: tuple[tuple[float, ...], ...] = ((), (6.0, 4.0), (2.0, 3.0), (10.0, 3.0, 2.0, 3.0))
+#: the dash of twist component x, y, z where the colour tells the compared runs apart
+COMPONENT_DASHES: tuple[tuple[float, ...], ...] = ((), (7.0, 4.0), (2.0, 3.0))
+#: a short legend: names and colours only (uPlot's live legend repeats "name: value" for every series)
+LEGEND = up.Legend(show=True, live=False)
+#: a plot of one curve says what it is in its title and axis label: no legend (room for the curve)
+NO_LEGEND = up.Legend(show=False)
+PADDING = (14, 18, 0, 0)
+#: the x axis of every plot: time in seconds, sized tight (uPlot's default leaves 80 px under the curves)
+TIME_AXIS = up.Axis(label="time (s)", size=30, labelSize=20, ticks={"size": 4})
 
 
 def _samples(n: int) -> np.ndarray:
@@ -67,40 +85,59 @@ def _samples(n: int) -> np.ndarray:
     return np.unique(np.append(np.linspace(0, n - 1, PLOT_POINTS).astype(int), n - 1))
 
 
-def decade_label(exponent: int) -> str:
-    """``-4`` -> ``"10⁻⁴"``; ``0`` -> ``"1"``."""
-    if exponent == 0:
-        return "1"
-    if exponent == 1:
-        return "10"
-    return "10" + str(exponent).translate(SUPERSCRIPTS)
+def _dash(pattern: tuple[float, ...]) -> dict[str, tuple[float, ...]]:
+    return {"dash": pattern} if pattern else {}
 
 
-def _log_plot(gui, empty, series: str, title: str, unit: str, height: int):  # type: ignore[no-untyped-def]
-    """A hidden plot of one quantity over time on a log scale (the L-hat error, the depth error)."""
-    return gui.add_uplot(
-        empty, (up.Series(label="t (s)"), up.Series(label=series)), title=title,
-        scales={"x": _x_scale(1.0), "y": up.Scale(distr=3, log=10)},
-        axes=(up.Axis(label="time (s)"), up.Axis(label=unit, ticks={"show": False})),
-        legend=up.Legend(show=True), height=height, padding=(14, 18, 0, 0), visible=False)
+def _run_dash(r: int) -> dict[str, tuple[float, ...]]:
+    return _dash(RUN_DASHES[r % len(RUN_DASHES)])
+
+
+def _dash_word(r: int) -> str:
+    """How run r's curves are drawn where the colour tells components apart, in words."""
+    return ("solid", "dashed", "dotted", "dash-dotted")[r % len(RUN_DASHES)]
 
 
 def _x_scale(duration: float) -> up.Scale:
     return up.Scale(time=False, auto=False, range=(0.0, max(duration, 1e-6)))
 
 
-def _decades(values: np.ndarray) -> list[int]:
-    values = values[np.isfinite(values) & (values > 0)]
-    low, high = (float(values.min()), float(values.max())) if values.size else (1e-4, 1.0)
-    first = math.floor(math.log10(low))
-    return list(range(first, max(math.ceil(math.log10(high)), first + 1) + 1))
+def _y_scale(ticks: AxisTicks) -> up.Scale:
+    """The fixed y range of ``ticks`` (log 10 when it is a log axis)."""
+    if ticks.log:
+        return up.Scale(distr=3, log=10, auto=False, range=(ticks.low, ticks.high))
+    return up.Scale(auto=False, range=(ticks.low, ticks.high))
 
 
-def _log_axes(label: str, decades: list[int]) -> tuple[up.Axis, up.Axis]:
-    # ticks at the decades, labelled 10^n (uPlot's own labels round 0.0001 to "0")
-    return (up.Axis(label="time (s)"),
-            up.Axis(label=label, ticks={"show": False}, splits=tuple(10.0 ** d for d in decades),
-                    values=tuple(decade_label(d) for d in decades)))
+def _axes(label: str, ticks: AxisTicks) -> tuple[up.Axis, up.Axis]:
+    """Time on x; on y the core's ticks, each labelled (uPlot's own labels round 0.0001 to "0")."""
+    return (TIME_AXIS,
+            up.Axis(label=label, ticks={"show": False}, splits=ticks.ticks, values=ticks.labels, size=52))
+
+
+def _empty_plot(gui, series: str, title: str, height: int, visible: bool = True):  # type: ignore[no-untyped-def]
+    """A plot of one placeholder curve, filled by ``show_runs``."""
+    return gui.add_uplot(
+        (np.zeros(2), np.ones(2)), (up.Series(label="t (s)"), up.Series(label=series)), title=title,
+        scales={"x": _x_scale(1.0)}, axes=(TIME_AXIS, up.Axis(label="", ticks={"show": False})),
+        legend=LEGEND, height=height, padding=PADDING, visible=visible)
+
+
+def _set(plot: viser.GuiUplotHandle, curves: PlotCurves, series: list[up.Series], duration: float) -> None:
+    """Show the core's ``curves`` in ``plot``: title, series, fixed scales, axes (each option change rebuilds
+    the chart in the browser: only changed options are sent)."""
+    full = (up.Series(label="t (s)"), *series)
+    if full != tuple(plot.series):
+        plot.series = full
+    plot.scales = {"x": _x_scale(duration), "y": _y_scale(curves.ticks)}
+    axes = _axes(curves.axis_label, curves.ticks)
+    if axes != tuple(plot.axes or ()):
+        plot.axes = axes
+    if plot.title != curves.title:
+        plot.title = curves.title
+    legend = LEGEND if len(series) > 1 else NO_LEGEND
+    if plot.legend != legend:
+        plot.legend = legend
 
 
 def feature_series(feature_type: str, labels: tuple[str, ...]) -> list[up.Series]:
@@ -125,6 +162,26 @@ def feature_series(feature_type: str, labels: tuple[str, ...]) -> list[up.Series
     return out
 
 
+def _run_series(curves: PlotCurves) -> list[up.Series]:
+    """One series per run, in the run's colour, the runs after the first dashed (two laws that decrease their
+    errors alike draw one curve over the other: both stay visible)."""
+    return [up.Series(label=name, stroke=palette.css(palette.run_color(r)), width=2, **_run_dash(r))
+            for name, r in zip(curves.names, curves.runs)]
+
+
+def _twist_series(curves: PlotCurves) -> list[up.Series]:
+    """One run: x, y, z in red, green, blue; a comparison: each run in its colour, the components dashed."""
+    comparing = len(set(curves.runs)) > 1
+    out = []
+    for name, r, c in zip(curves.names, curves.runs, curves.components):
+        if comparing:
+            out.append(up.Series(label=name, stroke=palette.css(palette.run_color(r)), width=2,
+                                 **_dash(COMPONENT_DASHES[c])))
+        else:
+            out.append(up.Series(label=name, stroke=palette.css(palette.VELOCITY_COLORS[c]), width=2))
+    return out
+
+
 def _column(values: np.ndarray, idx: np.ndarray, last: int) -> np.ndarray:
     """values[idx], with GAP after the run's last sample ``last``."""
     column = values[np.minimum(idx, last)].astype(float)
@@ -132,114 +189,76 @@ def _column(values: np.ndarray, idx: np.ndarray, last: int) -> np.ndarray:
     return column
 
 
-def _nothing() -> contextlib.AbstractContextManager[None]:
-    return contextlib.nullcontext()
+def _log_column(values: np.ndarray, idx: np.ndarray, last: int) -> np.ndarray:
+    """``_column`` for a log axis: zero, NaN and negatives stay undrawn."""
+    column = _column(values, idx, last)
+    column[~(column > 0)] = GAP
+    return column
 
 
 class Plots:
-    """The charts of one tab: error and velocity (under the camera image), features and L-hat error (own tab)."""
+    """The charts of one tab: error, velocity, cond (under the camera image), features (own tab), and the
+    plots only some runs have (L-hat error, depth error, a robot's joints)."""
 
     def __init__(self, gui: viser.GuiApi, features_tab: object | None = None):
-        """Error, velocity and L-hat plots in the current GUI container; the feature plot in ``features_tab``."""
+        """The plots in the current GUI container; the feature plot in ``features_tab``."""
         self.gui = gui
         self.runs: list[Result] = []
-        empty = (np.zeros(2), np.ones(2))
-        self.error = gui.add_uplot(
-            empty, (up.Series(label="t (s)"), up.Series(label="||e||", stroke=palette.css(palette.RUN_COLORS[0]),
-                                                         width=2)),
-            title="Error norm ||s - s*|| (log scale)",
-            scales={"x": _x_scale(1.0), "y": up.Scale(distr=3, log=10)},
-            axes=(up.Axis(label="time (s)"), up.Axis(label="||e||", ticks={"show": False}, space=20)),
-            legend=up.Legend(show=True), height=180, padding=(14, 18, 0, 0))
-        self.velocity = gui.add_uplot(
-            (np.zeros(2), *[np.zeros(2)] * 6),
-            (up.Series(label="t (s)"), *self._velocity_series(1)),
-            title="Camera velocity v (m/s) and ω (rad/s)",
-            scales={"x": _x_scale(1.0)},
-            axes=TWIST_AXES,
-            legend=up.Legend(show=True), height=200, padding=(14, 18, 0, 0))
+        self.error = _empty_plot(gui, "||e||", "Error norm ||e|| (log scale)", 210)
+        #: the translation velocity of a twist (a free camera's, an end-effector's), or a robot's commands
+        self.velocity = _empty_plot(gui, "vx", "Camera translation v (m/s)", 190)
+        #: the rotation velocity of a twist (hidden for a robot's commands)
+        self.rotation = _empty_plot(gui, "ωx", "Camera rotation ω (rad/s)", 190)
         #: a comparison's second run when it commands another kind of thing (joint velocities beside torques)
-        self.command_second = gui.add_uplot(
-            (np.zeros(2), np.zeros(2)), (up.Series(label="t (s)"), up.Series(label="command")),
-            title="Command", scales={"x": _x_scale(1.0)},
-            axes=(up.Axis(label="time (s)"), up.Axis(label="", ticks={"show": False})),
-            legend=up.Legend(show=True), height=200, padding=(14, 18, 0, 0), visible=False)
+        self.command_second = _empty_plot(gui, "command", "Command", 200, visible=False)
         #: a robot run's joint positions between their limits
-        self.joints = gui.add_uplot(
-            (np.zeros(2), np.zeros(2)), (up.Series(label="t (s)"), up.Series(label="joint")),
-            title="Joint positions and their limits", scales={"x": _x_scale(1.0)},
-            axes=(up.Axis(label="time (s)"), up.Axis(label="", ticks={"show": False})),
-            legend=up.Legend(show=True), height=230, padding=(14, 18, 0, 0), visible=False)
+        self.joints = _empty_plot(gui, "joint", "Joint positions and their limits", 230, visible=False)
+        #: the condition number of the matrix each run's law inverted, per iteration
+        self.condition = _empty_plot(gui, "cond", "Condition number cond(L-hat) (log scale)", 180)
         #: which runs each command plot holds (``show_runs``), and whether the main one shows twists
         self.command_runs: tuple[list[int], list[int]] = ([], [])
         self.twist_command = True
         self.robots: list[RobotDrawing | None] = []
         self.joint_runs: list[int] = []
-        self.estimate = _log_plot(gui, empty, "L-hat error", "Estimated L: ||L-hat - L|| / ||L|| (log scale)",
-                                  "relative", 170)
+        self.estimate = _empty_plot(gui, "L-hat error", "Estimated L: ||L-hat - L|| / ||L|| (log scale)", 170,
+                                    visible=False)
         self.estimate_runs: list[int] = []
         #: the depth estimate's error per point (runs with control.depth = "estimated")
-        self.depth = _log_plot(gui, empty, "|Z-hat - Z|", "Depth estimate error |Z-hat - Z| (m, log scale)", "m", 240)
+        self.depth = _empty_plot(gui, "|Z-hat - Z|", "Depth estimate error |Z-hat - Z| (m, log scale)", 240,
+                                 visible=False)
         self.depths: list[DepthErrors | None] = []
         self.depth_runs: list[int] = []
-        with features_tab if features_tab is not None else _nothing():
-            self.features = gui.add_uplot(
-                empty, (up.Series(label="t (s)"), up.Series(label="s - s*")),
-                title="Feature errors s - s* (core labels)", scales={"x": _x_scale(1.0)},
-                axes=(up.Axis(label="time (s)"), up.Axis(label="s - s*", ticks={"show": False})),
-                legend=up.Legend(show=True), height=320, padding=(14, 18, 0, 0))
-
-    @staticmethod
-    def _velocity_series(n_runs: int, labels: list[str] | None = None) -> list[up.Series]:
-        out = []
-        for r in range(n_runs):
-            for i, (label, color) in enumerate(zip(VELOCITY_LABELS, palette.VELOCITY_COLORS)):
-                if n_runs > 1:  # runs told apart by the dash, components by the colour
-                    name = f"{label} {'①②'[r]}"
-                    dash = {"dash": (6.0, 4.0)} if r == 1 else {}
-                else:
-                    name, dash = label, ({"dash": (6.0, 4.0)} if i >= 3 else {})
-                out.append(up.Series(label=name, stroke=palette.css(color), width=2 if r == 0 else 1.5, **dash))
-        return out
+        #: what the error, twist, feature and cond plots show (the core's ``PlotCurves``), set by ``show_runs``
+        self.curves: dict[str, PlotCurves] = {}
+        if features_tab is not None:
+            with features_tab:  # type: ignore[attr-defined]
+                self.features = _empty_plot(gui, "s - s*", "Feature errors s - s*", 320)
+        else:
+            self.features = _empty_plot(gui, "s - s*", "Feature errors s - s*", 320)
 
     def show_runs(self, runs: list[Result], labels: list[str],
                   robots: list[RobotDrawing | None] | None = None,
                   depths: list[DepthErrors | None] | None = None) -> None:
-        """New runs: series, names and the time range; ``robots[r]`` the drawing of run r's robot (or None),
-        ``depths[r]`` its depth estimate's error (or None)."""
+        """New runs (1 to 4): series, names, units and the time range; ``robots[r]`` the drawing of run r's
+        robot (or None), ``depths[r]`` its depth estimate's error (or None)."""
         self.runs = runs
         self.robots = list(robots) if robots is not None else [None] * len(runs)
         self.depths = list(depths) if depths is not None else [None] * len(runs)
         duration = max(r.time for r in runs)
-        series = [up.Series(label="t (s)")]
-        for r, label in enumerate(labels):
-            series.append(up.Series(label=f"||e|| {label}", stroke=palette.css(palette.RUN_COLORS[r]), width=2))
-        if tuple(series) != tuple(self.error.series):  # each option change rebuilds the chart in the browser
-            self.error.series = tuple(series)
-        # fixed y ranges from the whole runs: the axes stay still while the curves grow
-        decades = _decades(np.concatenate([r.error_norm for r in runs]))
-        self.error.scales = {"x": _x_scale(duration), "y": up.Scale(distr=3, log=10, auto=False,
-                                                                       range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
-        self.error.axes = _log_axes("||e||", decades)
+        error = error_plot(runs, labels)
+        _set(self.error, error, _run_series(error), duration)
+        condition = condition_plot(runs, labels)
+        _set(self.condition, condition, _run_series(condition), duration)
+        self.curves = {"error": error, "condition": condition}
 
         self.twist_command = all(_is_twist(r) for r in runs)
+        self.rotation.visible = self.twist_command
         if self.twist_command:
             self.command_runs = (list(range(len(runs))), [])
-            v = np.concatenate([r.command.reshape(-1) for r in runs])
-            v = v[np.isfinite(v)]
-            top = float(np.abs(v).max()) * 1.1 if v.size and np.abs(v).max() > 0 else 1.0
-            velocity_series = (up.Series(label="t (s)"), *self._velocity_series(len(runs)))
-            if velocity_series != tuple(self.velocity.series):
-                self.velocity.series = velocity_series
-            self.velocity.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
-            if tuple(self.velocity.axes or ()) != TWIST_AXES:  # after a robot lesson's joint units
-                self.velocity.axes = TWIST_AXES
-            # the plot shows the platform's command: the camera's twist, or the end-effector's (the rig's, the
-            # target carrier's) for a platform that moves a flange
-            mover = runs[0].command_name.split()[0].capitalize()
-            self.velocity.title = (f"{mover} velocity v (m/s), ω (rad/s): ① " + labels[0] + " solid, ② "
-                                   + labels[1] + " dashed") if len(runs) > 1 else \
-                f"{mover} velocity: v (m/s), ω (rad/s)"
+            translation, rotation = twist_plots(runs, labels)
+            _set(self.velocity, translation, _twist_series(translation), duration)
+            _set(self.rotation, rotation, _twist_series(rotation), duration)
+            self.curves.update(translation=translation, rotation=rotation)
             self.command_second.visible = False
         else:
             same = [r for r, run in enumerate(runs) if _command_kind(run) == _command_kind(runs[0])]
@@ -251,28 +270,16 @@ class Plots:
                 self._command_plot(self.command_second, other, labels, duration)
         self._joint_plot(labels, duration)
 
-        first = runs[0]
-        feature_type = first.scenario.features
-        fseries = (up.Series(label="t (s)"), *feature_series(feature_type, tuple(first.feature_labels)))
-        if fseries != tuple(self.features.series):
-            self.features.series = fseries
-        e = first.error[np.isfinite(first.error)]
-        top = float(np.abs(e).max()) * 1.1 if e.size and np.abs(e).max() > 0 else 1.0
-        self.features.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
-        self.features.title = f"Feature errors s - s* ({feature_type}" + (f", {labels[0]})" if len(runs) > 1 else ")")
+        features = feature_error_plot(runs, labels)
+        _set(self.features, features, feature_series(runs[0].scenario.features, features.names), duration)
+        self.curves["features"] = features
 
-        self.estimate_runs = [r for r, run in enumerate(runs) if run.estimate_error is not None]
-        self.estimate.visible = bool(self.estimate_runs)
-        if self.estimate_runs:
-            eseries = (up.Series(label="t (s)"), *[
-                up.Series(label=f"L-hat error {labels[r]}", stroke=palette.css(palette.RUN_COLORS[r]), width=2)
-                for r in self.estimate_runs])
-            if eseries != tuple(self.estimate.series):
-                self.estimate.series = eseries
-            decades = _decades(np.concatenate([runs[r].estimate_error for r in self.estimate_runs]))
-            self.estimate.scales = {"x": _x_scale(duration), "y": up.Scale(
-                distr=3, log=10, auto=False, range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
-            self.estimate.axes = _log_axes("relative", decades)
+        estimate = estimate_plot(runs, labels)
+        self.estimate_runs = list(estimate.runs) if estimate is not None else []
+        self.estimate.visible = estimate is not None
+        if estimate is not None:
+            _set(self.estimate, estimate, _run_series(estimate), duration)
+            self.curves["estimate"] = estimate
         self._depth_plot(labels, duration)
 
     def _depth_plot(self, labels: list[str], duration: float) -> None:
@@ -288,18 +295,16 @@ class Plots:
             depth = self.depths[r]
             assert depth is not None
             for i, label in enumerate(depth.labels):
-                dash = {"dash": (6.0, 4.0)} if r == 1 else {}
-                mark = f" {RUN_MARKS[r % 2]}" if comparing else ""
+                mark = f" {run_mark(r)}" if comparing else ""
                 series.append(up.Series(label=f"{label}{mark}", stroke=palette.css(palette.point_color(i)),
-                                        width=2 if r == 0 else 1.5, **dash))
+                                        width=2 if r == 0 else 1.5, **_run_dash(r)))
         if tuple(series) != tuple(self.depth.series):
             self.depth.series = tuple(series)
-        decades = _decades(np.concatenate([self.depths[r].error.reshape(-1) for r in self.depth_runs]))  # type: ignore[union-attr]
-        self.depth.scales = {"x": _x_scale(duration), "y": up.Scale(distr=3, log=10, auto=False,
-                                                                       range=(10.0 ** decades[0], 10.0 ** decades[-1]))}
-        self.depth.axes = _log_axes("m", decades)
+        ticks = log_ticks(np.concatenate([self.depths[r].error.reshape(-1) for r in self.depth_runs]))  # type: ignore[union-attr]
+        self.depth.scales = {"x": _x_scale(duration), "y": _y_scale(ticks)}
+        self.depth.axes = _axes("|Z-hat - Z| (m)", ticks)
         self.depth.title = "Depth estimate error |Z-hat - Z| (m, log scale)" + (
-            ": " + ", ".join(f"{RUN_MARKS[r % 2]} {labels[r]}" for r in self.depth_runs) if comparing else "")
+            ": " + ", ".join(f"{run_mark(r)} {labels[r]}" for r in self.depth_runs) if comparing else "")
 
     def _command_plot(self, plot: viser.GuiUplotHandle, members: list[int], labels: list[str],
                       duration: float) -> None:
@@ -315,28 +320,24 @@ class Plots:
             for j, (label, unit) in enumerate(zip(run.command_labels, units)):
                 name = f"{label} ({unit})" if unit else label
                 if comparing:
-                    name += f" {RUN_MARKS[r % 2]}"
-                dash = {"dash": (6.0, 4.0)} if r == 1 else {}
+                    name += f" {run_mark(r)}"
                 series.append(up.Series(label=name, stroke=palette.css(palette.joint_color(j)),
-                                        width=2 if r == 0 else 1.5, **dash))
+                                        width=2 if r == 0 else 1.5, **_run_dash(r)))
                 if unit and unit not in units_seen:
                     units_seen.append(unit)
         if tuple(series) != tuple(plot.series):
             plot.series = tuple(series)
-        v = np.concatenate([runs[r].command.reshape(-1) for r in members])
-        v = v[np.isfinite(v)]
-        top = float(np.abs(v).max()) * 1.1 if v.size and np.abs(v).max() > 0 else 1.0
-        plot.scales = {"x": _x_scale(duration), "y": up.Scale(auto=False, range=(-top, top))}
+        ticks = command_ticks([runs[r].command for r in members])
+        plot.scales = {"x": _x_scale(duration), "y": _y_scale(ticks)}
         unit_words = ", ".join(units_seen)
-        axes = (up.Axis(label="time (s)"), up.Axis(label=unit_words or "command", ticks={"show": False}))
+        axes = _axes(unit_words or "command", ticks)
         if tuple(axes) != tuple(plot.axes or ()):
             plot.axes = axes
         first = runs[members[0]]
         title = COMMAND_TITLES.get(first.command_name, first.command_name.capitalize())
         title += f" ({unit_words})" if unit_words else ""
         if comparing:
-            title += ": " + ", ".join(f"{RUN_MARKS[r % 2]} {labels[r]} {'solid' if r == 0 else 'dashed'}"
-                                      for r in members)
+            title += ": " + ", ".join(f"{run_mark(r)} {labels[r]} {_dash_word(r)}" for r in members)
         plot.title = title
 
     def _joint_plot(self, labels: list[str], duration: float) -> None:
@@ -351,7 +352,7 @@ class Plots:
         lower, upper = first.shown_limits
         units = first.units
         scales: dict[str, up.Scale] = {"x": _x_scale(duration)}
-        axes = [up.Axis(label="time (s)")]
+        axes = [TIME_AXIS]
         for unit in JOINT_AXES:
             inside = [j for j, u in enumerate(units) if u == unit]
             if not inside:
@@ -374,11 +375,10 @@ class Plots:
             robot = self.robots[r]
             assert robot is not None
             for j, (name, unit) in enumerate(zip(robot.joint_names, robot.units)):
-                dash = {"dash": (6.0, 4.0)} if r == 1 else {}
-                mark = f" {RUN_MARKS[r % 2]}" if comparing else ""
+                mark = f" {run_mark(r)}" if comparing else ""
                 series.append(up.Series(label=f"{name} ({unit}){mark}", scale=unit,
                                         stroke=palette.css(palette.joint_color(j)), width=2 if r == 0 else 1.5,
-                                        **dash))
+                                        **_run_dash(r)))
         for j, (name, unit) in enumerate(zip(first.joint_names, units)):
             for end in ("min", "max"):
                 series.append(up.Series(label=f"{name} {end}", scale=unit, stroke=palette.css(palette.joint_color(j)),
@@ -390,7 +390,7 @@ class Plots:
             self.joints.axes = tuple(axes)
         words = ", ".join(f"{u}" for u in JOINT_AXES if u in units)
         self.joints.title = f"Joint positions ({words}) between their limits (dotted)" + (
-            ": " + ", ".join(f"{RUN_MARKS[r % 2]} {labels[r]}" for r in self.joint_runs) if comparing else "")
+            ": " + ", ".join(f"{run_mark(r)} {labels[r]}" for r in self.joint_runs) if comparing else "")
 
     def show_until(self, k: int) -> None:
         """The curves from t = 0 to iteration k (the runs of a comparison share dt)."""
@@ -402,50 +402,61 @@ class Plots:
         if len(idx) == 1:  # uPlot wants two samples to draw a line
             idx = np.repeat(idx, 2)
         t = longest.t[idx]
-        columns = []
-        for run in self.runs:
-            values = _column(run.error_norm, idx, run.iterations)
-            values[~(values > 0)] = GAP  # log scale: zero, NaN and negatives stay undrawn
-            columns.append(values)
-        self.error.data = (t, *columns)
-
-        first = self.runs[0]
-        features = [_column(first.error[:, j], idx, first.iterations) for j in range(first.error.shape[1])]
-        for column in features:
-            column[~np.isfinite(column)] = GAP
-        self.features.data = (t, *features) if features else (t, np.full(len(t), GAP))
-        if self.estimate_runs:
-            estimates = []
-            for r in self.estimate_runs:
-                run = self.runs[r]
-                column = _column(run.estimate_error, idx, run.iterations)
-                column[~(column > 0)] = GAP
-                estimates.append(column)
-            self.estimate.data = (t, *estimates)
+        for name, plot, log in (("error", self.error, True), ("condition", self.condition, True),
+                                ("features", self.features, False), ("estimate", self.estimate, True)):
+            if name in self.curves:
+                plot.data = (t, *self._measured(self.curves[name], idx, log))
         if self.depth_runs:
             columns = []
             for r in self.depth_runs:
                 depth = self.depths[r]
                 assert depth is not None
                 for i in range(depth.error.shape[1]):
-                    column = _column(depth.error[:, i], idx, len(depth.error) - 1)
-                    column[~(column > 0)] = GAP
-                    columns.append(column)
+                    columns.append(_log_column(depth.error[:, i], idx, len(depth.error) - 1))
             self.depth.data = (t, *columns)
+        if self.twist_command:
+            self._show_twists(k)
 
         self._show_joints(k)
-        # commands u_0 .. u_(m-1) over t_0 .. t_(m-1); each run stops after its last step
-        for plot, members in zip((self.velocity, self.command_second), self.command_runs):
-            if members:
-                self._show_commands(plot, members, k)
+        if not self.twist_command:
+            # commands u_0 .. u_(m-1) over t_0 .. t_(m-1); each run stops after its last step
+            for plot, members in zip((self.velocity, self.command_second), self.command_runs):
+                if members:
+                    self._show_commands(plot, members, k)
+
+    def _measured(self, curves: PlotCurves, idx: np.ndarray, log: bool) -> list[np.ndarray]:
+        """The columns of a plot of measured quantities (one sample per iteration) at the samples ``idx``; a run
+        ends at its last measurement (GAP after it), and a log plot leaves zero, NaN and negatives undrawn."""
+        columns = []
+        for curve, r in zip(curves.curves, curves.runs):
+            last = min(len(curve), self.runs[r].iterations + 1) - 1
+            column = _log_column(curve, idx, last) if log else _column(curve, idx, last)
+            column[~np.isfinite(column)] = GAP
+            columns.append(column)
+        return columns or [np.full(len(idx), GAP)]
+
+    def _show_twists(self, k: int) -> None:
+        """The translation and rotation plots up to step k: twists v_0 .. v_(k-1) over t_0 .. t_(k-1)."""
+        longest = max(self.runs, key=lambda r: r.iterations)
+        for name, plot in (("translation", self.velocity), ("rotation", self.rotation)):
+            curves = self.curves[name]
+            m = int(min(k, max(len(c) for c in curves.curves)))
+            if m == 0:
+                plot.data = (np.zeros(2), *[np.zeros(2)] * len(curves.curves))
+                continue
+            vidx = _samples(m)
+            if len(vidx) == 1:
+                vidx = np.repeat(vidx, 2)
+            plot.data = (longest.t[vidx], *[_column(c, vidx, len(c) - 1) if len(c) else np.full(len(vidx), GAP)
+                                            for c in curves.curves])
 
     def _show_commands(self, plot: viser.GuiUplotHandle, members: list[int], k: int) -> None:
+        """The commands of runs ``members`` up to step k (each run's own number of components)."""
         runs = [self.runs[r] for r in members]
-        width = 6 if self.twist_command else None
         longest = max(self.runs, key=lambda r: r.iterations)
         m = int(min(k, max(len(r.command) for r in runs)))
         if m == 0:
-            count = sum(width or r.command.shape[1] for r in runs)
+            count = sum(r.command.shape[1] for r in runs)
             plot.data = (np.zeros(2), *[np.zeros(2)] * count)
             return
         vidx = _samples(m)
@@ -454,9 +465,8 @@ class Plots:
         columns = []
         for run in runs:
             n = len(run.command)
-            for j in range(width or run.command.shape[1]):
-                inside = n and j < run.command.shape[1]
-                columns.append(_column(run.command[:, j], vidx, n - 1) if inside else np.full(len(vidx), GAP))
+            for j in range(run.command.shape[1]):
+                columns.append(_column(run.command[:, j], vidx, n - 1) if n else np.full(len(vidx), GAP))
         plot.data = (longest.t[vidx], *columns)
 
     def _show_joints(self, k: int) -> None:

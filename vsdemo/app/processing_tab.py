@@ -62,14 +62,16 @@ class ProcessingTab:
         if key == self._key:
             return
         started = time.perf_counter()
-        if image is None:
+        if image is None:  # nothing to process: no picture, not the last lesson's
             self._key, self.layer = key, None
+            self.image.visible = False
             self.caption.content = self._caption_html(layers.LAYERS[self.key], why)
             return
         layer = layers.make_layer(image, self.key)
         self._key, self.layer = key, layer
         self.layers_made += 1
         self.image.image = image_view.layer_view(layer.image, layer.legend, f"iteration {iteration}: {layer.title}")
+        self.image.visible = True
         print_ = "dark blob" if style == "blob" else "dark dots"
         self.caption.content = self._caption_html(
             layer.title, layer.caption,

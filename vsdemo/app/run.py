@@ -156,6 +156,10 @@ class Run:
         """Does the run's target move in the world ([target_motion])?"""
         return self.target_path is not None
 
+    def follow_viewpoint(self, f: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position, look_at, up) of the 3D view behind this run's camera at frame f ("Follow the camera")."""
+        return views.follow_viewpoint(self.wMc[f])
+
     def desired_at(self, f: int) -> np.ndarray:
         """(P, 2) pixels of the tracked points' desired positions at frame f: s*(t_f) of a planned reference,
         else the goal's."""

@@ -29,6 +29,13 @@ What the student sees, and the scene names it uses:
 
 Poses arrive as 4x4 ``wMc`` matrices from the core; viser wants a quaternion
 and a position, which ``viser.transforms`` gives (presentation, not math).
+
+Every node this view adds has its pose sent explicitly (``PosedScene``): a new
+lesson resets the scene and re-adds nodes under the same names, viser
+coalesces a node's removal with its re-creation, the browser then keeps the
+old node's pose, and viser sends no pose that equals the default. A goal
+tilted in one lesson stayed tilted in the next, a target moved eye-to-hand
+stayed moved.
 """
 
 from __future__ import annotations
@@ -69,6 +76,32 @@ def matrix_from_wxyz_position(wxyz: np.ndarray, position: np.ndarray) -> np.ndar
     return T
 
 
+class PosedScene:
+    """A ``viser.SceneApi`` whose ``add_*`` calls always send the new node's pose, even the default one."""
+
+    def __init__(self, scene: viser.SceneApi):
+        self._scene = scene
+
+    def __getattr__(self, name: str):
+        attribute = getattr(self._scene, name)
+        if not name.startswith("add_"):
+            return attribute
+
+        def add(*args, **kwargs):
+            handle = attribute(*args, **kwargs)
+            send_pose(handle)
+            return handle
+        return add
+
+
+def send_pose(handle) -> None:
+    """Send a node's pose even when it has not changed (viser skips an assignment equal to what it holds): an
+    other value first, then the pose; both in the same message window, the second replaces the first."""
+    wxyz, position = np.array(handle.wxyz, dtype=float), np.array(handle.position, dtype=float)
+    handle.wxyz, handle.position = -wxyz, position + 1.0  # -q: the same rotation, other numbers
+    handle.wxyz, handle.position = wxyz, position
+
+
 def _segments(path: np.ndarray) -> np.ndarray:
     """(n, 3) polyline -> (n-1, 2, 3) segments, at most PATH_POINTS points kept (the last one always)."""
     path = path[np.all(np.isfinite(path), axis=1)]
@@ -88,7 +121,7 @@ class SceneView:
     """The 3D scene of one browser tab."""
 
     def __init__(self, scene: viser.SceneApi, on_start_moved: START_MOVED):
-        self.scene = scene
+        self.scene = PosedScene(scene)
         self.on_start_moved = on_start_moved
         self.frustum_scale = FRUSTUM_SCALE
         self.cameras: list[viser.CameraFrustumHandle] = []

@@ -4,10 +4,18 @@ The server binds to 127.0.0.1 unless told otherwise, shows no share button and
 makes no share link: the page and its websocket never leave the machine. A
 busy port is refused with a one-line message (viser alone would move to the
 next free port without saying so). Ctrl-C or SIGTERM stop it cleanly.
+
+One ``Player`` (``player.py``) plays every tab. When a tab closes, its session
+is dropped and the memory it used is handed back to the system
+(``release_memory``: glibc keeps freed blocks in its arenas otherwise, and a
+server that had 30 tabs would stay at its peak).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 import signal
 import socket
 import sys
@@ -18,6 +26,8 @@ from pathlib import Path
 import viser
 
 from ..scenario import ScenarioError, load_scenario
+from . import viser_fixes
+from .player import Player
 from .session import Session
 
 
@@ -43,6 +53,7 @@ class App:
     def __init__(self, lesson_path: Path, host: str = "127.0.0.1", port: int = 8080):
         self.lesson_path = Path(lesson_path)
         load_scenario(self.lesson_path)  # a bad lesson fails here, with its one-line ScenarioError
+        viser_fixes.install()  # before the server makes its first message buffer
         if port != 0 and not port_is_free(host, port):
             raise PortBusy(f"port {port} on {host} is busy (another vsdemo or another program uses it); "
                            f"choose another with --port")
@@ -60,6 +71,7 @@ class App:
         self.server.initial_camera.look_at = (0.1, 0.0, -0.35)
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
+        self.player = Player(self._playing_sessions)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 
@@ -75,8 +87,12 @@ class App:
             host = f"[{host}]"
         return f"http://{host}:{self.port}"
 
+    def _playing_sessions(self) -> list[Session]:
+        with self._lock:
+            return list(self.sessions.values())
+
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = Session(client, self.lesson_path)
+        session = Session(client, self.lesson_path, self.player)
         with self._lock:
             self.sessions[client.client_id] = session
         if client.client_id not in self.server.get_clients():  # closed while it was being built
@@ -87,13 +103,35 @@ class App:
             session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.close()
+            del session
+            release_memory()
 
     def stop(self) -> None:
         with self._lock:
             sessions, self.sessions = list(self.sessions.values()), {}
         for session in sessions:
             session.close()
+        self.player.stop()
         self.server.stop()
+
+
+def _malloc_trim() -> "ctypes._CFuncPtr | None":
+    """glibc's ``malloc_trim``, or None on another C library."""
+    name = ctypes.util.find_library("c")
+    try:
+        return ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):
+        return None
+
+
+_TRIM = _malloc_trim()
+
+
+def release_memory() -> None:
+    """Collect what a closed tab left (its runs, images, plots) and give the freed memory back to the system."""
+    gc.collect()
+    if _TRIM is not None:
+        _TRIM(0)
 
 
 def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:

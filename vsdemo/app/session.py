@@ -1,9 +1,12 @@
 """One browser tab: its lesson, its settings, its runs and its playback.
 
 A session simulates a whole run up front (the core takes milliseconds) and
-plays it back on the timeline at ``FRAME_RATE`` updates per second from its own
-thread; scrubbing just shows another recorded frame. Every change of a
-setting, of the start pose or of the comparison re-simulates at once.
+plays it back on the timeline; scrubbing just shows another recorded frame.
+Every change of a setting, of the start pose or of the comparison re-simulates
+at once. The tab owns no thread: the server's one ``Player`` (``player.py``)
+asks each playing tab for the frame the wall clock says is due
+(``play_frame``), so a busy server skips iterations instead of slowing every
+tab down, and sends images less often than poses.
 
 A robot lesson draws each run's robot from its URDF (``robot_view.py``, from the
 core's ``vsdemo.views.robots``), its joints moving with the playback frame, and
@@ -22,18 +25,23 @@ drawing, renders included, is kept by its ``Run`` (``run.py``). The "Image
 processing" tab shows a layer of the notes' chain on that image.
 
 Threads: viser runs GUI callbacks in a pool, the player runs in its own
-thread; ``lock`` (re-entrant) guards the session's state and its drawing.
-Bursts of changes (a dragged gizmo, a gain slider) are coalesced: while one
-re-simulation runs, later requests only leave the newest value behind.
+thread; ``lock`` (re-entrant) guards the session's state and its drawing. A
+frame's images are made before its viser updates, which then go out in one
+short ``atomic()`` block. Bursts of changes (a dragged gizmo, a gain slider)
+are coalesced: while one re-simulation runs, later requests only leave the
+newest value behind. An error while drawing is logged with the tab's id and
+shown in the tab's status; the next action draws again.
 """
 
 from __future__ import annotations
 
+import functools
+import logging
 import math
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import viser
@@ -50,18 +58,16 @@ from .panel import (SPEEDS, DEFAULT_SPEED, VARIANT_KEY, Panel, Setup, error_mess
                     status_html, with_start)
 from .robot_view import Robots
 from .run import Run, simulate
+from .player import CALM, Pace, Player
 from .plots import Plots
 from .processing_tab import ProcessingTab
 from .basin_tab import BasinTab
 from .scene import SceneView, matrix_from_wxyz_position
+from .share import ShareFolder
+from .viewpoint import ViewFolder
 
 
-#: scene and image updates per second during playback
-FRAME_RATE = 25.0
-#: the plots are redrawn every this many frames during playback
-PLOT_EVERY = 3
-#: the image-processing layer is remade every this many frames during playback (always when paused)
-PROCESSING_EVERY = 6
+LOG = logging.getLogger("vsdemo.app")
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
 
@@ -72,14 +78,35 @@ def _scene_keys(scenario: Scenario) -> tuple:
             scenario.camera_mount, repr(scenario.stereo), scenario.target_motion is not None)
 
 
+def _guarded(doing: str) -> Callable[[Callable[..., None]], Callable[..., None]]:
+    """A tab's action (a GUI callback's call into the session) whose unexpected error is logged with the tab's
+    id and shown in the tab's status, instead of dying unseen in viser's thread pool."""
+    def wrap(action: Callable[..., None]) -> Callable[..., None]:
+        @functools.wraps(action)
+        def guarded(self: "Session", *args: Any, **kwargs: Any) -> None:
+            if self._fault is not None and self.error == self._fault:  # the next action: the fault is past
+                self.error = self._fault = None
+            try:
+                action(self, *args, **kwargs)
+            except Exception as error:
+                with self.lock:
+                    self.playing = False
+                    self._report(error, doing)
+        return guarded
+    return wrap
+
+
 class Session:
     """The state and the behaviour of one tab."""
 
-    def __init__(self, client: viser.ClientHandle, lesson_path: Path):
+    def __init__(self, client: viser.ClientHandle, lesson_path: Path, player: Player | None = None):
         self.client = client
+        self.tab_id = client.client_id
+        #: the server's player (None: this tab plays with one of its own, stopped at ``close``)
+        self._own_player = player is None
+        self.player = player if player is not None else Player(lambda: [self], name=f"vsdemo-player-{self.tab_id}")
         self.lock = threading.RLock()
         self.closed = threading.Event()
-        self._wake = threading.Event()
         self.lessons: list[LessonEntry] = catalogue()
         self.base: Scenario = load_scenario(lesson_path)
         #: the lesson as its file says; ``base`` is it or the variant picked (``choose_variant``)
@@ -92,6 +119,11 @@ class Session:
         self.k = 0
         self.position = 0.0  # playback position in iterations (fractional)
         self.playing = False
+        #: where the playback was (monotonic time, position) when it last started or changed speed
+        self._anchor = (0.0, 0.0)
+        #: when the player last drew this tab, and its images, plots and processing layer (monotonic s)
+        self.served_at = 0.0
+        self._drawn_at = {"images": 0.0, "plots": 0.0, "processing": 0.0}
         self.speed = SPEEDS[DEFAULT_SPEED]
         self.frames_shown = 0
         self.simulations = 0
@@ -99,8 +131,10 @@ class Session:
         self.last_simulate_seconds = 0.0  # server time from a change to its redrawn run
         self.rendered_view = False  # the camera image: rendered by the core (True) or schematic
         self.show_link = False  # draw the goal's virtual link ("Virtual link")
+        self.follow = False  # keep the 3D view behind the current camera ("Follow the camera")
         self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
         self._pending: dict[str, Any] = {}
+        self._fault: str | None = None  # the words of the last unexpected error shown (``_report``)
         #: counts the lessons opened in this tab: a start pose dragged in one lesson never lands in the next
         self.generation = 0
         self._busy = False
@@ -111,6 +145,10 @@ class Session:
                                        brand_color=palette.RUN_COLORS[0])
             client.gui.set_panel_label("vsdemo: visual servoing")
             self.panel = Panel(client.gui, self, self.lessons, self.base.title)
+            #: "Keep and share": the run shown as a scenario file, CSV, JSON, a picture (``share.py``)
+            self.share = ShareFolder(client.gui, self)
+            #: "3D view": Reset view, its viewpoints, Follow the camera (``viewpoint.py``)
+            self.view = ViewFolder(client.gui, self)
             self.image_panel = client.gui.add_panel()
             camera_tab = self.image_panel.add_tab("Camera view", viser.Icon.CAMERA)
             features_tab = self.image_panel.add_tab("Features", viser.Icon.CHART_LINE)
@@ -147,12 +185,10 @@ class Session:
         client.gui.main_panel.set_width(400)
         self.image_panel.dock_right()
         self.image_panel.set_width(440)
-        self._player = threading.Thread(target=self._play_loop, name=f"vsdemo-player-{client.client_id}",
-                                        daemon=True)
-        self._player.start()
 
     # ------------------------------------------------------------------ lessons and settings
 
+    @_guarded("opening a lesson")
     def open_lesson_by_title(self, title: str) -> None:
         entry = next((e for e in self.lessons if e.title == title), None)
         path = entry.path if entry is not None else self.lesson_path
@@ -186,16 +222,12 @@ class Session:
             self._build_scene(scenario)
             self.two_view_text.visible = two_views.has_readout(scenario)
             self.two_view_text.content = ""  # the old lesson's words must not stay if this one cannot run
-            self._frame_the_scene(scenario)
             self.panel.set_lesson(scenario)
             self.panel.write_setup(Setup.from_scenario(scenario))
             self.panel.show_lesson(scenario.title, scenario)
             self.basin.set_lesson(scenario, Path(path).stem)  # a running sweep of the old lesson is dropped
             self._simulate()
-            if self.runs and self.runs[0].robot is not None:  # a robot lesson: show the robot, upright
-                self._frame_the_robot(self.runs[0])
-            elif self.runs and (self.runs[0].moves_target or self.runs[0].planned is not None):
-                self._frame_the_scene(scenario, self.runs[0])  # its target's path, its planned path too
+            self.frame_view("whole", scenario)  # a new lesson opens on its whole run
 
     def _build_scene(self, scenario: Scenario) -> None:
         """The scene from scratch for ``scenario``: world, target, goal, start (robots come with the runs)."""
@@ -209,6 +241,7 @@ class Session:
                          tracking=scenario.target_motion is not None and scenario.camera_mount != "eye_to_hand")
         self.robots.forget()  # the reset took the robots with it
 
+    @_guarded("choosing a variant")
     def choose_variant(self, name: str | None) -> None:
         """Show the lesson's variant ``name`` (None: the lesson's own run): its settings in the Setup folder, its
         run (from the dragged start, if any), compared with the second run still picked."""
@@ -229,44 +262,66 @@ class Session:
                 self.panel.write_setup(Setup.from_scenario(base), keep_comparison=True)
                 self._simulate()
 
-    def _frame_the_robot(self, run: Run) -> None:
-        """Point the tab's 3D view at a robot run: the robot upright, its target and its camera (the core says
-        from where, ``views.robots.robot_viewpoint``)."""
-        position, look_at, up = robot_viewpoint(run.scenario, run.robot)
+    @_guarded("framing the 3D view")
+    def frame_view(self, preset: str = "whole", scenario: Scenario | None = None) -> None:
+        """Point the tab's 3D view at the run shown from ``preset`` (``views.VIEWPOINTS``): the lesson's target,
+        goal and start, the first run's camera path, a moving target's path and a planned path (the core says
+        from where: ``views.run_viewpoint``; a robot's whole run upright, ``views.robots.robot_viewpoint``)."""
+        with self.lock:
+            run = self.runs[0] if self.runs else None
+            scenario = scenario if scenario is not None else run.scenario if run is not None else self.base
+            if run is not None and run.robot is not None and preset == "whole":
+                position, look_at, up = robot_viewpoint(run.scenario, run.robot)
+            else:
+                path = also = direction = None
+                if run is not None:
+                    path = run.path
+                    others = [p for p in (run.target_path, run.planned.path if run.planned is not None else None)
+                              if p is not None]
+                    also = np.vstack(others) if others else None
+                    direction = run.planned.view_direction if run.planned is not None else None
+                up = run.robot.up if run is not None and run.robot is not None else None
+                position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction)
+            camera = self.client.camera
+            camera.up_direction = tuple(float(v) for v in up)
+            camera.position = tuple(float(v) for v in position)
+            camera.look_at = tuple(float(v) for v in look_at)
+
+    @_guarded("following the camera")
+    def set_follow(self, follow: bool) -> None:
+        """Keep the 3D view behind the current camera (True), or leave it where it is."""
+        with self.lock:
+            self.follow = bool(follow)
+            if self.runs:
+                self._follow(self.k)
+
+    def _follow(self, k: int) -> None:
+        """The 3D view behind run 0's camera at frame k, looking where it looks (with "Follow the camera")."""
+        if not self.follow or not self.runs:
+            return
+        position, look_at, up = self.runs[0].follow_viewpoint(self.runs[0].frame(k))
         camera = self.client.camera
         camera.up_direction = tuple(float(v) for v in up)
         camera.position = tuple(float(v) for v in position)
         camera.look_at = tuple(float(v) for v in look_at)
 
-    def _frame_the_scene(self, scenario: Scenario, run: Run | None = None) -> None:
-        """Point the tab's 3D view at the lesson: its target, its goal and its start (the core says from where),
-        and a run's moving target path, camera path and planned path."""
-        also = direction = None
-        if run is not None:
-            paths = [run.path] + ([run.target_path] if run.target_path is not None else []) + (
-                [run.planned.path] if run.planned is not None else [])
-            also = np.vstack(paths)
-            direction = run.planned.view_direction if run.planned is not None else None
-        position, look_at = views.lesson_viewpoint(scenario, also, direction)
-        camera = self.client.camera
-        camera.up_direction = (0.0, -1.0, 0.0)
-        camera.position = position
-        camera.look_at = look_at
-
     def scenario_for(self, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
         """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
         return scenario_for(self.base, setup, start)
 
+    @_guarded("changing a setting")
     def setup_changed(self) -> None:
         """A Setup widget or the comparison changed: re-simulate (coalesced)."""
         self._request(setup=True)
 
+    @_guarded("resetting the start")
     def reset_start(self) -> None:
         with self.lock:
             self.start = None
             self.scene.move_start(views.start_gizmo_pose(self.base, self.base.cMo))
         self._request(setup=True)
 
+    @_guarded("loading a start")
     def load_start(self, start: tuple[float, ...]) -> None:
         """Start the main run from ``start`` (``start.cMo``: m, deg), as if the start camera were dragged there
         (the Basin tab's "Load this start")."""
@@ -276,6 +331,7 @@ class Session:
             self.scene.move_start(views.start_gizmo_pose(self.base, pose_from_vector(start)))
         self._request(start=(generation, tuple(float(v) for v in start)))
 
+    @_guarded("moving the start")
     def _start_moved(self, wxyz: np.ndarray, position: np.ndarray, phase: str) -> None:
         """The start gizmo moved (the start camera, or the target's start eye-to-hand); the scenario wants
         cMo as [t (m), theta-u (deg)]."""
@@ -382,41 +438,52 @@ class Session:
         """The last frame of the playback (the longest run's last iteration)."""
         return max((run.result.iterations for run in self.runs), default=0)
 
+    @_guarded("starting to play")
     def play(self) -> None:
         with self.lock:
             if self.k >= self.last:
                 self.position = 0.0
                 self._show(0)
+            self.position = float(self.k)
+            self._anchor = (time.monotonic(), self.position)
             self.playing = True
-        self._wake.set()
+        self.player.wake()
 
+    @_guarded("pausing")
     def pause(self) -> None:
         with self.lock:
             self.playing = False
             self._show(self.k)
 
+    @_guarded("stepping")
     def step(self) -> None:
         with self.lock:
             self.playing = False
             self.position = float(min(self.k + 1, self.last))
             self._show(int(self.position))
 
+    @_guarded("rewinding")
     def rewind(self) -> None:
         with self.lock:
             self.playing = False
             self.position = 0.0
             self._show(0)
 
+    @_guarded("seeking")
     def seek(self, k: int) -> None:
         with self.lock:
             self.playing = False
             self.position = float(min(max(k, 0), self.last))
             self._show(int(self.position))
 
+    @_guarded("changing the speed")
     def set_speed(self, speed: float) -> None:
         with self.lock:
+            if self.playing:  # on from where it is now, at the new speed
+                self._anchor = (time.monotonic(), self._due(time.monotonic()))
             self.speed = speed
 
+    @_guarded("drawing the virtual link")
     def set_virtual_link(self, shown: bool) -> None:
         """Draw the goal's virtual link of every run (True) or none."""
         with self.lock:
@@ -437,6 +504,7 @@ class Session:
         self.link_text.visible = shown
         self.link_text.content = link_legend(links[0]) if shown else ""  # type: ignore[arg-type]
 
+    @_guarded("changing the camera image")
     def set_rendered_view(self, rendered: bool) -> None:
         """Show the rendered camera image (True) or the schematic one, on the frustums and in the panel."""
         with self.lock:
@@ -447,41 +515,66 @@ class Session:
             if self.runs:
                 self._show(self.k, plots=False)
 
+    @_guarded("changing the processing layer")
     def _processing_changed(self) -> None:
         with self.lock:
             if self.runs:
                 self._show_processing(self.k)
 
-    def _play_loop(self) -> None:
-        period = 1.0 / FRAME_RATE
-        deadline = time.perf_counter()
-        frame = 0
-        while not self.closed.is_set():
-            if not self.playing:
-                self._wake.wait(0.25)
-                self._wake.clear()
-                deadline = time.perf_counter()
-                continue
-            with self.lock:
-                if self.playing and not self.closed.is_set() and self.runs:
-                    dt = self.runs[0].result.dt
-                    self.position = min(self.position + self.speed * period / dt, float(self.last))
-                    frame += 1
-                    done = self.position >= self.last
-                    self._show(int(self.position), plots=done or frame % PLOT_EVERY == 0,
-                               processing=done or frame % PROCESSING_EVERY == 0)
-                    if done:  # after the last frame is shown: whoever sees playing = False sees the end too
-                        self.playing = False
-            deadline += period
-            delay = deadline - time.perf_counter()
-            if delay < -period:  # fell behind (a busy machine): drop the backlog, keep the pace
-                deadline, delay = time.perf_counter(), 0.0
-            self.closed.wait(max(delay, 0.0))
+    def _due(self, now: float) -> float:
+        """The playback position (iterations) that the wall clock says is due at ``now``."""
+        t0, p0 = self._anchor
+        dt = self.runs[0].result.dt if self.runs else 1.0
+        return min(p0 + self.speed * (now - t0) / dt, float(self.last))
+
+    def backlog(self) -> int:
+        """Messages waiting in this tab's viser buffer (its connection is behind when they pile up)."""
+        try:
+            return len(self.client._websock_connection.get_message_buffer().message_from_id)
+        except AttributeError:  # another viser: no throttling
+            return 0
+
+    def play_frame(self, now: float, pace: Pace = CALM) -> bool:
+        """The player's call: show the frame due at ``now`` (images, plots and the processing layer as often as
+        ``pace`` says; all of them at the last frame). False when there was nothing new to show."""
+        with self.lock:
+            if not self.playing or self.closed.is_set() or not self.runs:
+                return False
+            self.position = self._due(now)
+            k, done = int(self.position), self.position >= self.last
+            if k == self.k and not done:
+                return False
+            self.served_at = now
+            due = {what: done or now - self._drawn_at[what] >= getattr(pace, what) for what in self._drawn_at}
+            for what, yes in due.items():
+                if yes:
+                    self._drawn_at[what] = now
+            try:
+                self._show(k, plots=due["plots"], processing=due["processing"], images=due["images"])
+            except Exception as error:  # a frame that cannot be drawn stops this tab's playback, says so
+                self.playing = False
+                self._report(error, "playing")
+                return False
+            if done:  # after the last frame is shown: whoever sees playing = False sees the end too
+                self.playing = False
+            return True
+
+    def _report(self, error: BaseException, doing: str) -> None:
+        """An unexpected error in this tab: logged with the tab's id, shown in its status (the session's lock
+        held); the tab stays usable."""
+        LOG.error("tab %s: %s: %s", self.tab_id, doing, error, exc_info=error)
+        self.error = self._fault = (f"vsdemo failed while {doing} ({type(error).__name__}: {error}); this tab "
+                                    "still works: press Play or change a setting to go on")
+        try:
+            self._show_status()
+        except Exception:  # the status itself cannot be drawn: the log has it
+            LOG.exception("tab %s: the status could not be shown", self.tab_id)
 
     # ------------------------------------------------------------------ drawing
 
-    def _show(self, k: int, plots: bool = True, processing: bool = True) -> None:
-        """Show frame k of every run: cameras, images, timeline, status (and plots, and the processing layer)."""
+    def _show(self, k: int, plots: bool = True, processing: bool = True, images: bool = True) -> None:
+        """Show frame k of every run: cameras, timeline, status (and the camera images, the plots and the
+        processing layer, unless told not to: a busy player sends them less often)."""
         if self.closed.is_set():
             return
         if not self.runs:
@@ -491,32 +584,46 @@ class Session:
         k = int(min(max(k, 0), self.last))
         self.k = k
         frames = [run.frame(k) for run in self.runs]
+        first, f0 = self.runs[0], frames[0]
+        # the images first, outside the atomic block: the tab's messages are held back only while they are sent
+        if images:
+            camera_images: list[np.ndarray | None] = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
+            panel = self.panel_picture(k, frames)
+        else:
+            camera_images, panel = [None] * len(self.runs), None
+        right_images, rays = two_views.scene_extras(self.runs, frames)
+        moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
+            if self.scene.moving_target or first.moves_target else None
+        goal = (first.goal_wxyz[f0], first.goal_positions[f0]) if first.goal_wxyz is not None else None
+        plans = [(run.plan_wxyz[min(f, len(run.plan_wxyz) - 1)], run.plan_positions[min(f, len(run.plan_wxyz) - 1)])
+                 if run.plan_wxyz is not None else None for run, f in zip(self.runs, frames)]
         with self.client.atomic():
-            images = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
-            right_images, rays = two_views.scene_extras(self.runs, frames)
-            first, f0 = self.runs[0], frames[0]
-            moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
-                if self.scene.moving_target or first.moves_target else None
-            goal = (first.goal_wxyz[f0], first.goal_positions[f0]) if first.goal_wxyz is not None else None
-            plans = [(run.plan_wxyz[min(f, len(run.plan_wxyz) - 1)], run.plan_positions[min(f, len(run.plan_wxyz) - 1)])
-                     if run.plan_wxyz is not None else None for run, f in zip(self.runs, frames)]
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
-                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)], images,
-                                  right_images=right_images, rays=rays, target_poses=moving, goal_pose=goal,
-                                  plan_poses=plans)
+                                  [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)],
+                                  camera_images, right_images=right_images if images else None, rays=rays,
+                                  target_poses=moving, goal_pose=goal, plan_poses=plans)
             self.robots.show_frame(frames)
-            own = two_views.panel_image(self.runs, frames, k, self.last)
-            self.image.image = own if own is not None else image_view.image_view(self._view_frame(k, frames))
-            two_views.show(self.two_view_text, self.scene, self.runs[0], frames[0])
+            if panel is not None:
+                self.image.image = panel
+            two_views.show(self.two_view_text, self.scene, first, f0)
             self.panel.show_timeline(k, self.last)
             self._show_status()
+            self._follow(k)
             if plots:
                 self.plots.show_until(k)
-            if processing:
+        if processing:
+            with self.client.atomic():
                 self._show_processing(k)
         self.frames_shown += 1
         self.last_frame_seconds = time.perf_counter() - started
         self.frame_seconds = self.frame_seconds[-199:] + [self.last_frame_seconds]
+
+    def panel_picture(self, k: int, frames: list[int] | None = None) -> np.ndarray:
+        """The image panel's picture at playback frame k: the camera image with its tracks and readout (or a
+        two-view lesson's own picture)."""
+        frames = [run.frame(k) for run in self.runs] if frames is None else frames
+        own = two_views.panel_image(self.runs, frames, k, self.last)
+        return own if own is not None else image_view.image_view(self._view_frame(k, frames))
 
     def _show_processing(self, k: int) -> None:
         """The picked layer of the chain on the first run's rendered image at frame k."""
@@ -586,15 +693,15 @@ class Session:
     # ------------------------------------------------------------------ end
 
     def close(self) -> None:
-        """The tab closed: stop the player; the client's handles die with the connection."""
+        """The tab closed: it plays no more, its sweep is dropped, its runs let go (the client's handles die
+        with the connection)."""
         self.closed.set()
-        self._wake.set()
         with self.lock:
             self.playing = False
             self.basin.token += 1  # a running sweep is dropped
             self.runs = []
-        if threading.current_thread() is not self._player:
-            self._player.join(timeout=2.0)
+        if self._own_player:
+            self.player.stop()
 
 
 def _same_path(run: Run, first: Run) -> bool:

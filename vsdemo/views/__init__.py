@@ -40,6 +40,12 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   with the target), a planned reference (``planned_path``: s*(t) at each measured time, its image
   tracks, the planned camera path in 3D), an on-line depth estimate against the true depths
   (``depth_errors``);
+- ``plots.py``: what the plots of one to four runs show: ``error_plot``
+  (||e|| in its unit, or ||e(t)|| / ||e(0)|| when the runs regulate
+  different features), ``twist_plots`` (translation m/s, rotation rad/s),
+  ``feature_error_plot``, ``condition_plot``, ``estimate_plot``, each a
+  ``PlotCurves`` (title, axis label with its unit, curves, names), and the
+  y axes with real ticks they use (``linear_ticks``, ``log_ticks``);
 - ``virtual_links.py``: the goal's virtual link (``goal_virtual_link_drawing``: translation arrows and
   rotation axes in the world, with ``arrow_heads`` and ``rotation_rings`` to draw them);
 - ``two_views.py``: the two-view lessons: ``triangulation_view`` (points
@@ -53,7 +59,7 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   ``run_drawing``.
 
 Imports go downwards: ``meshes`` <- ``outlines`` <- ``overlays`` and
-``two_views``; ``poses`` stands alone; ``time_varying`` reads ``overlays`` and ``poses``; ``runs`` reads
+``two_views``; ``poses`` and ``plots`` stand alone; ``time_varying`` reads ``overlays`` and ``poses``; ``runs`` reads
 ``overlays``, ``poses`` and ``time_varying``.
 
 >>> from vsdemo.targets import square
@@ -70,8 +76,10 @@ from .outlines import (ImageOutline, clip_line, clip_normalized_lines, cylinder_
                        image_outline, sphere_outline)
 from .overlays import (AXIS_HALF_LENGTH, REGION_FEATURES, Overlay, feature_overlay, image_style, overlay_camera,
                        project_track, rendered_image, tracked_points)
-from .poses import (OVERVIEW_DIRECTION, goal_camera_pose, lesson_viewpoint, overview_viewpoint, start_from_gizmo,
-                    start_gizmo_pose, world_poses)
+from .poses import (OVERVIEW_DIRECTION, VIEWPOINTS, goal_camera_pose, lesson_viewpoint, overview_viewpoint,
+                    run_viewpoint, follow_viewpoint, start_from_gizmo, start_gizmo_pose, world_poses)
+from .plots import (AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot, error_unit, estimate_plot,
+                    feature_error_plot, feature_name, linear_ticks, log_ticks, twist_plots)
 from .runs import RunDrawing, run_drawing
 from .time_varying import (DepthErrors, PlannedPath, depth_errors, moving_scene_poses, planned_path,
                            scene_target_poses)
@@ -94,7 +102,8 @@ __all__ = [
     "AXIS_HALF_LENGTH", "REGION_FEATURES", "Overlay", "feature_overlay", "image_style", "overlay_camera",
     "project_track", "rendered_image", "tracked_points",
     # poses
-    "OVERVIEW_DIRECTION", "goal_camera_pose", "lesson_viewpoint", "overview_viewpoint", "start_from_gizmo",
+    "OVERVIEW_DIRECTION", "VIEWPOINTS", "goal_camera_pose", "lesson_viewpoint", "overview_viewpoint",
+    "run_viewpoint", "follow_viewpoint", "start_from_gizmo",
     "start_gizmo_pose", "world_poses",
     # two views
     "MAX_DRAWN_TRIANGULATION_ERROR", "MIN_BASELINE", "MIN_HOMOGRAPHY_SPREAD", "MIN_TRIANGULATION_BASELINE",
@@ -104,6 +113,9 @@ __all__ = [
     "triangulation_view",
     # time-varying runs
     "DepthErrors", "PlannedPath", "depth_errors", "moving_scene_poses", "planned_path", "scene_target_poses",
+    # plots
+    "AxisTicks", "PlotCurves", "command_ticks", "condition_plot", "error_plot", "error_unit", "estimate_plot",
+    "feature_error_plot", "feature_name", "linear_ticks", "log_ticks", "twist_plots",
     # virtual links
     "VirtualLinkDrawing", "arrow_heads", "goal_virtual_link_drawing", "rotation_rings",
 ]

@@ -1,0 +1,115 @@
+"""One player for every tab of a server: playback that keeps the wall-clock rate and shares the machine fairly.
+
+A tab that plays does not own a thread. The server's single ``Player`` wakes
+``FRAME_RATE`` times a second and, for each playing tab, the oldest served
+first, asks the session for the frame that the wall clock says is due
+(``Session.play_frame``): a tab that cannot be served at the full rate skips
+iterations and stays on time, it never slows down. Each tick spends at most
+``BUSY_SHARE`` of its period drawing, so that viser's event loop keeps the
+rest to encode and send; the tabs not reached in a tick go first in the next.
+When a tick could not serve every playing tab, the server is busy: tabs then
+send their images (the camera image, the frustum's image, the plots, the
+processing layer) at lower rates than their poses (``Pace``). A tab whose
+connection has not taken its last frames (more than ``BACKLOG`` messages wait
+in its viser buffer) is skipped until it catches up; the others are not
+slowed by it.
+
+A frame that raises is logged with the tab's id and shown in that tab's status
+(``Session.play_frame`` stops its playback); the player goes on with the other
+tabs, and the tab plays again at its next Play.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable, Iterable
+
+if TYPE_CHECKING:
+    from .session import Session
+
+LOG = logging.getLogger("vsdemo.app")
+
+#: the most playback frames a tab is sent per second
+FRAME_RATE = 25.0
+#: the share of each tick the player may spend drawing (the rest is viser's, to encode and send)
+BUSY_SHARE = 0.6
+#: a tab with more messages than this waiting in its viser buffer is skipped until it catches up
+BACKLOG = 400
+
+
+@dataclass(frozen=True)
+class Pace:
+    """How often a playing tab redraws what costs more than a pose (s): its camera images, plots, processing."""
+
+    images: float
+    plots: float
+    processing: float
+
+
+#: the pace when every playing tab was served in the last tick, and when not (the server is busy)
+CALM = Pace(images=0.0, plots=3 / FRAME_RATE, processing=6 / FRAME_RATE)
+BUSY = Pace(images=0.3, plots=1.0, processing=2.0)
+
+
+class Player:
+    """The thread that plays every tab: ``wake()`` when a tab starts playing, ``stop()`` at the end."""
+
+    def __init__(self, sessions: Callable[[], Iterable["Session"]], name: str = "vsdemo-player"):
+        self._sessions = sessions
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self.busy = False  # the last tick could not serve every playing tab
+        self.ticks = 0
+        self.frames = 0
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def wake(self) -> None:
+        self._wake.set()
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout=3.0)
+
+    def _run(self) -> None:
+        period = 1.0 / FRAME_RATE
+        while not self._stop.is_set():
+            try:
+                playing = [s for s in self._sessions() if s.playing]
+            except Exception:  # the app's table changed under us: take it again at the next tick
+                LOG.exception("the player could not list the tabs")
+                playing = []
+            if not playing:
+                self.busy = False
+                self._wake.wait(0.25)
+                self._wake.clear()
+                continue
+            started = time.monotonic()
+            self.ticks += 1
+            pace = BUSY if self.busy else CALM
+            served = 0
+            for session in sorted(playing, key=lambda s: s.served_at):
+                now = time.monotonic()
+                if served and now - started > BUSY_SHARE * period:
+                    break
+                served += 1
+                if session.backlog() > BACKLOG:  # its connection is behind: let it catch up
+                    continue
+                try:
+                    if session.play_frame(now, pace):
+                        self.frames += 1
+                except Exception:  # play_frame shows its own errors; this is a last line of defence
+                    LOG.exception("tab %s: the player could not draw a frame", getattr(session, "tab_id", "?"))
+            self.busy = served < len(playing)
+            del playing, session  # a closed tab's session must not live on in this frame
+            # sleep out the tick; always leave the event loop a moment, even when late
+            self._stop.wait(max(period - (time.monotonic() - started), 0.2 * period))

@@ -1,0 +1,111 @@
+"""The "Keep and share" folder: the run shown as files a teacher can keep, hand out or run again.
+
+- "Download setup (.toml)": the scenario of the run shown, every setting of
+  the page and a dragged start written in (``vsdemo.export.scenario_toml``):
+  ``vsdemo run FILE`` simulates exactly this run;
+- "Download data (.csv)": one row per iteration (``vsdemo.export.result_csv``);
+- "Download result (.json)": what ``vsdemo run --json`` writes;
+- "Save camera image (.png)": the camera image as the panel shows it.
+
+Files go to the browser with viser's ``send_file_download`` (saved at once).
+A compared run is not in the files: they hold the run the Setup folder makes.
+"""
+
+from __future__ import annotations
+
+import datetime
+import re
+from typing import TYPE_CHECKING, Callable
+
+import cv2
+import numpy as np
+import viser
+
+from .. import export
+
+if TYPE_CHECKING:
+    from .session import Session
+
+
+def file_stem(title: str, variant: str | None = None) -> str:
+    """A file name from a lesson's title (and the variant shown): lower case, words joined by hyphens.
+
+    >>> file_stem("IBVS with four points", "L(s*)")
+    'ibvs-with-four-points-l-s'
+    """
+    words = re.sub(r"[^a-z0-9]+", "-", f"{title} {variant or ''}".lower()).strip("-")
+    return words[:80] or "vsdemo-run"
+
+
+class ShareFolder:
+    """The folder's buttons; each one sends its file to this tab's browser."""
+
+    def __init__(self, gui: viser.GuiApi, session: "Session"):
+        self.session = session
+        self.sent: list[str] = []  # the names of the files sent, newest last
+        with gui.add_folder("Keep and share", expand_by_default=False):
+            buttons = {
+                "Download setup (.toml)": (self.setup_file, "The settings of this run as a scenario file: "
+                                                            "vsdemo run FILE simulates exactly this run"),
+                "Download data (.csv)": (self.data_file, "One row per iteration: time, error, cond(L), camera "
+                                                         "pose, features, command"),
+                "Download result (.json)": (self.result_file, "The JSON that vsdemo run --json writes"),
+                "Save camera image (.png)": (self.image_file, "The camera image as shown, at this iteration"),
+            }
+            for label, (make, hint) in buttons.items():
+                button = gui.add_button(label, icon=viser.Icon.DOWNLOAD, hint=hint)
+                button.on_click(self._sender(make))
+
+    def _sender(self, make: Callable[[], tuple[str, bytes] | None]) -> Callable[[viser.GuiEvent], None]:
+        def send(_: viser.GuiEvent) -> None:
+            self.send(make)
+        return send
+
+    def send(self, make: Callable[[], tuple[str, bytes] | None]) -> None:
+        with self.session.lock:
+            made = make()
+        if made is None:  # no run to keep (the settings were refused): the status already says why
+            return
+        name, content = made
+        self.session.client.send_file_download(name, content, save_immediately=True)
+        self.sent.append(name)
+
+    # ------------------------------------------------------------------ the files (the session's lock held)
+
+    def _run(self):
+        runs = self.session.runs
+        return runs[0] if runs else None
+
+    def _stem(self) -> str:
+        session = self.session
+        return file_stem(session.lesson_scenario.title, session.variant)
+
+    def setup_file(self) -> tuple[str, bytes] | None:
+        run = self._run()
+        if run is None:
+            return None
+        name = f"{self._stem()}.toml"
+        session = self.session
+        header = (f"vsdemo setup: {run.scenario.title}\n"
+                  f"saved from the web app on {datetime.date.today().isoformat()}: lesson file "
+                  f"{session.lesson_path.name} with the page's settings ({run.label})\n"
+                  f"simulate it again: vsdemo run {name}")
+        return name, export.scenario_toml(run.scenario, header).encode("utf-8")
+
+    def data_file(self) -> tuple[str, bytes] | None:
+        run = self._run()
+        return None if run is None else (f"{self._stem()}.csv", export.result_csv(run.result).encode("utf-8"))
+
+    def result_file(self) -> tuple[str, bytes] | None:
+        run = self._run()
+        return None if run is None else (f"{self._stem()}.json", export.result_json(run.result).encode("utf-8"))
+
+    def image_file(self) -> tuple[str, bytes] | None:
+        session = self.session
+        if not session.runs:
+            return None
+        picture = session.panel_picture(session.k)
+        ok, png = cv2.imencode(".png", cv2.cvtColor(np.ascontiguousarray(picture), cv2.COLOR_RGB2BGR))
+        if not ok:
+            return None
+        return f"{self._stem()}-iteration-{session.k}.png", png.tobytes()

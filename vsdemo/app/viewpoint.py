@@ -1,0 +1,51 @@
+"""The "3D view" folder: put the 3D view back where it frames the run, from a chosen side, or ride behind the camera.
+
+"Viewpoint" picks where "Reset view" looks from (``vsdemo.views.VIEWPOINTS``:
+the whole run, behind the start camera, from above, from the side; a robot's
+whole run is seen upright, ``vsdemo.views.robots.robot_viewpoint``); a new
+lesson opens on the whole run. "Follow the camera" keeps the 3D view behind
+the current camera during playback and scrubbing. The session computes the
+viewpoints from the core (``Session.frame_view``); this folder holds widgets.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import viser
+
+from ..views import VIEWPOINTS
+
+if TYPE_CHECKING:
+    from .session import Session
+
+
+class ViewFolder:
+    """The widgets; their callbacks call the session."""
+
+    def __init__(self, gui: viser.GuiApi, session: "Session"):
+        with gui.add_folder("3D view", expand_by_default=False):
+            self.viewpoint = gui.add_dropdown("Viewpoint", tuple(VIEWPOINTS.values()),
+                                              initial_value=VIEWPOINTS["whole"],
+                                              hint="Where Reset view looks from")
+            self.reset = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
+                                        hint="Frame the start, the goal, the path and the target again")
+            self.follow = gui.add_checkbox("Follow the camera", False,
+                                           hint="Keep the 3D view behind the current camera as it moves")
+
+        @self.reset.on_click
+        def _(_: viser.GuiEvent) -> None:
+            session.frame_view(self.preset)
+
+        @self.viewpoint.on_update
+        def _(_: viser.GuiEvent) -> None:
+            session.frame_view(self.preset)
+
+        @self.follow.on_update
+        def _(_: viser.GuiEvent) -> None:
+            session.set_follow(bool(self.follow.value))
+
+    @property
+    def preset(self) -> str:
+        """The viewpoint picked, by name (a value that is not one of the options: the whole run)."""
+        return next((name for name, words in VIEWPOINTS.items() if words == self.viewpoint.value), "whole")
