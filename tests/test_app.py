@@ -105,7 +105,7 @@ def test_a_connected_tab_gets_its_own_session_with_the_default_lesson(app):
         result = session.runs[0].result
         assert (result.stop_reason, result.iterations) == ("converged", 419)
         assert session.panel.timeline.max == 419
-        assert "converging" in session.panel.status.content
+        assert "start: ||e|| = 0.469" in session.panel.status.content  # iteration 0: no claim about the outcome
         assert len(session.scene.predicted_paths) == 1
         wait_for(lambda: tab.frames > 0, what="messages to the tab")
     finally:
@@ -250,6 +250,53 @@ def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatc
         tab.close()
 
 
+def test_the_3d_view_frames_the_run_from_each_viewpoint_and_follows_the_camera(app):
+    from vsdemo import views
+
+    tab, session = open_tab(app)
+    try:
+        session.open_lesson_by_title(ROTATION_TITLE)  # a diverging run: the view still frames the lesson
+        run = session.runs[0]
+        position, look_at, _ = views.run_viewpoint(run.scenario, "whole", run.path)
+        np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
+        np.testing.assert_allclose(session.client.camera.look_at, look_at, atol=1e-9)
+        session.view.viewpoint.value = views.VIEWPOINTS["above"]
+        position, look_at, up = views.run_viewpoint(run.scenario, "above", run.path)
+        np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
+        session.client.camera.position = (5.0, 5.0, 5.0)  # the student orbits away
+        session.frame_view(session.view.preset)  # "Reset view"
+        np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
+        session.view.follow.value = True
+        session.seek(20)
+        position, look_at, _ = views.follow_viewpoint(run.wMc[run.frame(20)])
+        np.testing.assert_allclose(session.client.camera.look_at, look_at, atol=1e-9)
+        np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
+    finally:
+        tab.close()
+
+
+def test_projector_mode_scales_the_text_the_labels_and_the_plot_axes_and_back(app):
+    from vsdemo.app.session import PROJECTOR_SCALE
+
+    tab, session = open_tab(app)
+    try:
+        def goal_label_scale() -> float:
+            return session.client.scene._handle_from_node_name["/goal/label"].font_screen_scale
+
+        normal = goal_label_scale()
+        session.view.projector.value = True
+        assert "font-size" in session.style.content
+        assert goal_label_scale() == pytest.approx(PROJECTOR_SCALE * normal)
+        fonts = [axis.get("font", "") for axis in session.plots.error.axes]
+        assert all(f"{12 * PROJECTOR_SCALE:.0f}px" in font for font in fonts), fonts
+        assert session.runs and session.runs[0].result.iterations == 419  # the same run, drawn again
+        session.view.projector.value = False
+        assert session.style.content == "" and goal_label_scale() == pytest.approx(normal)
+        assert all("font" not in axis for axis in session.plots.error.axes)
+    finally:
+        tab.close()
+
+
 def test_compare_runs_a_second_law_from_the_same_start(app):
     tab, session = open_tab(app)
     try:
@@ -260,7 +307,7 @@ def test_compare_runs_a_second_law_from_the_same_start(app):
         np.testing.assert_allclose(session.runs[0].result.cMo[0], session.runs[1].result.cMo[0])
         assert len(session.scene.predicted_paths) == len(session.scene.cameras) == 2
         assert session.panel.timeline.max == session.runs[1].result.iterations  # the longer run
-        assert "PBVS: converging" in session.panel.status.content
+        assert "PBVS: start" in session.panel.status.content
         session.panel.compare_with.value = "L-hat: desired L(s*)"
         assert session.runs[1].result.stop_reason == "behind_camera"
         session.panel.compare.value = False
@@ -873,7 +920,7 @@ def test_a_rig_error_factor_out_of_range_is_a_status_message(app):
         before = session.runs[0].result
         tab.set_value(session.panel.rig_error, -1.0)             # what a client could send past the range
         wait_for(lambda: "✖" in session.panel.status.content, what="the refusal in the status")
-        assert "Rig error × = -1: must be from 0 to 5" in session.error and session.runs[0].result is before
+        assert "Rig error × (lesson's) = -1: must be between 0 and 5" in session.error and session.runs[0].result is before
     finally:
         tab.close()
 
@@ -891,5 +938,77 @@ def test_dragging_the_stereo_rig_starts_the_run_from_there(app):
         np.testing.assert_allclose(inverse(run.result.cMo[0])[:3, 3], moved, atol=1e-9)   # the end-effector
         np.testing.assert_allclose(run.wMc[0], inverse(run.result.cMo[0]) @ run.scenario.stereo.true_rig.eMl, atol=1e-9)
         assert session.error is None and run.result.stop_reason == "max_iterations"
+    finally:
+        tab.close()
+
+
+def test_a_change_of_a_setting_leaves_a_faded_ghost_of_the_run_before_it(app):
+    tab, session = open_tab(app)
+    try:
+        assert session.ghost is None and session.scene.ghost_path is None  # a new lesson: nothing before it
+        before = session.runs[0]
+        session.panel.gain.value = 1.0  # double the gain
+        assert session.ghost is before
+        np.testing.assert_allclose(session.scene.ghost_path.points[0, 0], before.path[0])
+        series = [s["label"] for s in session.plots.error.series]
+        assert series[-1] == "before the change"
+        session.seek(session.last)  # the new run ends first: the ghost's error is drawn to its own end
+        ghost_column = np.asarray(session.plots.error.data[-1])
+        finite = ghost_column[np.isfinite(ghost_column)]
+        assert finite[0] == before.result.error_norm[0] and len(ghost_column) > session.last
+        assert session.runs[0].result.iterations < before.result.iterations / 1.5  # λ doubled: about half as long
+        session.open_lesson_by_title(ROTATION_TITLE)
+        assert session.ghost is None and session.scene.ghost_path is None
+        assert "before the change" not in [s["label"] for s in session.plots.error.series]
+    finally:
+        tab.close()
+
+
+def test_a_link_asking_for_a_run_too_long_for_a_shared_server_is_refused_before_it_runs(app):
+    tab, session = open_tab(app)
+    try:
+        session.apply_link("?lesson=rotation-180&set=control.max_iterations%3D1000000")
+        assert "control.max_iterations = 1000000" in session.error and "at most 20000" in session.error
+        assert session.runs and session.runs[0].result.scenario.control.max_iterations <= 20000
+        session.apply_link("?lesson=no-such-lesson")
+        assert 'no lesson "no-such-lesson"' in session.error
+        session.apply_link("?lesson=rotation-180&set=control.gain%3D0.8")
+        assert session.error is None and session.runs[0].scenario.control.gain == 0.8
+        assert session.base.title == ROTATION_TITLE and session.share.link.value.endswith("control.gain%3D0.8")
+    finally:
+        tab.close()
+
+
+def test_compare_runs_up_to_four_runs_each_with_one_setting_changed(app):
+    tab, session = open_tab(app)
+    try:
+        panel = session.panel
+        panel.compare.value = True
+        panel.compare_with.value = "law: PBVS"
+        panel.compare_more[0].value = "gain: ×2"
+        panel.compare_more[1].value = "depth: desired Z*"
+        labels = [run.label for run in session.runs]
+        assert len(labels) == len(set(labels)) == 4, labels
+        first, pbvs, faster, desired = (run.scenario for run in session.runs)
+        assert pbvs.control.law == "pbvs" and faster.control.gain == 2 * first.control.gain
+        assert desired.control.depth == "desired"
+        assert session.runs[2].result.iterations < session.runs[0].result.iterations  # twice the gain: sooner
+        assert len(session.scene.cameras) == len(session.scene.predicted_paths) == 4
+        assert len(session.plots.velocity.series) == 1 + 4 * 3  # vx, vy, vz of each run
+        assert session.panel.status.content.count("vs-status-headline") == 4
+        assert "different features" in session.plots.error.title  # PBVS's pose error with the image errors
+        panel.compare_more[0].value = "(none)"
+        panel.compare_more[1].value = "(none)"
+        assert len(session.runs) == 2 and len(session.scene.cameras) == 2
+    finally:
+        tab.close()
+
+
+def test_a_lesson_measured_in_the_image_compares_with_a_run_it_can_make(app):
+    tab, session = open_tab(app)
+    try:
+        session.open_lesson_by_title(load_lesson("ibvs-on-measured-features").title)
+        assert session.panel.compare_with.value == "L-hat: desired L(s*)"  # PBVS would need a pose estimate
+        assert not session.panel.compare.value  # a new lesson opens with one run
     finally:
         tab.close()

@@ -1,4 +1,6 @@
-"""The Basin tab in-process: a sweep in the background, its map and legend, loading a cell's start."""
+"""The Basin tab in-process: a sweep in the background, its map and legend, loading a cell's start (by its
+indices, or by a click on the map in the 3D scene sent as the browser sends it), the lessons that open with
+their basin, the maps shared by the tabs, the robot lessons' sentence."""
 
 from __future__ import annotations
 
@@ -11,14 +13,17 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from viser import _messages
+
 from vsdemo.app import App
-from vsdemo.app.basin_tab import COUNT, label_of
+from vsdemo.app import basin_tab
+from vsdemo.app.basin_tab import BOARD_NAME, COUNT, MAPS, label_of
 from vsdemo.lessons import find_lesson, load_lesson
 from vsdemo.scenario import load_scenario
-from vsdemo.sweep import Axis, plan_sweep, run_sweep
+from vsdemo.sweep import Axis, lesson_axes, plan_sweep, run_sweep
 from vsdemo.views.basin import basin_picture, cell_size
 
-from test_app import free_port, open_tab, wait_for  # noqa: E402
+from test_app import Tab, free_port, open_tab, wait_for  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
 LOCAL_MINIMUM = load_lesson("local-minimum").title
@@ -58,8 +63,14 @@ def test_the_basin_tab_exists_with_the_lessons_defaults(app):
         assert (basin.y_from.value + basin.y_to.value) / 2 == pytest.approx(start[2])
         assert basin.x_count.value == basin.y_count.value == COUNT
         assert basin.table is None and not basin.image.visible and basin.load_button.disabled
-        session.panel.lesson.value = LOCAL_MINIMUM
+        session.panel.lesson.value = LOCAL_MINIMUM  # its [lesson.basin]
         assert basin.x_key.value == label_of(4) and (basin.x_from.value, basin.x_to.value) == (0.0, 80.0)
+        assert basin.x_count.value == 41
+        assert basin.y_key.value == label_of(5) and (basin.y_from.value, basin.y_to.value) == (-16.0, 164.0)
+        assert basin.y_count.value == 31
+        session.panel.lesson.value = ROTATION_TITLE  # one axis
+        assert basin.x_key.value == label_of(5) and (basin.x_from.value, basin.x_to.value) == (120.0, 180.0)
+        assert basin.y_key.value == "(none: one parameter)"
     finally:
         tab.close()
 
@@ -157,11 +168,15 @@ def test_switching_lesson_leaves_no_stale_map(app):
         set_grid(basin, (5, -180.0, 180.0, 101), (2, 0.5, 1.0, 101))
         basin.run()
         assert basin.running
-        session.panel.lesson.value = LOCAL_MINIMUM
-        wait_for(lambda: not basin.running, timeout=60, what="the abandoned sweep to stop")
+        job = basin.job
+        session.panel.lesson.value = LOCAL_MINIMUM  # which opens with its own map
+        wait_for(lambda: job.finished.is_set(), timeout=60, what="the abandoned sweep to stop")
+        assert job.table is None and job.error == "abandoned"  # nobody wanted it any more
+        wait_for(lambda: finished(session), timeout=120, what="the new lesson's map")
         with session.lock:
-            assert basin.table is None and not basin.image.visible
             assert session.base.title == LOCAL_MINIMUM
+            assert basin.table.plan.scenario.title == LOCAL_MINIMUM
+            assert list(basin.table.plan.axes) == lesson_axes(session.base)
     finally:
         tab.close()
 
@@ -183,5 +198,114 @@ def test_a_scenario_the_batch_cannot_run_still_sweeps_with_its_progress(app):
         assert 8 in seen  # the first chunk of 8 starts counted before the end
         assert any(0.0 < p < 100.0 for p in progress), progress
         assert not basin.progress.visible
+    finally:
+        tab.close()
+
+
+def test_a_lesson_with_an_open_basin_shows_its_map_by_itself(app):
+    tab, session = open_tab(app)
+    try:
+        basin = session.basin
+        assert basin.table is None and not basin.running  # the default lesson has no [lesson.basin]
+        session.panel.lesson.value = ROTATION_TITLE
+        assert basin.running or basin.table is not None  # started as the lesson opened, nothing pressed
+        wait_for(lambda: finished(session), timeout=60, what="the lesson's map")
+        with session.lock:
+            assert basin.image.visible and basin.legend.visible
+            own = run_sweep(plan_sweep(load_lesson("rotation-180"), lesson_axes(load_lesson("rotation-180"))))
+            np.testing.assert_array_equal(basin.table.outcome, own.outcome)
+            assert basin.table.fractions()["converged"] == pytest.approx(58 / 61)
+        # the pbvs lesson's map runs with its basin's own setting: the out-of-view region shows
+        session.panel.lesson.value = load_lesson("pbvs-vs-ibvs").title
+        wait_for(lambda: finished(session), timeout=120, what="the pbvs map")
+        with session.lock:
+            assert basin.table.plan.scenario.control.stop_out_of_view
+            assert set(basin.table.outcome) == {"converged", "out_of_view"}
+            assert "control.stop_out_of_view = true" in basin.status.content
+    finally:
+        tab.close()
+
+
+def test_thirty_tabs_opening_the_local_minimum_compute_its_map_once():
+    MAPS.clear()
+    app = App(find_lesson("local-minimum"), port=free_port())
+    tabs = []
+    try:
+        computed = MAPS.computed
+        tabs = [Tab(app.port) for _ in range(30)]
+        wait_for(lambda: len(app.sessions) == 30, timeout=120, what="thirty sessions")
+        sessions = list(app.sessions.values())
+        wait_for(lambda: all(finished(s) for s in sessions), timeout=300, what="thirty maps")
+        assert MAPS.computed == computed + 1
+        tables = {id(s.basin.table) for s in sessions}
+        assert len(tables) == 1  # the one table, shown by every tab
+        table = sessions[0].basin.table
+        assert len(table) == 41 * 31 and "local_minimum" in table.fractions()
+        assert all(s.basin.image.visible for s in sessions)
+    finally:
+        for tab in tabs:
+            tab.close()
+        app.stop()
+
+
+def test_the_cache_is_a_bounded_lru_keyed_by_scenario_and_axes():
+    cache = basin_tab.MapCache(size=2)
+    lesson = load_lesson("rotation-180").with_overrides({"control.max_iterations": 50})
+    axes = [[Axis("start.cMo[5]", 0.0, 90.0, n)] for n in (2, 3, 4)]
+    jobs = [cache.want(lesson, a, lambda a=a: plan_sweep(lesson, a), 8) for a in axes]
+    for job in jobs:
+        assert job.finished.wait(60) and job.table is not None
+    assert cache.computed == 3 and len(cache.maps) == 2  # the first one dropped
+    assert cache.want(lesson, axes[2], lambda: plan_sweep(lesson, axes[2]), 8) is jobs[2]
+    assert cache.want(lesson, axes[0], lambda: plan_sweep(lesson, axes[0]), 8) is not jobs[0]
+    assert cache.computed == 4
+    other = lesson.with_overrides({"control.gain": 1.0})  # another scenario, the same axes: another map
+    assert cache.key(other, axes[2]) != cache.key(lesson, axes[2])
+
+
+def test_a_click_on_the_map_in_the_3d_scene_loads_that_start(app):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = ROTATION_TITLE
+        basin = session.basin
+        wait_for(lambda: finished(session), timeout=60, what="the lesson's map")
+        with session.lock:
+            assert basin.board is not None and basin.board.name == BOARD_NAME
+            wMb, (width, height) = basin.board_pose.copy(), basin.board_size
+            counts = basin.counts()
+        i = 50  # 120 + 50 = 170 deg
+        on_board = wMb @ np.array([((i + 0.5) / counts[0] - 0.5) * width, 0.1 * height, 0.0, 1.0])
+        origin = on_board[:3] - 2.0 * wMb[:3, 2]  # the viewer's side of the board (its z looks away)
+        simulations, clicks = session.simulations, basin.clicks
+        tab.send(_messages.SceneNodeClickMessage(
+            name=BOARD_NAME, instance_index=None, ray_origin=tuple(origin), ray_direction=tuple(wMb[:3, 2]),
+            screen_pos=(0.7, 0.5), modifier=None, owner=str(session.client.client_id)))
+        wait_for(lambda: basin.clicks > clicks and session.simulations > simulations, what="the click's run")
+        with session.lock:
+            assert basin.cell() == (i, 0)
+            expected = list(session.base.start)
+            expected[5] = 170.0
+            np.testing.assert_allclose(session.start, expected)
+            assert session.runs[0].result.stop_reason == basin.table.columns["stop_reason"][i]
+            assert "cell (50, 0)" in basin.cell_text.content
+        clicks = basin.clicks  # a click beside the board picks nothing
+        basin.click(tuple(wMb[:3, 3] - 2.0 * wMb[:3, 2] + 2.0 * width * wMb[:3, 0]), tuple(wMb[:3, 2]))
+        assert basin.clicks == clicks
+    finally:
+        tab.close()
+
+
+@pytest.mark.parametrize("stem", ["pan-tilt", "scara-four-schemes"])
+def test_a_robot_lesson_says_why_it_has_no_map(app, stem):
+    tab, session = open_tab(app)
+    try:
+        session.panel.lesson.value = load_lesson(stem).title
+        basin = session.basin
+        content = basin.status.content
+        assert "No basin map for this lesson: its camera rides on a robot" in content
+        assert load_lesson(stem).robot.model in content and "/" not in content.split(">", 1)[1].split("<")[0]
+        assert basin.run_button.disabled
+        basin.run()  # even asked: no sweep, the same sentence
+        assert not basin.running and basin.table is None and "rides on a robot" in basin.status.content
     finally:
         tab.close()

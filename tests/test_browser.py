@@ -13,7 +13,8 @@ to the test's tmp_path.
 
 Run on demand as a benchmark (same browser, JSON on stdout)::
 
-    python tests/test_browser.py        # page open -> first frame, gain change -> new path, playback rates
+    python tests/test_browser.py        # page open -> first frame, gain change -> new path, playback rates,
+                                        # the gain change again while a Basin sweep runs in the same tab
 """
 
 from __future__ import annotations
@@ -221,7 +222,7 @@ def test_the_app_in_chromium(tmp_path):
         assert input_value(page, "Lesson") == "IBVS with four points"
         assert input_value(page, "Iteration") == "0"
         status_before = page.evaluate(STATUS_JS)
-        assert "converging" in status_before and "iteration 0 of 419" in status_before
+        assert "start: ||e||" in status_before and "iteration 0 of 419" in status_before
 
         schematic = page.evaluate(PANEL_IMAGE_JS)
         pick(page, "Camera image", "rendered (vsdemo.vision.render)")  # the camera's own gray-level image
@@ -457,8 +458,49 @@ def test_the_helix_lesson_in_chromium(tmp_path):
 # ---------------------------------------------------------------------------------------------- benchmark
 
 
+BASIN_STATUS_JS = "() => document.querySelector('#vs-basin-status')?.innerText ?? ''"
+
+
+def change_gain(page, gain: str) -> float:
+    """Seconds from typing a gain into the slider's box to a new status on the page."""
+    box = page.locator("label", has_text="Gain λ (1/s)").locator(
+        "xpath=ancestor::*[.//input[not(@type='hidden')]][1]").locator("input:not([type=hidden])").first
+    before = page.evaluate(STATUS_JS)
+    t0 = time.monotonic()
+    box.fill(gain)
+    box.press("Enter")
+    page.wait_for_function(f"(before) => ({STATUS_JS[6:]}) !== before", arg=before, timeout=10_000)
+    return time.monotonic() - t0
+
+
+def gain_changes_during_a_sweep(page) -> dict:
+    """The gain change of ``benchmark`` while a Basin sweep (101 x 101 starts, Run from the page) runs in the
+    same tab; only the changes that began and ended with the sweep still running count."""
+    page.get_by_role("tab", name="Basin").click()
+    type_into(page, "X count", "101")
+    type_into(page, "Y count", "101")
+    page.get_by_role("button", name="Run the sweep", exact=True).click()
+    page.wait_for_function(f"() => ({BASIN_STATUS_JS[6:]}).startsWith('running')", timeout=20_000)
+    page.wait_for_timeout(1000)  # the worker busy, progress updates flowing
+    latencies, skipped = [], 0
+    for gain in ("1", "2", "0.5", "1.5", "0.8", "1.2", "0.6", "1.8"):
+        running = page.evaluate(BASIN_STATUS_JS).startswith("running")
+        seconds = change_gain(page, gain)
+        if running and page.evaluate(BASIN_STATUS_JS).startswith("running"):
+            latencies.append(seconds)
+        else:
+            skipped += 1
+    progress = page.evaluate(BASIN_STATUS_JS)
+    page.get_by_role("tab", name="Camera view").click()
+    if not latencies:
+        return {"samples": 0, "skipped": skipped, "basin_status": progress}
+    return {"median": round(1000 * float(np.median(latencies)), 1), "max": round(1000 * max(latencies), 1),
+            "samples": len(latencies), "skipped": skipped, "basin_status": progress}
+
+
 def benchmark(viewport: dict | None = None) -> dict:
-    """Server start -> first rendered frame; gain change -> new run on the page; playback rates."""
+    """Server start -> first rendered frame; gain change -> new run on the page; playback rates; the gain change
+    again while a Basin sweep runs in the same tab."""
     report: dict = {"viewport": viewport or VIEWPORT}
     port = free_port()
     profile = Path(tempfile.mkdtemp(prefix="vsdemo-bench-"))
@@ -473,18 +515,7 @@ def benchmark(viewport: dict | None = None) -> dict:
                 report["server_start_to_first_frame_s"] = round(first_frame - started, 3)
 
                 # a gain change typed into the slider's box, until the new run's length shows on the timeline
-                latencies = []
-                for gain in ("1", "2", "0.5", "1.5", "0.8"):
-                    box = page.locator("label", has_text="Gain λ (1/s)").locator(
-                        "xpath=ancestor::*[.//input[not(@type='hidden')]][1]").locator(
-                        "input:not([type=hidden])").first
-                    before = page.evaluate(STATUS_JS)
-                    t0 = time.monotonic()
-                    box.fill(gain)
-                    box.press("Enter")
-                    page.wait_for_function(f"(before) => ({STATUS_JS[6:]}) !== before", arg=before,
-                                           timeout=10_000)
-                    latencies.append(time.monotonic() - t0)
+                latencies = [change_gain(page, gain) for gain in ("1", "2", "0.5", "1.5", "0.8")]
                 report["gain_change_to_new_status_on_page_ms"] = {
                     "median": round(1000 * float(np.median(latencies)), 1), "max": round(1000 * max(latencies), 1)}
 
@@ -505,10 +536,61 @@ def benchmark(viewport: dict | None = None) -> dict:
                 }}""")
                 report["playback_browser_frames_per_s"] = round(sample["fps"], 1)
                 report["playback_timeline_updates_per_s"] = round(sample["updates"], 1)
+                page.get_by_role("button", name="Pause", exact=True).click()
+                report["gain_change_during_basin_sweep_ms"] = gain_changes_during_a_sweep(page)
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    return report
+
+
+def screenshot_set(folder: Path) -> dict:
+    """The pictures a teacher would project, written to ``folder``: the default lesson, projector mode at
+    1280 x 720 (with the height of its text), the stereo lesson, the homography lesson and a comparison of four
+    runs. Returns what was measured on them."""
+    folder.mkdir(parents=True, exist_ok=True)
+    report: dict = {"folder": str(folder)}
+    port = free_port()
+    profile = Path(tempfile.mkdtemp(prefix="vsdemo-shots-"))
+    label_px = """(label) => {
+        const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
+        return l ? parseFloat(getComputedStyle(l).fontSize) : 0;
+    }"""
+    try:
+        with chromium_page(profile) as page, vsdemo_server(port):
+            page.set_viewport_size(VIEWPORT)
+            open_app(page, port)
+            page.wait_for_timeout(1500)
+            page.screenshot(path=str(folder / "1-default.png"))
+            page.set_viewport_size({"width": 1280, "height": 720})
+            page.get_by_text("Display", exact=True).first.click()
+            set_checkbox(page, "Projector mode", True)
+            page.wait_for_function(f"() => ({label_px})('Speed') >= 20", timeout=10_000)
+            page.wait_for_timeout(1500)
+            report["projector_label_px"] = page.evaluate(label_px, "Speed")
+            page.screenshot(path=str(folder / "2-projector-1280x720.png"))
+            set_checkbox(page, "Projector mode", False)
+            page.set_viewport_size(VIEWPORT)
+            for name, title in (("3-stereo", STEREO_TITLE), ("4-homography", HOMOGRAPHY_TITLE)):
+                pick_lesson(page, title)
+                page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of')", timeout=20_000)
+                page.wait_for_timeout(1500)
+                page.screenshot(path=str(folder / f"{name}.png"))
+            pick_lesson(page, "IBVS with four points")
+            page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=20_000)
+            set_checkbox(page, "Compare", True)
+            for label, option in (("Third run", "gain: ×2"), ("Fourth run", "depth: desired Z*")):
+                pick(page, label, option)
+                page.wait_for_timeout(800)
+            page.wait_for_function(f"() => ({STATUS_JS[6:]}).split('iteration').length > 1", timeout=20_000)
+            page.get_by_role("button", name="Play", exact=True).click()
+            page.wait_for_timeout(4000)
+            page.screenshot(path=str(folder / "5-compare-four-runs.png"))
+            report["compare_status"] = page.evaluate(STATUS_JS)
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     return report
 
 
 if __name__ == "__main__":
-    print(json.dumps([benchmark({"width": 1280, "height": 720}), benchmark()], indent=2))
+    shots = screenshot_set(Path(tempfile.gettempdir()) / "vsdemo-screenshots")
+    print(json.dumps([benchmark({"width": 1280, "height": 720}), benchmark(), shots], indent=2))

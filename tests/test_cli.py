@@ -1,12 +1,19 @@
 """The `vsdemo` command as a user runs it: exit codes, messages, JSON on stdout and in files."""
 
+import io
 import json
 import os
+import re
 import subprocess
 import sys
+import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
+
+from vsdemo import cli
+from vsdemo.cli import PROGRESS_EVERY, Progress
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSON = ROOT / "lessons" / "ibvs-four-points.toml"
@@ -139,3 +146,88 @@ def test_stereo_reports_the_studys_finding():
     assert max(others) < 1e-4
     calibrated = json.loads(vsdemo("stereo", "--no-error", "--json", "-").stdout)["laws"]
     assert max(v["omega_z_positioning"] for v in calibrated.values()) < 1e-5
+
+
+class FakeClock:
+    """A clock that advances ``step`` seconds each time it is read: a run of a few hundred iterations then
+    lasts minutes of its time, so the progress lines of a long run show up in a test of a fraction of a second."""
+
+    def __init__(self, step: float):
+        self.now, self.step = 0.0, step
+
+    def __call__(self) -> float:
+        self.now += self.step
+        return self.now
+
+
+def progress_lines(err: str) -> list[tuple[float, str]]:
+    """(seconds, line) of each progress line "... (N s)" on stderr."""
+    found = [re.fullmatch(r"(.*)\.\.\. \((\d+) s\)", line) for line in err.splitlines()]
+    return [(float(m.group(2)), m.group(1)) for m in found if m]
+
+
+def assert_every_two_seconds(lines: list[tuple[float, str]], last: float) -> None:
+    """The first line comes at 2 s at the earliest, then one at least every 2 s until ``last`` (the clock at
+    the end; the lines' seconds are rounded, hence the 1 s of slack)."""
+    times = [t for t, _ in lines]
+    assert times and times[0] >= 2.0 - 0.5 and times[0] <= 2.0 + PROGRESS_EVERY + 1.0, lines
+    assert all(b - a <= 2.0 + 1.0 for a, b in zip(times, times[1:])), times
+    assert last - times[-1] <= 2.0 + 1.0, (times[-1], last)
+
+
+def test_progress_is_silent_for_two_seconds_then_says_what_runs_at_least_every_two_seconds():
+    clock, stream = FakeClock(0.0), io.StringIO()
+    progress = Progress(stream, clock)
+    progress.doing("running X", max_iterations=2000)
+    clock.now = 1.9
+    progress.iteration(100)
+    assert stream.getvalue() == ""                                  # a short command says nothing
+    clock.now = 2.0
+    progress.iteration(120)
+    assert stream.getvalue() == "running X: iteration 120 of at most 2000... (2 s)\n"
+    clock.now = 2.5
+    assert not progress.tick()                                      # not again within PROGRESS_EVERY
+    clock.now = 2.0 + PROGRESS_EVERY
+    progress.doing("writing the JSON result")                       # a new step: its line when one is due
+    assert stream.getvalue().endswith("writing the JSON result... (3 s)\n") and stream.getvalue().count("\n") == 2
+    progress.say("measuring the app")                               # a step named at once
+    assert stream.getvalue().endswith("measuring the app...\n")
+
+
+def test_progress_comes_from_a_thread_while_one_iteration_takes_long(monkeypatch):
+    """Within one long iteration (a large measured image: seconds) the loop reports nothing: the thread does."""
+    monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
+    monkeypatch.setattr(cli, "PROGRESS_EVERY", 0.01)
+    stream = io.StringIO()
+    with Progress(stream) as progress:
+        progress.doing("measuring one large image", max_iterations=10)
+        progress.k = 3
+        deadline = time.monotonic() + 10.0
+        while "iteration 3 of at most 10" not in stream.getvalue() and time.monotonic() < deadline:
+            time.sleep(0.01)  # the main thread busy elsewhere, not calling the progress
+    assert "measuring one large image: iteration 3 of at most 10..." in stream.getvalue()
+
+
+def test_the_loop_reports_every_iteration():
+    from vsdemo import load_scenario, simulate
+
+    seen = []
+    result = simulate(load_scenario(LESSON), progress=seen.append)
+    assert seen == list(range(1, result.iterations + 1))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["run", str(ROOT / "lessons" / "ibvs-on-measured-features.toml"), "--set", "control.max_iterations=40"],
+     "running IBVS on features measured in the image: iteration"),
+    (["check", *map(str, sorted((ROOT / "lessons").glob("*.toml")))], "checking "),
+    (["stereo"], "law "),
+])
+def test_run_check_and_stereo_report_at_least_every_two_seconds_of_a_slow_clock(monkeypatch, capsys, argv, words):
+    """Each command on a clock that advances 0.2 s per reading (a measured-image iteration reads it once:
+    0.2 s an iteration); its progress lines on stderr come at least every 2 s of that clock."""
+    clock = FakeClock(0.2)
+    monkeypatch.setattr(cli, "time", SimpleNamespace(monotonic=clock))
+    assert cli.main(argv) == 0
+    lines = progress_lines(capsys.readouterr().err)
+    assert any(words in line for _, line in lines), lines
+    assert_every_two_seconds(lines, clock.now)

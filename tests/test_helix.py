@@ -2,7 +2,6 @@
 lesson's text, the adaptive depths, the off-line field-of-view check and the new keys' messages."""
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +10,8 @@ from scipy.spatial.transform import Rotation
 
 import vsdemo
 from vsdemo.control.helix import HelixPlan, HelixReference, choose_plan, plan_in_view, quintic
-from vsdemo.geometry import inverse, pose_from_vector, pose_to_vector, rotation_from_thetau
+from vsdemo.geometry import inverse, pose_to_vector, rotation_from_thetau
 from vsdemo.scenario import ScenarioError
-from vsdemo.sim.loop import Simulation
 
 LESSON = Path(__file__).resolve().parent.parent / "lessons" / "helical-path-planning.toml"
 

@@ -8,7 +8,6 @@ signs against the numbers; the scenario keys; the lesson's numbers.
 """
 
 import math
-import re
 
 import numpy as np
 import pytest

@@ -150,3 +150,32 @@ def test_settings_the_law_does_not_use_are_said_in_notes():
     s = load_scenario(BASE, overrides={"control.law": "pbvs", "noise.pixel_sigma": 1.0})
     assert any("pixel noise" in note for note in s.notes)
     assert load_scenario(BASE).notes == ()
+
+
+def test_lesson_controls_are_read_in_their_order():
+    s = load_scenario(BASE, overrides={"lesson.controls": ["measurement.image_noise", "start.cMo", "control.gain"]})
+    assert s.lesson.controls == ("measurement.image_noise", "start.cMo", "control.gain")
+    assert load_scenario(BASE).lesson.controls == ()
+
+
+@pytest.mark.parametrize("controls, words", [
+    (["measurement.imagenoise"], ['lesson.controls = ["measurement.imagenoise"]', "is not a key the page can offer",
+                                  'did you mean "measurement.image_noise"']),
+    (["camera.extrinsic_error"], ['did you mean "camera.extrinsic_error_deg"']),
+    (["target.points"], ['"target.points" is not a key the page can offer', 'allowed: "features.type"',
+                         '"start.cMo"']),
+    ("control.gain", ["lesson.controls", "must be a list of scenario keys"]),
+    ([1, 2], ["lesson.controls", "must be a list of scenario keys"]),
+    (["control.gain", "control.gain"], ['names "control.gain" twice']),
+    (["camera.extrinsic_error_deg"], ['applies to camera.mount = "eye_to_hand" only']),
+])
+def test_a_bad_lesson_control_is_one_line_naming_the_key_and_its_close_matches(controls, words):
+    message = error_for({"lesson.controls": controls})
+    for word in words:
+        assert word in message, message
+
+
+def test_extrinsic_error_is_a_control_of_an_eye_to_hand_lesson():
+    s = load_scenario(BASE, overrides={"camera.mount": "eye_to_hand",
+                                       "lesson.controls": ["camera.extrinsic_error_deg"]})
+    assert s.lesson.controls == ("camera.extrinsic_error_deg",)

@@ -259,3 +259,25 @@ def test_estimated_pose_settings_are_validated():
         vsdemo.load_scenario(VISP, overrides={"measurement.pose": "estimated", "measurement.pose_method": "dlt"})
     with pytest.raises(vsdemo.ScenarioError, match="measurement.source"):
         vsdemo.load_scenario(VISP, overrides={"measurement.source": "image", "control.law": "pbvs"})
+
+
+def test_pixel_noise_on_features_measured_in_the_image_is_noted_and_changes_nothing():
+    """noise.pixel_sigma perturbs projected features; measured features have the image's own noise instead."""
+    from vsdemo.lessons import load_lesson
+
+    base = load_lesson("ibvs-on-measured-features").with_overrides({"control.max_iterations": 30})
+    noisy = base.with_overrides({"noise.pixel_sigma": 2.0})
+    assert not base.notes
+    assert any("measurement.image_noise" in note for note in noisy.notes)
+    np.testing.assert_array_equal(vsdemo.simulate(noisy).cMo, vsdemo.simulate(base).cMo)
+
+
+def test_the_omnidirectional_lessons_image_paths_are_straight_and_its_camera_path_bends():
+    """What the lesson says it shows: IBVS on the unified model's x, y makes straight image paths (the screen
+    drew them straight while an older text said curves); the camera's own path is far from straight."""
+    from vsdemo.lessons import load_lesson
+    from vsdemo.sim.figures import image_line_deviation, straight_line_deviation
+
+    result = vsdemo.simulate(load_lesson("omnidirectional-camera"))
+    assert image_line_deviation(result) < 0.02
+    assert straight_line_deviation(result) > 0.05

@@ -81,7 +81,7 @@ def test_features_outside_the_image_are_counted(rotation):
     result = rotation["desired"]
     k = int(np.flatnonzero(result.in_view < result.n_points)[0])
     outside = result.n_points - int(result.in_view[k])
-    assert any(w == f"{outside} of 4 feature{'s' if outside > 1 else ''} outside the image"
+    assert any(w == f"{outside} of 4 points outside the image"  # "1 of 4 points", never "1 of 4 feature"
                for w in describe(result, k).warnings)
     assert not any("outside the image" in w for w in describe(result, 0).warnings)
 
@@ -165,3 +165,26 @@ def test_eye_to_hand_words_describe_the_target_moving_relative_to_the_camera():
     assert any(w.startswith("the target moves away along the optical axis") for w in status.warnings)
     assert not any("advancing" in w for w in status.warnings)
     assert summary(fixed).headline.endswith("the target ran away from the camera")
+
+
+def test_iteration_zero_claims_nothing_about_the_outcome():
+    result = vsdemo.simulate(load_lesson("rotation-180"))  # diverges, its error falling at first
+    status = describe(result, 0)
+    assert status.kind == "start" and status.headline.startswith("start: ||e||")
+    assert describe(result, 1).kind == "converging"  # the error does fall: the retreat is the warning
+    assert any("retreating" in w for w in describe(result, 1).warnings)
+
+
+def test_a_local_minimum_levels_off_before_it_stops():
+    result = vsdemo.simulate(load_lesson("local-minimum"))
+    kinds = [describe(result, k).kind for k in range(result.iterations + 1)]
+    first_levelling, first_minimum = kinds.index("levelling"), kinds.index("local_minimum")
+    assert 0 < first_levelling < first_minimum  # "levelling off" comes first, then "local minimum"
+    assert set(kinds[1:first_levelling]) == {"converging"}
+    status = describe(result, first_levelling)
+    assert status.severity == "warning" and "times slower than at its fastest" in status.headline
+
+
+def test_an_exponential_decay_never_levels_off():
+    result = vsdemo.simulate(load_lesson("ibvs-four-points"))
+    assert all(describe(result, k).kind == "converging" for k in range(1, result.iterations))

@@ -12,8 +12,8 @@ import pytest
 import vsdemo
 from vsdemo.cli import main
 from vsdemo.lessons import load_lesson
-from vsdemo.sweep import (OUTCOMES, RESULT_COLUMNS, Axis, SweepError, draw_basin, parse_vary, plan_sweep,
-                          random_start_vectors, run_sweep)
+from vsdemo.sweep import (OUTCOMES, RESULT_COLUMNS, Axis, SweepError, draw_basin, lesson_axes, parse_vary,
+                          plan_sweep, random_start_vectors, run_sweep)
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSON = ROOT / "lessons" / "ibvs-four-points.toml"
@@ -223,3 +223,147 @@ def test_the_pbvs_lesson_quotes_its_out_of_view_region():
     assert set(pbvs.outcome[pbvs.outcome != "converged"]) == {"out_of_view"}
     ibvs = run_sweep(plan_sweep(lesson.with_overrides({"control.law": "ibvs"}), [axis]))
     assert set(ibvs.outcome) == {"converged"} and "keeps them in every one" in text
+
+
+# ---------------------------------------------------------------------------------------------- [lesson.basin]
+
+
+def lesson_basin(stem, **settings):
+    """The sweep of the map a lesson opens with (its [lesson.basin]), with extra ``--set`` settings."""
+    lesson = load_lesson(stem)
+    scenario = lesson.with_overrides({**lesson.lesson.basin.overrides, **settings})
+    return run_sweep(plan_sweep(scenario, lesson_axes(lesson))), " ".join(lesson.lesson.text.split())
+
+
+def test_the_local_minimum_lesson_opens_on_the_map_its_text_quotes():
+    table, text = lesson_basin("local-minimum")
+    assert load_lesson("local-minimum").lesson.basin.open
+    tilt, roll, outcome = table.columns["start.cMo[4]"], table.columns["start.cMo[5]"], table.outcome
+    assert len(table) == 41 * 31 and (tilt.min(), tilt.max(), roll.min(), roll.max()) == (0, 80, -16, 164)
+    fractions = table.fractions()
+    assert set(fractions) == {"converged", "local_minimum"}
+    assert f"With L(s) **{100 * fractions['local_minimum']:.1f} %** of the starts end in the twin" in text
+    # the lesson's point in the picture: the twin everywhere but a corner of small tilts and rolls
+    converged = outcome == "converged"
+    corner = (tilt <= 24) & (roll <= 76)
+    assert np.count_nonzero(converged & corner) >= 0.95 * np.count_nonzero(converged)
+    assert "tilts up to 24°, rolls up to 76°" in text
+    assert np.all(outcome[(tilt >= 30) & (roll < 160)] == "local_minimum")
+    desired = lesson_basin("local-minimum", **{"control.interaction": "desired"})[0].fractions()
+    assert set(desired) == {"converged", "behind_camera"}
+    assert f"**{100 * desired['converged']:.1f} %** converge and the others run the camera into the target" in text
+    mean = lesson_basin("local-minimum", **{"control.interaction": "mean"})[0].fractions()
+    assert mean == {"converged": 1.0} and "with the mean matrix **every start** converges" in text
+
+
+def test_the_half_turn_lesson_opens_on_the_map_its_text_quotes():
+    table, text = lesson_basin("rotation-180")
+    angles = table.columns["start.cMo[5]"]
+    assert (angles.min(), angles.max(), len(table)) == (120, 180, 61)
+    failed = angles[table.outcome != "converged"]
+    assert list(failed) == [178, 179, 180] and "the three from 178° on fail" in text
+    assert f"with L(s) **{100 * table.fractions()['converged']:.1f} %** converge" in text
+    desired, _ = lesson_basin("rotation-180", **{"control.interaction": "desired"})
+    kept = desired.columns["start.cMo[5]"][desired.outcome == "converged"]
+    assert np.array_equal(kept, np.arange(120, kept.max() + 1)) and f"the turns up to {kept.max():.0f}°" in text
+    assert f"only **{100 * len(kept) / len(desired):.1f} %** converge" in text
+
+
+def test_the_pbvs_lesson_opens_on_the_sweep_its_text_quotes():
+    lesson = load_lesson("pbvs-vs-ibvs")
+    basin = lesson.lesson.basin
+    assert basin.open and dict(basin.overrides) == {"control.stop_out_of_view": True}
+    assert lesson_axes(lesson) == [parse_vary("start.cMo[5]=-90:90:37")]  # the sweep quoted and tested above
+    table, text = lesson_basin("pbvs-vs-ibvs")
+    assert f"(**{100 * table.fractions()['converged']:.0f} %** of the starts)" in text
+    assert "The **Basin** tab opens on this sweep" in text
+
+
+def test_a_lesson_basin_without_a_range_is_centred_on_the_start():
+    lesson = load_lesson("ibvs-four-points")
+    raw = {**lesson.raw, "lesson": {"basin": {"x": "start.cMo[5]", "y": "start.cMo[2]", "y_count": 3}}}
+    scenario = vsdemo.load_scenario(raw, source="basin.toml")
+    assert lesson_axes(scenario) == [Axis("start.cMo[5]", lesson.start[5] - 90, lesson.start[5] + 90, 41),
+                                     Axis("start.cMo[2]", 0.5, 1.5, 3)]
+    assert not scenario.lesson.basin.open and lesson_axes(lesson) is None
+
+
+@pytest.mark.parametrize("basin, expected", [
+    ({"x_range": [0, 1]}, "lesson.basin.x: is required: the start parameter on the map's X axis, one of "
+                          '"start.cMo[0]"'),
+    ({"x": "control.gain"}, 'lesson.basin.x = "control.gain": must be an element of start.cMo: "start.cMo[0]", '),
+    ({"x": "start.cMo[6]"}, 'must be an element of start.cMo: "start.cMo[0]", "start.cMo[1]", "start.cMo[2]", '
+                            '"start.cMo[3]", "start.cMo[4]", "start.cMo[5]"'),
+    ({"x": "start.cMo[4]", "x_range": [80.0, 0.0]}, "lesson.basin.x_range = [80.0, 0.0]: must be two finite "
+                                                    "increasing numbers [from, to] (deg)"),
+    ({"x": "start.cMo[2]", "x_range": [0.5, "far"]}, "lesson.basin.x_range = [0.5, \"far\"]: must be two finite "
+                                                     "increasing numbers [from, to] (m)"),
+    ({"x": "start.cMo[4]", "x_range": [0.0, 1e999]}, "must be two finite increasing numbers"),
+    ({"x": "start.cMo[4]", "x_range": [0.0]}, "must be two finite increasing numbers"),
+    ({"x": "start.cMo[4]", "x_count": 0}, "lesson.basin.x_count = 0: must be an integer from 1 to 201"),
+    ({"x": "start.cMo[4]", "x_count": 202}, "lesson.basin.x_count = 202: must be an integer from 1 to 201"),
+    ({"x": "start.cMo[4]", "x_count": 2.5}, "lesson.basin.x_count = 2.5: must be an integer from 1 to 201"),
+    ({"x": "start.cMo[4]", "y": "start.cMo[4]"}, "lesson.basin.y = \"start.cMo[4]\": is the X parameter too"),
+    ({"x": "start.cMo[4]", "y_range": [0, 1]}, "lesson.basin.y_range = [0, 1]: needs y"),
+    ({"x": "start.cMo[4]", "y": "start.cMo[2]", "y_count": 500}, "lesson.basin.y_count = 500: must be an integer "
+                                                                 "from 1 to 201"),
+    ({"x": "start.cMo[4]", "open": "yes"}, 'lesson.basin.open = "yes": must be true or false'),
+    ({"x": "start.cMo[4]", "set": {"gain": 1.0}}, "lesson.basin.set = {...}: must be a table of dotted keys"),
+    ({"x": "start.cMo[4]", "xcount": 4}, "lesson.basin.xcount: unknown key (did you mean 'x_count'?); allowed "
+                                         "here: open, set, x, x_count, x_range, y, y_count, y_range"),
+])
+def test_a_bad_lesson_basin_is_one_line_naming_the_file_the_key_and_what_is_allowed(tmp_path, capsys, basin,
+                                                                                   expected):
+    path = tmp_path / "basin.toml"
+    table = "".join(f"{key} = {_toml(value)}\n" for key, value in basin.items())
+    path.write_text((ROOT / "lessons" / "ibvs-four-points.toml").read_text(encoding="utf-8")
+                    + "\n[lesson.basin]\n" + table, encoding="utf-8")
+    with pytest.raises(vsdemo.ScenarioError) as caught:
+        vsdemo.load_scenario(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: ") and "\n" not in message and expected in message, message
+    assert main(["check", str(path)]) == 2  # the command line says the same, in one line
+    err = capsys.readouterr().err
+    assert expected in err and err.count("\n") == 1, err
+
+
+def _toml(value) -> str:
+    """A TOML value (the few kinds the tests above write)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and value == float("inf"):
+        return "inf"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f'"{k}" = {_toml(v)}' for k, v in value.items()) + " }"
+    return repr(value)
+
+
+def test_a_sweep_on_an_executor_gives_the_same_table_and_stops_when_its_progress_says_so():
+    from concurrent.futures import ThreadPoolExecutor
+
+    plan = plan_sweep(load_lesson("rotation-180").with_overrides({"control.max_iterations": 100}),
+                      [parse_vary("start.cMo[5]=0:180:19"), parse_vary("start.cMo[2]=0.6:0.9:2")])
+    with ThreadPoolExecutor(max_workers=1) as executor:
+        done = []
+        same_tables(run_sweep(plan, executor=executor, chunk=5, progress=done.append), run_sweep(plan, chunk=5))
+        assert sum(done) == 38 and len(done) == 8  # one progress call per chunk
+
+        class Stop(Exception):
+            pass
+
+        def stop_after_two(n):
+            done.append(n)
+            if len(done) == 2:
+                raise Stop
+
+        submitted = []
+        real_submit = executor.submit
+        executor.submit = lambda *args: submitted.append(args) or real_submit(*args)
+        done.clear()
+        with pytest.raises(Stop):
+            run_sweep(plan, executor=executor, in_flight=2, chunk=5, progress=stop_after_two)
+        assert len(submitted) <= 4 < 8  # the chunks still waiting were never handed to the executor

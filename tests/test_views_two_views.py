@@ -107,6 +107,19 @@ def test_the_lesson_epipoles_and_readout():
     assert f"{view.E[0, 0]:7.3f}" in view.readout
 
 
+def test_a_short_baseline_prints_e_up_to_its_scale_and_says_the_epipoles_cannot_be_measured():
+    nudged = pose([1e-4, 0.0, 0.0]) @ GOAL  # 0.1 mm sideways, the square 0.75 m away
+    view = views.epipolar_view(CAMERA, GOAL, CAMERA, nudged, SQUARE)
+    assert not view.degenerate and abs(view.baseline - 1e-4) < 1e-12
+    assert "E / ‖t‖" in view.readout and "0.1 mm" in view.readout
+    scaled = view.E / view.baseline
+    assert f"{scaled[np.unravel_index(np.abs(scaled).argmax(), scaled.shape)]:7.3f}".strip() != "0.000"
+    assert f"{scaled[1, 2]:7.3f}" in view.readout  # the matrix printed is E / ||t||, whose entries are ~1
+    assert "would move them by about 750 px" in view.readout  # 0.1 px x 0.75 m / 0.1 mm
+    wide = views.epipolar_view(CAMERA, GOAL, CAMERA, START, SQUARE)  # the lesson's 350 mm: E as it is
+    assert "E / ‖t‖" not in wide.readout
+
+
 def test_a_pure_rotation_is_degenerate_without_raising():
     turned = pose([0.0, 0.0, 0.0], np.radians([5.0, -3.0, 20.0])) @ GOAL  # same optical centre
     view = views.epipolar_view(CAMERA, GOAL, CAMERA, turned, SQUARE)

@@ -11,13 +11,23 @@ import argparse
 import json
 import os
 import sys
+import threading
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import IO, Any, Callable, Iterator, Sequence
 
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
-from .scenario import ScenarioError, load_scenario, parse_override
+from .limits import MAX_JSON_BYTES
+from .scenario import Scenario, ScenarioError, load_scenario, parse_override
 from .sim import Simulation, simulate
+
+#: a command that has run this long says what it is doing on stderr (s) ...
+PROGRESS_AFTER = 2.0
+#: ... and says it again at least this often (s)
+PROGRESS_EVERY = 1.0
+#: the most bytes a recorded number takes in the JSON result: the longest float (-2.2250738585072014e-308)
+#: and its separator
+JSON_BYTES_PER_NUMBER = 26
 
 
 def _fail(message: str, code: int = 2) -> int:
@@ -47,6 +57,133 @@ def _write_json(path: str, text: str) -> int | None:
     except OSError as error:
         return _fail(f"--json {path}: cannot write the file ({error.strerror})", 1)
     return None
+
+
+class Progress:
+    """Progress lines on stderr: silent for the first ``PROGRESS_AFTER`` s of a command, then at least every
+    ``PROGRESS_EVERY`` s what it is doing, the iteration a run last reported and the time taken.
+
+    ``doing`` names the current step, ``say`` names it and prints it at once ("measuring ..."),
+    ``iteration`` is the loop's progress callback. Inside ``with progress:`` a thread prints the lines,
+    so a single long iteration (a large measured image) or a long write is reported too.
+    """
+
+    def __init__(self, stream: IO[str] | None = None, clock: Callable[[], float] | None = None):
+        self.stream = stream or sys.stderr
+        self.clock = clock or time.monotonic
+        self.started = self.clock()
+        self.last: float | None = None  # when the last line was printed
+        self.what = "working"
+        self.k: int | None = None
+        self.max_iterations: int | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def doing(self, what: str, max_iterations: int | None = None) -> None:
+        """The step now under way (a run of at most ``max_iterations``), reported when a line is due."""
+        with self._lock:
+            self.what, self.k, self.max_iterations = what, None, max_iterations
+        self.tick()
+
+    def say(self, what: str) -> None:
+        """The step now under way, printed at once."""
+        with self._lock:
+            self.what, self.k, self.max_iterations = what, None, None
+            self._print(f"{what}...", self.clock())
+
+    def iteration(self, k: int) -> None:
+        """The loop's progress callback: iteration k is done."""
+        self.k = k
+        self.tick()
+
+    def tick(self) -> bool:
+        """Print the progress line if one is due; True when it did."""
+        with self._lock:
+            now = self.clock()
+            if now - self.started < PROGRESS_AFTER or (self.last is not None and now - self.last < PROGRESS_EVERY):
+                return False
+            at = "" if self.k is None else f": iteration {self.k}" + (
+                f" of at most {self.max_iterations}" if self.max_iterations is not None else "")
+            self._print(f"{self.what}{at}... ({now - self.started:.0f} s)", now)
+            return True
+
+    def _print(self, line: str, now: float) -> None:
+        self.stream.write(line + "\n")  # one write: a line of the main thread is never cut in two by it
+        self.stream.flush()
+        self.last = now
+
+    def __enter__(self) -> "Progress":
+        self._thread = threading.Thread(target=self._beat, name="vsdemo-progress", daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+
+    def _beat(self) -> None:
+        while not self._stop.wait(PROGRESS_EVERY / 4):
+            self.tick()
+
+
+def _json_bytes(scenario: Scenario) -> tuple[int, int]:
+    """(bytes, bytes per iteration): the size of the JSON result of ``scenario`` at most, estimated before
+    the run: the numbers it records per iteration (counted on the same run stopped after one and after two
+    iterations) times the most a number takes (``JSON_BYTES_PER_NUMBER``), times control.max_iterations.
+    A run that stops earlier for another reason is the size of its JSON."""
+    counted = []
+    for k in (1, 2):
+        simulation = Simulation(scenario)
+        simulation.parts.max_iterations = k
+        result = simulation.run()
+        data = result.to_dict()
+        if result.stop_reason != "max_iterations" or k >= scenario.control.max_iterations:
+            return len(json.dumps(data)), 0
+        counted.append((len(json.dumps(data)), _leaves(data)))
+    per_iteration = (counted[1][1] - counted[0][1]) * JSON_BYTES_PER_NUMBER
+    return counted[0][0] + (scenario.control.max_iterations - 1) * per_iteration, per_iteration
+
+
+def _leaves(value: Any) -> int:
+    """How many numbers (and strings, and nulls) a JSON structure holds."""
+    if isinstance(value, dict):
+        return sum(_leaves(v) for v in value.values())
+    if isinstance(value, list):
+        return sum(_leaves(v) for v in value)
+    return 1
+
+
+def _json_chunks(value: Any, rows: int = 2048) -> Iterator[str]:
+    """The text of ``json.dumps(value)`` in pieces: json.dumps of a whole 100 MB result holds the interpreter
+    for seconds, and the progress thread must have its turn."""
+    if isinstance(value, dict):
+        yield "{"
+        for i, (key, item) in enumerate(value.items()):
+            yield (", " if i else "") + json.dumps(key) + ": "
+            yield from _json_chunks(item, rows)
+        yield "}"
+    elif isinstance(value, list) and len(value) > rows:
+        yield "["
+        for start in range(0, len(value), rows):
+            yield (", " if start else "") + json.dumps(value[start:start + rows])[1:-1]
+        yield "]"
+    else:
+        yield json.dumps(value)
+
+
+def _json_too_large(scenario: Scenario) -> str | None:
+    """Why the JSON result of ``scenario`` is refused before the run (above MAX_JSON_BYTES), or None."""
+    size, per_iteration = _json_bytes(scenario)
+    if size <= MAX_JSON_BYTES:
+        return None
+    allowed = max(1, (MAX_JSON_BYTES - (size - scenario.control.max_iterations * per_iteration)) // per_iteration)
+    return str(ScenarioError(scenario.source, f"control.max_iterations = {scenario.control.max_iterations}",
+                             f"the JSON result could take {size / 1e6:.0f} MB ({per_iteration} bytes per "
+                             f"iteration), above the {MAX_JSON_BYTES / 1e6:.0f} MB of --json (vsdemo.limits."
+                             f"MAX_JSON_BYTES): lower control.max_iterations to {allowed} or less, or run "
+                             "without --json"))
 
 
 def _seed(text: str) -> int:
@@ -103,20 +240,31 @@ def cmd_run(args: argparse.Namespace) -> int:
     problem = _unwritable(args.json)
     if problem:
         return _fail(problem)
-    try:
-        result = simulate(scenario, progress=_run_progress(scenario.control.max_iterations))
-    except ScenarioError as error:  # features undefined at the goal, found when the run is built
-        return _fail(str(error))
-    if args.json == "-":
-        json.dump(result.to_dict(), sys.stdout)
-        sys.stdout.write("\n")
-        return 0
-    if args.json:
+    with Progress() as progress:
         try:
-            Path(args.json).write_text(json.dumps(result.to_dict()), encoding="utf-8")
-        except OSError as error:
-            return _fail(f"{args.json}: cannot write the JSON result ({error.strerror})", 1)
-    print(_summary(result))
+            if args.json:
+                progress.doing("estimating the size of the JSON result")
+                problem = _json_too_large(scenario)
+                if problem:
+                    return _fail(problem)
+            progress.doing(f"running {scenario.title}", scenario.control.max_iterations)
+            result = simulate(scenario, progress=progress.iteration)
+        except ScenarioError as error:  # features undefined at the goal, found when the run is built
+            return _fail(str(error))
+        if args.json == "-":
+            progress.doing("writing the JSON result")
+            sys.stdout.writelines(_json_chunks(result.to_dict()))
+            sys.stdout.write("\n")
+            return 0
+        if args.json:
+            progress.doing(f"writing the JSON result to {args.json}")
+            try:
+                with open(args.json, "w", encoding="utf-8") as out:
+                    out.writelines(_json_chunks(result.to_dict()))
+            except OSError as error:
+                return _fail(f"{args.json}: cannot write the JSON result ({error.strerror})", 1)
+        progress.doing("describing the run")
+        print(_summary(result))
     for note in scenario.notes:
         print(f"note: {note}")
     return 0
@@ -133,17 +281,19 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     bad = 0
-    for name in args.files:
-        try:
-            scenario = load_scenario(_scenario_file(name))
-            Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
-            for variant in scenario.lesson.variants:  # and each named variant of a lesson
-                Simulation(scenario.variant(variant))
-        except ScenarioError as error:
-            print(f"vsdemo: {error}", file=sys.stderr)
-            bad += 1
-        else:
-            print(f"{scenario.source}: ok ({scenario.title})")
+    with Progress() as progress:
+        for i, name in enumerate(args.files, start=1):
+            progress.doing(f"checking {name}" + (f" ({i} of {len(args.files)})" if len(args.files) > 1 else ""))
+            try:
+                scenario = load_scenario(_scenario_file(name))
+                Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
+                for variant in scenario.lesson.variants:  # and each named variant of a lesson
+                    Simulation(scenario.variant(variant))
+            except ScenarioError as error:
+                sys.stderr.write(f"vsdemo: {error}\n")  # one write, between two progress lines
+                bad += 1
+            else:
+                print(f"{scenario.source}: ok ({scenario.title})")
     return 2 if bad else 0
 
 
@@ -167,8 +317,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     problem = _unwritable(args.json)
     if problem:
         return _fail(problem)
-    report = run_benchmarks(quick=args.quick,
-                            progress=lambda what: print(f"measuring {what}...", file=sys.stderr, flush=True))
+    with Progress() as progress:
+        report = run_benchmarks(quick=args.quick, progress=lambda what: progress.say(f"measuring {what}"))
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":
         failed = _write_json(args.json, text)
@@ -262,19 +412,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_progress(max_iterations: int):
-    """A progress callback that stays silent for the first second, then reports once a second on stderr."""
-    start = time.monotonic()
-    last = [start]
-
-    def progress(iteration: int) -> None:
-        now = time.monotonic()
-        if now - start > 1.0 and now - last[0] > 1.0:
-            last[0] = now
-            print(f"iteration {iteration} of at most {max_iterations}...", file=sys.stderr, flush=True)
-    return progress
-
-
 def cmd_stereo(args: argparse.Namespace) -> int:
     from .stereo import LAWS, figures
 
@@ -283,12 +420,15 @@ def cmd_stereo(args: argparse.Namespace) -> int:
         return _fail(problem)
     # the study's run is the stereo-seven-laws lesson (its rig, error, start, goal and phases)
     lesson = load_scenario(find_lesson("stereo-seven-laws"))
-    print(f"running the {len(LAWS)} laws of the stereo study...", file=sys.stderr, flush=True)
     table = {}
-    for name in LAWS:
-        overrides = {"control.law": name, **({"calibration": None} if args.no_error else {})}
-        result = simulate(lesson.with_overrides(overrides))
-        table[name] = {k: (round(v, 9) if v == v else None) for k, v in figures(result).items()}
+    with Progress() as progress:
+        progress.say(f"running the {len(LAWS)} laws of the stereo study")
+        for i, name in enumerate(LAWS, start=1):
+            overrides = {"control.law": name, **({"calibration": None} if args.no_error else {})}
+            scenario = lesson.with_overrides(overrides)
+            progress.doing(f"law {i} of {len(LAWS)} ({name})", scenario.control.max_iterations)
+            result = simulate(scenario, progress=progress.iteration)
+            table[name] = {k: (round(v, 9) if v == v else None) for k, v in figures(result).items()}
     report = {"calibration_error": not args.no_error, "laws": table}
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":

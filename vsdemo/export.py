@@ -75,3 +75,103 @@ def result_csv(result: Result) -> str:
 def result_json(result: Result) -> str:
     """The text ``vsdemo run --json`` writes for this run."""
     return json.dumps(result.to_dict())
+
+
+# ---------------------------------------------------------------------------------------------- links
+
+#: the sections a link may change: the run's settings, not the lesson's words
+LINK_EXCLUDED = ("lesson",)
+#: the page parameters viser's own page reads (a link may carry them; vsdemo leaves them to the page)
+VISER_PAGE_PARAMETERS = ("fixedDpr", "darkMode", "hideViserLogo", "showStats", "logCamera", "playbackPath",
+                         "forceOrbitOriginTool", "dummyWindowDimensions", "dummyWindowTitle", "websocket")
+_MISSING = object()
+
+
+def _flat(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"control": {"gain": 1}}`` -> ``{"control.gain": 1}`` (arrays, arrays of tables included, are leaves)."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(_flat(value, name + "."))
+        elif value is not None:
+            out[name] = _plain(value)
+    return out
+
+
+def toml_value(value: Any) -> str:
+    """A value as TOML writes it inline (what ``--set KEY=VALUE`` and a link read back).
+
+    >>> toml_value([0.1, -2, "a b"]), toml_value(True), toml_value(1e-4)
+    ('[0.1, -2, "a b"]', 'true', '0.0001')
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{json.dumps(str(k))} = {toml_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    return repr(value)
+
+
+def setting_changes(lesson: Scenario, scenario: Scenario) -> tuple[dict[str, Any], list[str]]:
+    """What ``scenario`` sets differently from ``lesson`` (dotted keys -> values) and which keys it unsets,
+    outside ``LINK_EXCLUDED``."""
+    before, after = _flat(lesson.raw), _flat(scenario.raw)
+    kept = lambda key: key.split(".", 1)[0] not in LINK_EXCLUDED  # noqa: E731
+    sets = {k: v for k, v in after.items() if kept(k) and before.get(k, _MISSING) != v}
+    unsets = [k for k in before if kept(k) and k not in after]
+    return sets, unsets
+
+
+def link_query(lesson_name: str, sets: Mapping[str, Any], unsets: list[str] = ()) -> str:  # type: ignore[assignment]
+    """The query part of a page link: ``?lesson=NAME&set=KEY%3DVALUE...&unset=KEY``.
+
+    >>> link_query("ibvs-four-points", {"control.gain": 1.3})
+    '?lesson=ibvs-four-points&set=control.gain%3D1.3'
+    """
+    from urllib.parse import urlencode
+
+    pairs = [("lesson", lesson_name)] + [("set", f"{k}={toml_value(v)}") for k, v in sets.items()] + \
+        [("unset", k) for k in unsets]
+    return "?" + urlencode(pairs)
+
+
+def read_link(query: str) -> tuple[str, dict[str, Any]]:
+    """A page link's query -> (lesson name, overrides: key -> value, None for an unset key). A part that is not
+    ``lesson=``, ``set=KEY=VALUE`` or ``unset=KEY`` is a ValueError naming it.
+
+    >>> read_link("?lesson=ibvs-four-points&set=control.gain%3D1.3&unset=control.tolerance")
+    ('ibvs-four-points', {'control.gain': 1.3, 'control.tolerance': None})
+    """
+    from urllib.parse import parse_qsl
+
+    from .scenario import parse_override
+
+    lesson, overrides = None, {}
+    try:
+        pairs = parse_qsl(query.lstrip("?"), keep_blank_values=True, strict_parsing=True, max_num_fields=200)
+    except ValueError as error:
+        raise ValueError(f"the link cannot be read ({error}); a link reads ?lesson=NAME&set=KEY=VALUE") from None
+    for name, value in pairs:
+        if name == "lesson":
+            lesson = value.strip()
+        elif name == "set":
+            try:
+                key, parsed = parse_override(value)
+            except ValueError as error:
+                raise ValueError(f"the link's set={value}: {str(error).removeprefix('--set ')}") from None
+            if key.split(".", 1)[0] in LINK_EXCLUDED:
+                raise ValueError(f"the link sets {key}: a link changes settings, not the lesson's own [lesson] table")
+            overrides[key] = parsed
+        elif name == "unset":
+            overrides[value.strip()] = None
+        elif name in VISER_PAGE_PARAMETERS:
+            continue
+        else:
+            raise ValueError(f'the link has "{name}={value}": a link reads lesson=NAME, set=KEY=VALUE, unset=KEY')
+    if not lesson:
+        raise ValueError("the link names no lesson: it must start ?lesson=NAME (vsdemo list names them)")
+    return lesson, overrides

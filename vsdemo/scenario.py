@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
+import sys
 import tomllib
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -28,7 +30,8 @@ from .control.laws import DEPTHS, INTERACTIONS
 from .features.homography_hybrid import HYBRID_ROTATIONS
 from .features.registry import FEATURE_TYPES, default_for, feature_type
 from .geometry import pose_from_vector, pose_to_vector
-from .limits import MIN_DEPTH
+from .limits import (MAX_MEASURED_IMAGE_PIXELS, MAX_MEASURED_PIXEL_ITERATIONS, MAX_NESTING, MAX_TARGET_POINTS,
+                     MIN_DEPTH)
 from . import stereo, targets
 from .targets import Target
 
@@ -263,6 +266,20 @@ class StereoSetup:
 
 
 @dataclass(frozen=True)
+class LessonBasin:
+    """[lesson.basin]: the convergence basin the app's Basin tab opens with (a sweep of start.cMo elements).
+
+    ``axes``: one or two (key, from, to, count), ``key`` one of ``start.cMo[0]`` ... ``start.cMo[5]``
+    (m, deg), ``from`` and ``to`` None for a range centred on the start; ``overrides``: ``--set``-style
+    settings the sweep adds to the lesson's; ``open``: computed as soon as the lesson opens.
+    """
+
+    axes: tuple[tuple[str, float | None, float | None, int], ...]
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    open: bool = False
+
+
+@dataclass(frozen=True)
 class LessonConfig:
     summary: str = ""
     text: str = ""
@@ -273,6 +290,11 @@ class LessonConfig:
     expect: Mapping[str, Any] = field(default_factory=dict)
     #: named variants of the lesson's run ([[lesson.variants]]): name -> (label, overrides), for Compare
     variants: Mapping[str, tuple[str, Mapping[str, Any]]] = field(default_factory=dict)
+    #: the basin map the app's Basin tab opens with ([lesson.basin]), or None for the tab's defaults
+    basin: LessonBasin | None = None
+    #: the scenario keys the app offers in the lesson's "This lesson" folder ([lesson] controls), in order:
+    #: keys of LESSON_CONTROL_KEYS, those of the Setup folder pointed to there
+    controls: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -708,6 +730,13 @@ def _distinct(t: _Table, key: str, pts: np.ndarray) -> None:
         raise t.fail(key, f"points {i + 1} and {j + 1} coincide; all points must be distinct")
 
 
+def _at_most(t: _Table, key: str, count: int, what: str) -> None:
+    """A target of at most MAX_TARGET_POINTS points (or lines): the work of every iteration grows with them."""
+    if count > MAX_TARGET_POINTS:
+        raise ScenarioError(t.source, t.key(key), f"has {count} {what}; at most {MAX_TARGET_POINTS} are allowed "
+                                                  f"(vsdemo.limits.MAX_TARGET_POINTS): use fewer {what}")
+
+
 def _nonzero(t: _Table, key: str, default: Vector3) -> Vector3:
     v = t.vector(key, list(default), 3, "[x, y, z]")
     if np.linalg.norm(v) < 1e-12:
@@ -729,6 +758,7 @@ def _target(t: _Table) -> TargetConfig:
         value = _point_list(t, "points", 3, "[x, y, z] points in metres")
         if len(value) < 3:
             raise t.fail("points", f"has {len(value)} point(s); at least 3 are needed")
+        _at_most(t, "points", len(value), "points")
         pts = np.array(value, dtype=float)
         _distinct(t, "points", pts)
         if kind == "polygon":
@@ -744,6 +774,7 @@ def _target(t: _Table) -> TargetConfig:
         value = _point_list(t, "lines", 6, "[px, py, pz, dx, dy, dz] lines (point in m, direction)")
         if not value:
             raise t.fail("lines", "must hold at least one line")
+        _at_most(t, "lines", len(value), "lines")
         for i, row in enumerate(value):
             if np.linalg.norm(row[3:]) < 1e-12:
                 raise t.fail("lines", f"line {i + 1} has a zero direction")
@@ -1113,9 +1144,90 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
         removed = v.strings("unset")
         v.finish()
         variants[name] = (label, {**changes, **{key: None for key in removed}})
+    b = t.table("basin")
+    basin = _lesson_basin(b) if b is not None else None
+    controls = _lesson_controls(t, mount)
     t.finish()
     return LessonConfig(summary=summary, text=text, observe=observe, show=shown, expect=expect,
-                        variants=variants)
+                        variants=variants, basin=basin, controls=controls)
+
+
+#: the scenario keys a lesson may offer on the app's page ([lesson] controls): numbers, choices, switches and
+#: the two poses that the app shows as widgets (vsdemo/app/lesson_controls.py holds each one's widget), the
+#: first ones those of its Setup folder
+LESSON_CONTROL_KEYS = (
+    "features.type", "control.law", "control.interaction", "control.learned_samples", "control.broyden_alpha",
+    "control.broyden_start", "control.depth", "control.depth_value", "control.gain", "control.adaptive_gain",
+    "control.adaptive_gain.at_zero", "control.adaptive_gain.at_infinity", "control.adaptive_gain.slope_at_zero",
+    "control.dt", "control.inverse", "noise.pixel_sigma", "calibration.fx_scale", "calibration.fy_scale",
+    "calibration.cx_offset", "calibration.cy_offset",
+    "start.cMo", "goal.cdMo", "camera.model", "camera.extrinsic_error_deg",
+    "control.continuous", "control.mu", "control.stop_out_of_view", "control.max_iterations", "control.tolerance",
+    "control.pbvs_translation", "control.pbvs_rotation", "control.hybrid_rotation", "control.as_printed",
+    "control.tracking", "control.learned_matrix", "noise.seed",
+    "measurement.source", "measurement.pose", "measurement.pose_method", "measurement.image_noise",
+    "measurement.blur_sigma", "planning.modification", "robot.torque_update",
+)
+
+
+def _lesson_controls(t: _Table, mount: str) -> tuple[str, ...]:
+    """[lesson] controls: distinct keys of LESSON_CONTROL_KEYS (an unknown one is named with its close
+    matches); camera.extrinsic_error_deg only for an eye-to-hand camera, which alone takes it."""
+    value = t.raw("controls", [])
+    if not isinstance(value, list) or not all(isinstance(key, str) for key in value):
+        raise t.fail("controls", 'must be a list of scenario keys, e.g. ["measurement.image_noise", "start.cMo"]')
+    for i, key in enumerate(value):
+        if key not in LESSON_CONTROL_KEYS:
+            close = difflib.get_close_matches(key, LESSON_CONTROL_KEYS, n=3, cutoff=0.6)
+            hint = ("did you mean " + " or ".join(f'"{c}"' for c in close) + "?") if close else \
+                "allowed: " + ", ".join(f'"{k}"' for k in LESSON_CONTROL_KEYS)
+            raise t.fail("controls", f'"{key}" is not a key the page can offer; {hint}')
+        if key in value[:i]:
+            raise t.fail("controls", f'names "{key}" twice')
+    if "camera.extrinsic_error_deg" in value and mount != "eye_to_hand":
+        raise t.fail("controls", '"camera.extrinsic_error_deg" applies to camera.mount = "eye_to_hand" only')
+    return tuple(value)
+
+
+#: the keys a lesson's basin varies, and the most values per axis
+BASIN_KEYS = tuple(f"start.cMo[{i}]" for i in range(6))
+BASIN_MAX_COUNT = 201
+
+
+def _lesson_basin(b: _Table) -> LessonBasin:
+    """[lesson.basin]: x (and y) among BASIN_KEYS, their x_range / y_range ([from, to], increasing) and
+    x_count / y_count (1 to BASIN_MAX_COUNT, default 41), set (dotted keys), open."""
+    b.read.update(("x", "x_range", "x_count", "y", "y_range", "y_count", "set", "open"))  # all named if one is wrong
+    axes = []
+    for axis in ("x", "y"):
+        if not b.has(axis):
+            if axis == "x":
+                raise ScenarioError(b.source, b.key("x"), "is required: the start parameter on the map's X axis, "
+                                    "one of " + ", ".join(f'"{k}"' for k in BASIN_KEYS))
+            for key in ("y_range", "y_count"):
+                if b.has(key):
+                    raise b.fail(key, 'needs y, the start parameter on the map\'s Y axis (e.g. y = "start.cMo[2]")')
+            continue
+        key = b.raw(axis, None)
+        if key not in BASIN_KEYS:
+            raise b.fail(axis, "must be an element of start.cMo: " + ", ".join(f'"{k}"' for k in BASIN_KEYS))
+        if axes and key == axes[0][0]:
+            raise b.fail(axis, "is the X parameter too: the map's two axes vary two different start.cMo elements")
+        low = high = None
+        if b.has(f"{axis}_range"):
+            value = b.raw(f"{axis}_range", None)
+            if not (isinstance(value, list) and len(value) == 2 and all(_finite(v) for v in value)
+                    and float(value[0]) < float(value[1])):
+                raise b.fail(f"{axis}_range", "must be two finite increasing numbers [from, to] "
+                                              f"({'m' if int(key[-2]) < 3 else 'deg'})")
+            low, high = float(value[0]), float(value[1])
+        axes.append((key, low, high, b.integer(f"{axis}_count", 41, low=1, high=BASIN_MAX_COUNT)))
+    changes = b.raw("set", {})
+    if not isinstance(changes, dict) or not all(isinstance(key, str) and "." in key for key in changes):
+        raise b.fail("set", 'must be a table of dotted keys, e.g. set = { "control.stop_out_of_view" = true }')
+    opened = b.boolean("open", False)
+    b.finish()
+    return LessonBasin(axes=tuple(axes), overrides=dict(changes), open=opened)
 
 
 def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig,
@@ -1165,8 +1277,28 @@ def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: 
         if control.law != "ibvs" and config.pose != "estimated":
             raise t.fail("source", f'"image" with law "{control.law}" needs pose = "estimated" '
                                    "(the pose is then estimated from the measured dots)")
+        _check_measured_work(t.source, camera, control)
     t.finish()
     return config
+
+
+def _check_measured_work(source: str, camera: PinholeCamera, control: ControlConfig) -> None:
+    """A measured-image run renders and measures every image: at most MAX_MEASURED_IMAGE_PIXELS per image
+    (memory) and MAX_MEASURED_PIXEL_ITERATIONS over the run (time), refused before any work starts."""
+    pixels = camera.width * camera.height
+    size = f"{camera.width} x {camera.height}"
+    if pixels > MAX_MEASURED_IMAGE_PIXELS:
+        raise ScenarioError(source, f"camera.width x camera.height = {size}",
+                            f'is {pixels / 1e6:.3g} million pixels per measured image (measurement.source = "image");'
+                            f" at most {MAX_MEASURED_IMAGE_PIXELS / 1e6:.3g} million (vsdemo.limits."
+                            "MAX_MEASURED_IMAGE_PIXELS): lower camera.width and camera.height")
+    work = pixels * control.max_iterations
+    if work > MAX_MEASURED_PIXEL_ITERATIONS:
+        raise ScenarioError(source, f"control.max_iterations = {control.max_iterations}",
+                            f"renders and measures up to {work:.3g} pixels with images of {size} (measurement.source"
+                            f' = "image"); at most {MAX_MEASURED_PIXEL_ITERATIONS:.3g} (vsdemo.limits.'
+                            f"MAX_MEASURED_PIXEL_ITERATIONS): lower control.max_iterations to "
+                            f"{MAX_MEASURED_PIXEL_ITERATIONS // pixels} or less, or the image size")
 
 
 def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseConfig,
@@ -1186,6 +1318,10 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
             f'features "{ibvs_features}" are computed from the true 3D geometry'
         notes.append(f"pixel noise and calibration error act on image measurements; {what} here "
                      "(image measurement of these features is not built yet)")
+    if measurement.source == "image" and noise.pixel_sigma > 0:
+        notes.append(f"noise.pixel_sigma = {noise.pixel_sigma:g} adds noise to projected features; here the "
+                     "features are measured in the rendered image, whose noise is measurement.image_noise "
+                     f"({measurement.image_noise:g} gray levels)")
     if measurement.pose == "estimated" and law == "ibvs":
         notes.append('measurement.pose = "estimated" acts on the 3D features of law "pbvs" and "2.5d"; '
                      "IBVS does not use it")
@@ -1279,7 +1415,9 @@ def _plain(data: Any, source: str, key: str = "") -> Any:
                 raise ScenarioError(source, name, "is None: give a value, or leave the key out")
             out[k] = _plain(v, source, name)
         return out
-    if isinstance(data, (list, tuple, np.ndarray)):
+    if isinstance(data, np.ndarray):  # a 0-d array is a number
+        return _plain(data.tolist(), source, key)
+    if isinstance(data, (list, tuple)):
         return [_plain(v, source, key) for v in data]
     if isinstance(data, np.bool_):
         return bool(data)
@@ -1288,6 +1426,26 @@ def _plain(data: Any, source: str, key: str = "") -> Any:
     if isinstance(data, np.floating):
         return float(data)
     return data
+
+
+def _check_nesting(data: Any, source: str) -> None:
+    """Refuse tables and arrays nested more than MAX_NESTING deep, before anything walks them recursively
+    (a file of 1000 nested tables; a table given from Python that holds itself)."""
+    stack = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, np.ndarray):
+            depth, children = depth + node.ndim, ()
+        elif isinstance(node, Mapping):
+            children = node.values()
+        elif isinstance(node, (list, tuple)):
+            children = node
+        else:
+            continue
+        if depth > MAX_NESTING:
+            raise ScenarioError(source, "", f"not readable: its tables or arrays are nested too deeply (more than "
+                                            f"{MAX_NESTING} levels, vsdemo.limits.MAX_NESTING)")
+        stack.extend((child, depth + 1) for child in children)
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -1304,7 +1462,18 @@ def parse_override(text: str) -> tuple[str, Any]:
     except (tomllib.TOMLDecodeError, RecursionError):
         return key, value
     except ValueError as error:  # an integer of thousands of digits
-        raise ValueError(f"--set {key}: the value cannot be read ({error})") from None
+        raise ValueError(f"--set {key}: the value cannot be read: {_unreadable(value, error, in_file=False)}") from None
+
+
+def _unreadable(text: str, error: ValueError, in_file: bool = True) -> str:
+    """What Python refused to read in a TOML text, in words: an integer too long to convert, by its length
+    (and its line ``in_file``; Python reads at most ``sys.get_int_max_str_digits()`` digits)."""
+    most = sys.get_int_max_str_digits()
+    long = re.search(r"\d{%d,}" % most, text) if most else None
+    if long is None:
+        return str(error)
+    where = f"line {text.count(chr(10), 0, long.start()) + 1} holds " if in_file else ""
+    return f"{where}an integer of {len(long.group())} digits; at most {most} can be read"
 
 
 def read_toml(path: str | Path) -> dict:
@@ -1317,13 +1486,15 @@ def read_toml(path: str | Path) -> dict:
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(str(path), "", f"cannot read the file ({error})") from None
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(str(path), "", f"not valid TOML: {error}") from None
     except RecursionError:
         raise ScenarioError(str(path), "", "not readable: its tables or arrays are nested too deeply") from None
     except ValueError as error:  # e.g. an integer of more than 4300 digits
-        raise ScenarioError(str(path), "", f"not readable: {error}") from None
+        raise ScenarioError(str(path), "", f"not readable: {_unreadable(text, error)}") from None
+    _check_nesting(data, str(path))
+    return data
 
 
 def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | None = None,
@@ -1338,7 +1509,12 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
         data = read_toml(scenario)
     else:
         source = source or "<scenario>"
+        if not isinstance(scenario, Mapping):
+            raise ScenarioError(source, "", f"a scenario is a TOML file's path or a table (a dict); got "
+                                            f"{_show(scenario)}")
+        _check_nesting(scenario, source)
         data = _plain(scenario, source)
+    _check_nesting(dict(overrides or {}), source)
     data = _apply_overrides(data, overrides or {}, source)
     root = _Table(data, "", source)
 

@@ -37,15 +37,19 @@ TURNING_OMEGA_Z = 1e-2
 #: ... while ||s - s*|| changed by less than this fraction over the last TURNING_WINDOW steps
 TURNING_ERROR_CHANGE = 0.01
 TURNING_WINDOW = 10
+#: the error "levels off" when it falls, over the last LEVELLING_WINDOW steps, this many times slower (in
+#: log scale) than at its fastest so far, while still above 10 x the tolerance
+LEVELLING_SLOWDOWN = 10.0
+LEVELLING_WINDOW = 5
 
 
 @dataclass(frozen=True)
 class Status:
     """The words for one iteration of a run.
 
-    ``kind`` is one machine word (converging, diverging, converged, diverged,
+    ``kind`` is one machine word (start, converging, levelling, diverging, converged, diverged,
     behind_camera, singular, out_of_view, features_lost, joint_limit, max_iterations, local_minimum,
-    start); ``headline`` says it for a person; ``warnings`` add what else is
+    secondary); ``headline`` says it for a person; ``warnings`` add what else is
     happening (retreat, near-singular matrix, features outside the image);
     ``severity`` is ok | warning | failure, for colouring.
     """
@@ -121,6 +125,31 @@ def stalled(result: Result, k: int) -> bool:
                 and result.error_norm[k] > 10 * result.scenario.control.tolerance)
 
 
+def levelling_slowdown(result: Result, k: int) -> float | None:
+    """How many times slower ||e|| falls over the last ``LEVELLING_WINDOW`` steps than over the fastest such
+    window so far (a rate in log scale: an exponential decay keeps it at 1); None before two windows, for a
+    reference or a target that moves (the error is then a tracking error), or when the error never fell."""
+    scenario = result.scenario
+    if k < 2 * LEVELLING_WINDOW or scenario.target_motion is not None or scenario.planning is not None:
+        return None
+    e = np.asarray(result.error_norm[:k + 1], dtype=float)
+    if not np.all(np.isfinite(e)) or np.any(e <= 0.0):
+        return None
+    log_e = np.log(e)
+    rates = log_e[:-LEVELLING_WINDOW] - log_e[LEVELLING_WINDOW:]  # the fall over each window of steps
+    top = float(rates.max())
+    if top <= 0.0:
+        return None
+    return top / max(float(rates[-1]), 1e-300)
+
+
+def levelling(result: Result, k: int) -> bool:
+    """True when the error levels off at iteration k above 10 x the tolerance (``levelling_slowdown``)."""
+    slowdown = levelling_slowdown(result, k)
+    return bool(slowdown is not None and slowdown > LEVELLING_SLOWDOWN
+                and result.error_norm[k] > 10 * result.scenario.control.tolerance)
+
+
 def eye_to_hand(result: Result) -> bool:
     return result.scenario.camera_mount == "eye_to_hand"
 
@@ -165,8 +194,7 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
         out.append("the point is outside an image of the rig")
     elif outside > 0:
         if result.scenario.target.kind in POINT_TARGETS:
-            noun = "feature" if outside == 1 else "features"
-            out.append(f"{outside} of {result.n_points} {noun} outside the image")
+            out.append(f"{outside} of {result.n_points} points outside the image")
         else:  # the points of a circle, sphere, cylinder or line set are samples of its outline, not features
             out.append(f"part of the {result.scenario.target.kind} outside the image "
                        f"({outside} of {result.n_points} sample points)")
@@ -275,7 +303,9 @@ def describe(result: Result, k: int) -> Status:
     >>> from vsdemo.lessons import load_lesson
     >>> result = vsdemo.simulate(load_lesson("rotation-180"))
     >>> describe(result, 0).text
-    'converging: ||e|| = 0.754; retreating along the optical axis (vz = -0.75 m/s, no rotation)'
+    'start: ||e|| = 0.754; retreating along the optical axis (vz = -0.75 m/s, no rotation)'
+    >>> describe(result, 10).headline
+    'converging: ||e|| = 0.622'
     """
     k = int(min(max(k, 0), result.iterations))
     at_rest = result.local_minimum if k == result.iterations else stalled(result, k)
@@ -293,10 +323,16 @@ def describe(result: Result, k: int) -> Status:
         return Status("local_minimum", _stereo_at_rest(result, norm), warnings, "warning")
     if stalled(result, k):
         return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")
-    growing = k > 0 and norm > float(result.error_norm[k - 1])
-    kind, verb = ("diverging", "error growing") if growing else ("converging", "converging")
-    severity = "warning" if (growing or warnings) else "ok"
-    return Status(kind, f"{verb}: {error_words(result, norm)}", warnings, severity)
+    if k == 0:  # nothing has happened yet: no claim about where the run goes
+        return Status("start", f"start: {error_words(result, norm)}", warnings, "warning" if warnings else "ok")
+    if norm > float(result.error_norm[k - 1]):
+        return Status("diverging", f"error growing: {error_words(result, norm)}", warnings, "warning")
+    if levelling(result, k):
+        slowdown = levelling_slowdown(result, k)
+        return Status("levelling", f"levelling off: {error_words(result, norm)}, falling "
+                                   f"{slowdown:.0f} times slower than at its fastest", warnings, "warning")
+    return Status("converging", f"converging: {error_words(result, norm)}", warnings,
+                  "warning" if warnings else "ok")
 
 
 def summary(result: Result) -> Status:

@@ -35,6 +35,7 @@ per start: the varied values, ``stop_reason``, ``iterations``,
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import re
 import sys
@@ -192,6 +193,36 @@ def random_start_vectors(n: int, seed: int, max_tilt_deg: float = 70.0) -> np.nd
     """(n, 6) seeded ``random_start`` poses as ``start.cMo`` vectors (the module docstring)."""
     rng = np.random.default_rng(seed)
     return np.array([start_vector(random_start(rng, max_tilt_deg)) for _ in range(n)]).reshape(n, 6)
+
+
+#: the default half-width of a ``centred_range`` of start.cMo[i]: m, m, a fraction of the distance, deg, deg, deg
+HALF_SPAN = (0.1, 0.1, 0.5, 30.0, 30.0, 90.0)
+
+
+def centred_range(start: Sequence[float], index: int) -> tuple[float, float]:
+    """A range of ``start.cMo[index]`` centred on the start's value (the distance: +-50 %, above 5 cm).
+
+    >>> centred_range([0.0, 0.0, 1.0, 0.0, 0.0, 45.0], 5), centred_range([0.0, 0.0, 1.0, 0.0, 0.0, 45.0], 2)
+    ((-45.0, 135.0), (0.5, 1.5))
+    """
+    value = float(start[index])
+    if index == 2:
+        return round(max(0.05, value * (1 - HALF_SPAN[2])), 4), round(value * (1 + HALF_SPAN[2]), 4)
+    return round(value - HALF_SPAN[index], 4), round(value + HALF_SPAN[index], 4)
+
+
+def lesson_axes(scenario: Scenario) -> list[Axis] | None:
+    """The axes of the lesson's own basin (``[lesson.basin]``; a range not given is ``centred_range``), or
+    None for a lesson without one. The sweep runs ``scenario.with_overrides(scenario.lesson.basin.overrides)``."""
+    basin = scenario.lesson.basin
+    if basin is None:
+        return None
+    axes = []
+    for key, low, high, count in basin.axes:
+        if low is None or high is None:
+            low, high = centred_range(scenario.start, int(key[len("start.cMo["):-1]))
+        axes.append(Axis(key, low, high, count))
+    return axes
 
 
 # --------------------------------------------------------------------------- the plan: which rows, in which groups
@@ -411,15 +442,19 @@ def _single_row(scenario: Scenario, start: np.ndarray) -> tuple:
             path_length(result), result.local_minimum, speed)
 
 
-def run_sweep(plan: Plan, *, client: Any = None, chunk: int = DEFAULT_CHUNK,
-              progress: Callable[[int], None] | None = None) -> "SweepTable":
-    """Run every row of ``plan``, in this process or on the Dask ``client``'s cluster (chunk by chunk:
-    the same chunks, hence the same table). ``progress(n)``: n more starts done."""
+def run_sweep(plan: Plan, *, client: Any = None, executor: Any = None, in_flight: int = 2,
+              chunk: int = DEFAULT_CHUNK, progress: Callable[[int], None] | None = None) -> "SweepTable":
+    """Run every row of ``plan``, in this process, on the Dask ``client``'s cluster or on a
+    ``concurrent.futures`` ``executor`` (chunk by chunk: the same chunks, hence the same table; at most
+    ``in_flight`` chunks handed to the executor at a time, so that a stopped sweep leaves little behind).
+    ``progress(n)``: n more starts done; an exception it raises stops the sweep."""
     pieces = list(chunks(plan, chunk))
-    if client is None:
-        results = [run_chunk(piece, progress) for piece in pieces]
-    else:
+    if client is not None:
         results = _run_on_cluster(client, pieces, progress)
+    elif executor is not None:
+        results = _run_on_executor(executor, pieces, progress, in_flight)
+    else:
+        results = [run_chunk(piece, progress) for piece in pieces]
     n = plan.rows
     columns: dict[str, np.ndarray] = {name: values.copy() for name, values in plan.varied.items()}
     kinds = {"stop_reason": f"<U{max(map(len, STOP_REASONS))}", "iterations": int, "local_minimum": bool}
@@ -429,6 +464,29 @@ def run_sweep(plan: Plan, *, client: Any = None, chunk: int = DEFAULT_CHUNK,
             column[piece.rows] = result[name]
         columns[name] = column
     return SweepTable(plan, columns)
+
+
+def _run_on_executor(executor: Any, pieces: list[Chunk], progress: Callable[[int], None] | None,
+                     in_flight: int) -> list[dict]:
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    results: list[dict | None] = [None] * len(pieces)
+    waiting = iter(range(len(pieces)))
+    running = {executor.submit(run_chunk, pieces[i]): i for i in itertools.islice(waiting, max(1, in_flight))}
+    try:
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                i = running.pop(future)
+                results[i] = future.result()
+                for j in itertools.islice(waiting, 1):
+                    running[executor.submit(run_chunk, pieces[j])] = j
+                if progress is not None:
+                    progress(len(pieces[i].rows))
+        return results  # type: ignore[return-value]
+    finally:
+        for future in running:
+            future.cancel()
 
 
 def _run_on_cluster(client: Any, pieces: list[Chunk], progress: Callable[[int], None] | None) -> list[dict]:

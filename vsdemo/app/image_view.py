@@ -222,9 +222,25 @@ def _outside_marker(canvas: np.ndarray, point: np.ndarray, color: palette.RGB) -
                   cv2.LINE_AA)
 
 
+#: what OpenCV's Hershey fonts cannot draw (they print "?"), in the letters they have
+ASCII = str.maketrans({"α": "alpha", "β": "beta", "θ": "theta", "λ": "lambda", "ω": "omega", "ρ": "rho",
+                       "σ": "sigma", "μ": "mu", "Δ": "delta ", "‖": "||", "²": "^2", "³": "^3", "°": " deg",
+                       "·": "*", "−": "-", "–": "-", "—": "-", "≈": "~", "×": "x"})
+
+
+def ascii_text(text: str) -> str:
+    """``text`` as OpenCV can draw it: Greek letters spelled out, other signs in ASCII, anything else "?".
+
+    >>> ascii_text("α = 12.5°, ‖e‖ = 0.1")
+    'alpha = 12.5 deg, ||e|| = 0.1'
+    """
+    return text.translate(ASCII).encode("ascii", "replace").decode("ascii")
+
+
 def _text(canvas: np.ndarray, text: str, origin: tuple[int, int], scale: float = 0.5,
           color: tuple[int, int, int] = (255, 255, 255)) -> None:
     """Text on a dark box, readable on the plate and on the background alike."""
+    text = ascii_text(text)
     (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
     x, y = origin
     box = canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]

@@ -1,25 +1,33 @@
-"""Tabs without a browser: websocket clients that speak viser's protocol, to load a server and count what arrives.
+"""Tabs without a browser: websocket clients that speak viser's protocol, to load a server and see what a tab shows.
 
 A ``LoadTab`` connects as a browser tab does (viser's subprotocol, then a
 viewer-camera message), decodes every window the server sends (two 8-byte
-lengths, the zstd-compressed msgpack, then raw buffers) and keeps what a
-classroom measurement needs: the GUI elements by label (so it can press
-"Play" as a browser would), for the "Iteration" slider when each new value
-*arrived*, and the scene nodes' poses as the browser holds them (a node
-re-created under its name keeps the pose it had, as viser's client does, until
-a pose message or its removal arrives). Frames counted here are frames a tab received, not frames the
+lengths, the zstd-compressed msgpack, then the raw binary buffers) and keeps
+what a classroom measurement needs: the GUI elements by label (so it can press
+"Play" as a browser would), and for the "Iteration" slider when each new value
+*arrived*. Frames counted here are frames a tab received, not frames the
 server produced. ``classroom()`` plays N tabs at once and reports the updates
 per second that reached each one; ``vsdemo bench`` and the tests use it.
+
+Its ``mirror`` (``TabMirror``) holds everything the tab shows, applied as
+viser 1.1.1's web client applies the messages (``client/src/MessageHandler.tsx``,
+``SceneTreeState.ts``, ``ControlPanel/GuiState.ts``): the scene nodes with their
+props, poses and visibility, the GUI elements with their values and props,
+the panels, the notifications and the 3D view's camera. ``snapshot()`` gives
+it without what names one connection (uuids, owner ids), for comparing two
+tabs with ``differences``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import statistics
 import threading
 import time
 from typing import Any
 
 import msgspec
+import numpy as np
 import viser
 import websockets.sync.client
 import zstandard
@@ -27,18 +35,358 @@ from viser import _messages
 
 #: the slider whose value is the playback frame (``panel.Panel.timeline``)
 TIMELINE = "Iteration"
+#: the uuids of ``LoadTab.sync``'s markers (updates of GUI elements that do not exist: the browser drops them)
+SYNC_PREFIX = "vsdemo-sync-"
+
+
+def _subclass_names(cls: type) -> frozenset[str]:
+    names: set[str] = set()
+    for sub in cls.__subclasses__():
+        names |= {sub.__name__} | _subclass_names(sub)
+    return frozenset(names)
+
+
+#: the messages that create a scene node, a GUI element (the client's isSceneNodeMessage, isGuiComponentMessage)
+SCENE_NODES = _subclass_names(_messages._CreateSceneNodeMessage)
+GUI_ELEMENTS = _subclass_names(_messages._CreateGuiComponentMessage)
+IDENTITY = {"wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, 0.0, 0.0)}
+#: the GuiSetPanel* messages: the panel axis each one sets
+PANEL_AXES = {"GuiSetPanelPositionMessage": "position", "GuiSetPanelWidthMessage": "width",
+              "GuiSetPanelHeightMessage": "height", "GuiSetPanelCollapsedMessage": "collapsed"}
+#: the SetCamera* messages: the field of the 3D view's camera each one sets, and where its value is
+CAMERA_FIELDS = {"SetCameraPositionMessage": ("position", "position"), "SetCameraLookAtMessage": ("look_at", "look_at"),
+                 "SetCameraUpDirectionMessage": ("up_direction", "position"), "SetCameraFovMessage": ("fov", "fov"),
+                 "SetCameraNearMessage": ("near", "near"), "SetCameraFarMessage": ("far", "far")}
+
+
+def _resolve(value: Any, buffers: list[np.ndarray]) -> Any:
+    """``value`` with viser's binary placeholders (``{"__binary_index": i, "dtype": ...}``) replaced by arrays."""
+    if isinstance(value, dict):
+        if "__binary_index" in value and "dtype" in value:
+            return buffers[value["__binary_index"]].view(np.dtype(value["dtype"]))
+        return {k: _resolve(v, buffers) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_resolve(v, buffers) for v in value]
+    return value
 
 
 def decode_window(data: bytes) -> list[dict[str, Any]]:
-    """The messages of one websocket frame sent by viser 1.1.1's server."""
+    """The messages of one websocket frame sent by viser 1.1.1's server, numpy arrays (flat, as the browser's
+    typed arrays) in place of its binary buffers (8-byte aligned after the compressed msgpack)."""
     inner_size = int.from_bytes(data[0:8], "little")
     compressed_size = int.from_bytes(data[8:16], "little")
-    inner = zstandard.ZstdDecompressor().decompress(data[16:16 + compressed_size], max_output_size=inner_size)
-    return list(msgspec.msgpack.decode(inner)["messages"])
+    inner = msgspec.msgpack.decode(zstandard.ZstdDecompressor().decompress(
+        data[16:16 + compressed_size], max_output_size=inner_size))
+    lengths = inner.get("binaryBufferLengths") or ()
+    if not lengths:
+        return list(inner["messages"])
+    buffers, offset = [], 16 + compressed_size
+    for length in lengths:
+        offset += (8 - offset % 8) % 8
+        buffers.append(np.frombuffer(data, np.uint8, length, offset))
+        offset += length
+    return [_resolve(message, buffers) for message in inner["messages"]]
+
+
+def _rank(node: dict[str, Any]) -> int:
+    """viser's display rule between two variants of one name: real client > real broadcast > virtual client >
+    virtual broadcast (``SceneTreeState.ts``, ``variantRank``)."""
+    return (0 if node["virtual"] else 2) + (1 if node["owner"] else 0)
+
+
+class TabMirror:
+    """What a browser tab holds, built from the messages it received as viser 1.1.1's client builds it.
+
+    Scene: one node per name, the effective variant of the name (a name may have a broadcast and a per-tab
+    variant; the other one is kept aside, as ``shadow``, and its own messages update it). A node re-created
+    under its name by the same owner keeps its pose and its visibility (the client keeps them for reconnect
+    replays); a removal takes its pose away; a pose sent for a name with no node is kept for the node to come
+    (``nodePoseData``). GUI: each element with its container, its value and its props; an update of a prop the
+    element does not have is dropped, as the client drops it.
+    """
+
+    def __init__(self) -> None:
+        self.nodes: dict[str, dict[str, Any]] = {}
+        self.poses: dict[str, dict[str, tuple[float, ...]]] = {}  # the client's nodePoseData, by name
+        self.root: dict[str, Any] = {"wxyz": None, "visible": True}
+        self.gui: dict[str, dict[str, Any]] = {}  # uuid -> {"type", "container", "value", "props"}
+        self.panels: dict[str, dict[str, Any]] = {}  # a standalone panel's uuid -> its props
+        self.layout: dict[tuple[str, str], Any] = {}  # (panel uuid, axis) -> value
+        self.notifications: dict[str, dict[str, Any]] = {}
+        self.modals: dict[str, dict[str, Any]] = {}
+        self.camera: dict[str, Any] = {}  # the 3D view's camera: what SetCamera* messages set
+        self.initial_camera: dict[str, Any] = {}
+        self.theme: dict[str, Any] = {}
+        self.panel_label: str | None = None
+        self.background: Any = None
+
+    # ------------------------------------------------------------------ applying messages
+
+    def apply(self, message: dict[str, Any]) -> None:
+        kind = message.get("type", "")
+        if kind in SCENE_NODES:
+            self._create_node(message)
+        elif kind == "RemoveSceneNodeMessage":
+            self._remove_node(message["name"], message.get("owner") or "")
+        elif kind == "SetOrientationMessage":
+            self._update_node(message, "wxyz", tuple(message["wxyz"]))
+        elif kind == "SetPositionMessage":
+            self._update_node(message, "position", tuple(message["position"]))
+        elif kind == "SetSceneNodeVisibilityMessage":
+            self._update_node(message, "visible", bool(message["visible"]))
+        elif kind == "SceneNodeUpdateMessage":
+            self._update_node(message, "props", message["updates"])
+        elif kind in GUI_ELEMENTS:
+            self.gui[message["uuid"]] = {"type": kind, "container": message.get("container_uuid"),
+                                         "value": message.get("value"), "props": dict(message["props"])}
+        elif kind == "GuiUpdateMessage":
+            self._update_gui(message["uuid"], message["updates"])
+        elif kind == "GuiRemoveMessage":
+            self.gui.pop(message["uuid"], None)  # no recursion: the server sends one per element
+        elif kind == "GuiPanelMessage":
+            self.panels[message["uuid"]] = dict(message["props"])
+        elif kind == "GuiPanelRemoveMessage":
+            self.panels.pop(message["uuid"], None)
+        elif kind in PANEL_AXES:
+            self.layout[(message["uuid"], PANEL_AXES[kind])] = message[PANEL_AXES[kind]]
+        elif kind == "ResetGuiMessage":
+            self.gui, self.panels, self.modals = {}, {}, {}
+        elif kind in ("NotificationShowMessage", "NotificationUpdateMessage"):
+            self.notifications[message["uuid"]] = dict(message["props"])
+        elif kind == "RemoveNotificationMessage":
+            self.notifications.pop(message["uuid"], None)
+        elif kind == "GuiModalMessage":
+            self.modals[message["uuid"]] = {"title": message["title"], "order": message["order"]}
+        elif kind == "GuiCloseModalMessage":
+            self.modals.pop(message["uuid"], None)
+        elif kind in CAMERA_FIELDS:
+            field, key = CAMERA_FIELDS[kind]
+            value = message[key]
+            if message.get("initial"):
+                first = field not in self.initial_camera  # the first initial camera also moves the live one
+                self.initial_camera[field] = value
+                if not first:
+                    return
+            self.camera[field] = value
+        elif kind == "ThemeConfigurationMessage":
+            self.theme = {k: v for k, v in message.items() if k != "type"}
+        elif kind == "SetGuiPanelLabelMessage":
+            self.panel_label = message["label"]
+        elif kind == "BackgroundImageMessage":
+            self.background = message.get("rgb_data")
+
+    def _create_node(self, message: dict[str, Any]) -> None:
+        name, owner = message["name"], message.get("owner") or ""
+        fresh = {"type": message["type"], "owner": owner, "virtual": bool(message.get("virtual")),
+                 "props": dict(message["props"])}
+        node = self.nodes.get(name)
+        if node is not None and node["owner"] != owner:  # the other scope's variant of this name
+            if _rank(fresh) >= _rank(node):  # the new one is shown; the old one waits aside, with its pose
+                aside = {k: v for k, v in node.items() if k != "shadow"}
+                aside.update(self.poses.get(name, IDENTITY))
+                self.poses[name] = dict(IDENTITY)
+                self.nodes[name] = {**fresh, "visible": True, "shadow": aside}
+            else:
+                node["shadow"] = {**fresh, "visible": True, **IDENTITY}
+            return
+        self.nodes[name] = {**fresh, "visible": node["visible"] if node is not None else True,
+                            "shadow": node["shadow"] if node is not None else None}
+        self.poses.setdefault(name, dict(IDENTITY))
+
+    def _remove_node(self, name: str, owner: str) -> None:
+        """One owner's variant of ``name`` and of the names under it (SceneTreeState's removeSceneNodeVariant)."""
+        for each in [n for n in self.nodes if n == name or n.startswith(name + "/")]:
+            node = self.nodes[each]
+            shadow = node["shadow"]
+            if node["owner"] == owner:
+                if shadow is None:
+                    del self.nodes[each]
+                    self.poses.pop(each, None)
+                    continue
+                if not shadow["virtual"]:  # a promoted virtual anchor keeps the departing node's pose
+                    self.poses[each] = {"wxyz": shadow["wxyz"], "position": shadow["position"]}
+                self.nodes[each] = {"type": shadow["type"], "owner": shadow["owner"], "virtual": shadow["virtual"],
+                                    "props": shadow["props"], "visible": True if shadow["virtual"] else
+                                    shadow["visible"], "shadow": None}
+            elif shadow is not None and shadow["owner"] == owner:
+                node["shadow"] = None
+
+    def _update_node(self, message: dict[str, Any], what: str, value: Any) -> None:
+        name, owner = message["name"], message.get("owner") or ""
+        if name == "":  # the root: one for every scope
+            self.root[what] = value
+            return
+        node = self.nodes.get(name)
+        if node is not None and node["owner"] != owner:  # for the variant aside, or for none (a removed one)
+            shadow = node["shadow"]
+            if shadow is not None and shadow["owner"] == owner:
+                if what == "props":
+                    shadow["props"].update(value)
+                else:
+                    shadow[what] = value
+            return
+        if what in ("wxyz", "position"):
+            self.poses.setdefault(name, dict(IDENTITY))[what] = value
+        elif node is not None and what == "props":
+            node["props"].update(value)
+        elif node is not None:
+            node[what] = value
+
+    def _update_gui(self, uuid: str, updates: dict[str, Any]) -> None:
+        if uuid in self.panels:
+            self.panels[uuid].update(updates)
+            return
+        element = self.gui.get(uuid)
+        if element is None:
+            return
+        for key, value in updates.items():
+            if key == "value":
+                element["value"] = value
+            elif key in element["props"]:
+                element["props"][key] = value
+
+    # ------------------------------------------------------------------ what the tab shows
+
+    def pose(self, name: str) -> dict[str, tuple[float, ...]]:
+        """The pose of scene node ``name`` (identity at 0 for a node never posed, as the client's default)."""
+        return {**IDENTITY, **self.poses.get(name, {})}
+
+    def shown(self, name: str) -> bool:
+        """Is node ``name`` drawn: it and every node above it visible (the client's effective visibility)."""
+        if not self.root["visible"]:
+            return False
+        parts = name.split("/")
+        for i in range(2, len(parts) + 1):
+            node = self.nodes.get("/".join(parts[:i]))
+            if node is not None and not node["visible"]:
+                return False
+        return True
+
+    def snapshot(self) -> dict[str, Any]:
+        """What the tab shows, without the names of this connection: scene nodes by name (type, props, pose with
+        its quaternion's sign fixed, visibility, drawn or not; not their owner), GUI elements by their place
+        (``container/label``), each container's children in their order (not viser's order numbers, a counter of
+        the server's), the panels, notifications, modals, the camera, theme and background."""
+        scene = {}
+        for name, node in self.nodes.items():
+            pose = self.pose(name)
+            q = np.asarray(pose["wxyz"], dtype=float)
+            scene[name] = {"type": node["type"], "virtual": node["virtual"], "props": node["props"],
+                           "wxyz": tuple(-q if q[np.flatnonzero(q)[0]] < 0 else q) if q.any() else tuple(q),
+                           "position": tuple(pose["position"]), "visible": node["visible"], "shown": self.shown(name)}
+        paths: dict[str, str] = {"root": "main"}
+        panels = sorted(self.panels.items(), key=lambda item: item[1].get("order", 0))
+        panel_props = {}
+        for i, (uuid, props) in enumerate(panels):
+            paths[uuid] = f"panel{i}"
+            panel_props[f"panel{i}"] = self._tabbed(props, f"panel{i}", paths)
+        gui: dict[str, Any] = {}
+        children: dict[str, list[str]] = {}
+        pending = ["root"] + [tab for _, props in panels for tab in props.get("_tab_container_ids", ())]
+        while pending:
+            container = pending.pop(0)
+            path = paths.get(container)
+            if path is None:
+                continue
+            members = sorted((e for e in self.gui.items() if e[1]["container"] == container),
+                             key=lambda item: item[1]["props"].get("order", 0))
+            keys = children.setdefault(path, [])
+            for uuid, element in members:
+                label = element["props"].get("label") or element["type"].removeprefix("Gui").removesuffix("Message")
+                key = label if label not in keys else f"{label}#{sum(k.split('#')[0] == label for k in keys) + 1}"
+                keys.append(key)
+                paths[uuid] = f"{path}/{key}"
+                props = self._tabbed(element["props"], paths[uuid], paths)
+                pending.extend(element["props"].get("_tab_container_ids", ()))
+                gui[paths[uuid]] = {"type": element["type"], "value": element["value"], "props": props}
+                pending.append(uuid)
+        layout = {f"{paths.get(uuid, '?') if uuid != 'viser-control-panel' else 'main'}:{axis}": value
+                  for (uuid, axis), value in self.layout.items()}
+        return {"scene": scene, "root": dict(self.root), "gui": gui, "children": children, "panels": panel_props,
+                "layout": layout, "notifications": sorted(self.notifications.values(), key=repr),
+                "modals": sorted(m["title"] for m in self.modals.values()), "camera": dict(self.camera),
+                "initial_camera": dict(self.initial_camera), "theme": self.theme, "panel_label": self.panel_label,
+                "background": self.background}
+
+    @staticmethod
+    def _tabbed(props: dict[str, Any], path: str, paths: dict[str, str]) -> dict[str, Any]:
+        """``props`` without its order, its tabs' container uuids named by their labels (registered in ``paths``)."""
+        out = {k: v for k, v in props.items() if k != "order"}
+        if "_tab_container_ids" in out:
+            names = [f"{path}/{label}" for label in props.get("_tab_labels", ())]
+            for uuid, name in zip(props["_tab_container_ids"], names):
+                paths[uuid] = name
+            out["_tab_container_ids"] = names
+        return out
+
+
+def _digest(data: Any) -> str:
+    return hashlib.sha1(bytes(data)).hexdigest()[:10]
+
+
+def differences(a: Any, b: Any, where: str = "", atol: float = 1e-9, limit: int = 40) -> list[str]:
+    """Where two snapshots differ (``where`` names the place): numbers beyond ``atol``, arrays elementwise (exactly
+    for integer data such as image bytes), anything else by equality; the first ``limit`` places, then how many
+    more there are."""
+    out: list[str] = []
+
+    def walk(x: Any, y: Any, at: str) -> None:
+        if isinstance(x, dict) and isinstance(y, dict):
+            for key in sorted(set(x) | set(y), key=str):
+                place = f"{at}{key}" if str(key).startswith("/") else f"{at}/{key}"  # scene names start with /
+                if key not in y:
+                    out.append(f"{place}: only in the first")
+                elif key not in x:
+                    out.append(f"{place}: only in the second")
+                else:
+                    walk(x[key], y[key], place)
+            return
+        if isinstance(x, (bytes, memoryview)) or isinstance(y, (bytes, memoryview)):
+            if x is None or y is None or bytes(x) != bytes(y):
+                out.append(f"{at}: {_short(x)} != {_short(y)}")
+            return
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if x is None or y is None:
+                out.append(f"{at}: {_short(x)} != {_short(y)}")
+                return
+            u, v = np.asarray(x), np.asarray(y)
+            if u.shape != v.shape or u.dtype != v.dtype:
+                out.append(f"{at}: {_short(u)} != {_short(v)}")
+            elif u.dtype.kind == "f" and not np.allclose(u, v, rtol=0.0, atol=atol, equal_nan=True):
+                out.append(f"{at}: differs by up to {np.nanmax(np.abs(u - v)):.3g}")
+            elif u.dtype.kind != "f" and not np.array_equal(u, v):
+                out.append(f"{at}: {_short(u)} != {_short(v)}")
+            return
+        if isinstance(x, (list, tuple)) and isinstance(y, (list, tuple)):
+            if len(x) != len(y):
+                out.append(f"{at}: {len(x)} items != {len(y)} items ({_short(x)} != {_short(y)})")
+                return
+            for i, (u, v) in enumerate(zip(x, y)):
+                walk(u, v, f"{at}[{i}]")
+            return
+        numbers = (int, float, np.number)
+        if isinstance(x, numbers) and isinstance(y, numbers) and not isinstance(x, bool) and not isinstance(y, bool):
+            if not (abs(float(x) - float(y)) <= atol or (np.isnan(float(x)) and np.isnan(float(y)))):
+                out.append(f"{at}: {float(x):.12g} != {float(y):.12g}")
+            return
+        if x != y:
+            out.append(f"{at}: {_short(x)} != {_short(y)}")
+
+    walk(a, b, where)
+    return out if len(out) <= limit else out[:limit] + [f"... and {len(out) - limit} more places"]
+
+
+def _short(value: Any) -> str:
+    if isinstance(value, (bytes, memoryview)):
+        return f"<{len(bytes(value))} bytes {_digest(value)}>"
+    if isinstance(value, np.ndarray):
+        return f"<{value.dtype} array {value.shape} {_digest(np.ascontiguousarray(value).view(np.uint8))}>"
+    text = repr(value)
+    return text if len(text) <= 160 else text[:157] + "..."
 
 
 class LoadTab:
-    """One tab on ``ws://host:port``: what it received, and the buttons it can press."""
+    """One tab on ``ws://host:port``: what it received and shows (``mirror``), and the buttons it can press."""
 
     def __init__(self, port: int, host: str = "127.0.0.1"):
         self.ws = websockets.sync.client.connect(f"ws://{host}:{port}", max_size=None,
@@ -46,13 +394,16 @@ class LoadTab:
         self.lock = threading.Lock()
         self.windows = 0
         self.bytes = 0
+        self.last_window_at = time.monotonic()
         self.labels: dict[str, str] = {}  # GUI uuid -> label
         self.options: dict[str, tuple[str, ...]] = {}  # a button group's uuid -> its options
         #: (arrival time, value) of every new value of the timeline slider
         self.timeline: list[tuple[float, float]] = []
         self.timeline_uuid: str | None = None
-        #: scene node name -> {"wxyz": ..., "position": ...} as the browser holds them
-        self.poses: dict[str, dict[str, tuple[float, ...]]] = {}
+        #: the tab's scene, GUI, panels and camera as the browser holds them
+        self.mirror = TabMirror()
+        self.marks: set[str] = set()  # the ``sync`` markers received
+        self._syncs = 0
         self.errors: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True, name="vsdemo-load-tab")
         self._reader.start()
@@ -74,6 +425,7 @@ class LoadTab:
                 with self.lock:
                     self.windows += 1
                     self.bytes += len(data)
+                    self.last_window_at = now
                     for message in messages:
                         self._note(message, now)
         except websockets.exceptions.ConnectionClosed:
@@ -83,15 +435,11 @@ class LoadTab:
 
     def _note(self, message: dict[str, Any], now: float) -> None:
         kind = message.get("type", "")
+        if kind == "GuiUpdateMessage" and str(message.get("uuid", "")).startswith(SYNC_PREFIX):
+            self.marks.add(message["uuid"])
+            return
+        self.mirror.apply(message)
         props = message.get("props") or {}
-        name = message.get("name")
-        if kind == "RemoveSceneNodeMessage" and name is not None:
-            for node in [n for n in self.poses if n == name or n.startswith(name + "/")]:
-                del self.poses[node]
-        elif kind == "SetOrientationMessage" and name is not None:
-            self.poses.setdefault(name, {})["wxyz"] = tuple(message["wxyz"])
-        elif kind == "SetPositionMessage" and name is not None:
-            self.poses.setdefault(name, {})["position"] = tuple(message["position"])
         if kind.startswith("Gui") and "label" in props and "uuid" in message:
             self.labels[message["uuid"]] = props["label"]
             if "options" in props:
@@ -106,8 +454,37 @@ class LoadTab:
     def pose(self, name: str) -> dict[str, tuple[float, ...]]:
         """The pose of scene node ``name`` as this tab holds it (viser's client default: identity at 0)."""
         with self.lock:
-            held = dict(self.poses.get(name, {}))
-        return {"wxyz": held.get("wxyz", (1.0, 0.0, 0.0, 0.0)), "position": held.get("position", (0.0, 0.0, 0.0))}
+            return self.mirror.pose(name)
+
+    def snapshot(self) -> dict[str, Any]:
+        """What this tab shows now (``TabMirror.snapshot``)."""
+        with self.lock:
+            return self.mirror.snapshot()
+
+    def sync(self, client: viser.ClientHandle, timeout: float = 30.0) -> None:
+        """Return once everything the server has queued for this tab so far has arrived and been applied.
+
+        ``client`` is this tab's handle in the server (a server in this process): a marker is queued after
+        what is queued, and messages arrive in order. The marker is an update of a GUI element that does not
+        exist, which the browser drops (and the mirror too)."""
+        self._syncs += 1
+        mark = f"{SYNC_PREFIX}{id(self)}-{self._syncs}"
+        client._websock_connection.queue_message(_messages.GuiUpdateMessage(mark, {}))
+        client.flush()
+
+        def arrived() -> bool:
+            with self.lock:
+                return mark in self.marks
+        wait_until(arrived, timeout, "the tab's messages")
+
+    def idle_seconds(self) -> float:
+        """Seconds since the last window arrived."""
+        with self.lock:
+            return time.monotonic() - self.last_window_at
+
+    def wait_quiet(self, quiet: float = 0.3, timeout: float = 30.0) -> None:
+        """Return once no window has arrived for ``quiet`` seconds (TimeoutError after ``timeout``)."""
+        wait_quiet([self], quiet, timeout)
 
     def uuid_of(self, label: str) -> str | None:
         with self.lock:
@@ -118,13 +495,19 @@ class LoadTab:
         uuid = self.uuid_of(group)
         if uuid is None:
             raise RuntimeError(f"this tab has no {group!r} buttons (yet)")
-        self.send(_messages.GuiUpdateMessage(uuid, {"value": option}))
+        self._set_value(uuid, option)
 
     def set_input(self, label: str, value: Any) -> None:
         """Change the GUI input labelled ``label`` as the browser does (any value: the server must check it)."""
         uuid = self.uuid_of(label)
         if uuid is None:
             raise RuntimeError(f"this tab has no input labelled {label!r}")
+        self._set_value(uuid, value)
+
+    def _set_value(self, uuid: str, value: Any) -> None:
+        """As the browser's ``setValue``: the widget takes the value at once, then the server is told."""
+        with self.lock:
+            self.mirror.apply({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
         self.send(_messages.GuiUpdateMessage(uuid, {"value": value}))
 
     def updates_between(self, t0: float, t1: float) -> int:
@@ -150,6 +533,18 @@ def wait_until(condition, timeout: float, what: str) -> None:
         if time.monotonic() > deadline:
             raise TimeoutError(f"timed out after {timeout:g} s waiting for {what}")
         time.sleep(0.02)
+
+
+def wait_quiet(tabs: list[LoadTab], quiet: float = 0.3, timeout: float = 30.0) -> None:
+    """Return once none of ``tabs`` has received a window for ``quiet`` seconds (TimeoutError after ``timeout``)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        idle = min(tab.idle_seconds() for tab in tabs)
+        if idle >= quiet:
+            return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"tabs still received messages after {timeout:g} s")
+        time.sleep(max(0.01, quiet - idle))
 
 
 def classroom(port: int, tabs: int, seconds: float = 8.0, host: str = "127.0.0.1") -> dict[str, Any]:

@@ -45,6 +45,8 @@ TARGET_PATH: RGB = (120, 100, 60)
 #: the goal's virtual link: translation arrows and rotation axes (a compared run's in its run colour)
 LINK_TRANSLATION: RGB = (220, 0, 130)
 LINK_ROTATION: RGB = (0, 150, 210)
+#: the run shown before the last change of a setting: its path in 3D and its error, faded
+GHOST_RUN: RGB = (150, 150, 150)
 SEVERITY_COLORS = {"ok": "#1e7d32", "warning": "#b26a00", "failure": "#c62828", "error": "#c62828"}
 
 

@@ -11,6 +11,18 @@ law takes no adaptive gain, the points a task selects keep the feature type
 "points", and a dragged start replaces the lesson's start joints. ``Setup`` is the Setup folder as data, read from and
 written to the widgets; when the session writes widgets (a new lesson, the
 timeline during playback) ``syncing_widgets`` keeps the callbacks quiet.
+
+The "This lesson" folder, above Setup, holds the lesson's own controls ([lesson] controls,
+``lesson_controls.py``): a widget per key the Setup folder does not show, and a line naming the Setup
+widgets the lesson asks for. Their values reach the run as overrides of the lesson's scenario
+(``Setup.controls``, ``scenario_for``); the start pose's boxes are the dragged start: they show the start of
+the run shown and an edit moves the start as a drag does (``Session.load_start``).
+
+A browser keeps to a widget's options and range; a client speaking viser's
+protocol can send anything. Every value a client sends is checked against what
+its widget offers (``widget_problem``): refused, it becomes the status message
+("... is not one of ...", "... must be between ...") and the widget goes back to
+its last good value, as a setting the core refuses leaves the last run standing.
 """
 
 from __future__ import annotations
@@ -18,10 +30,11 @@ from __future__ import annotations
 import contextlib
 import copy
 import html
+import math
 import re
 import threading
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 import viser
 
@@ -31,6 +44,8 @@ from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_err
 from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
+from .lesson_controls import (CONTROLS, POSE_ANGLE_DEG, POSE_REACH_M, POSE_STEP_DEG, POSE_STEP_M, START_KEY, Control,
+                              options_for, overrides, own_controls, setup_labels, value_in)
 
 if TYPE_CHECKING:
     from .session import Session
@@ -64,6 +79,11 @@ GAIN_LABEL = "Gain λ (1/s)"
 LESSON_RUN = "the lesson (no variant)"
 #: the key of a comparison with one of the lesson's variants (``Panel.comparison``)
 VARIANT_KEY = "lesson.variant"
+#: a comparison that scales the shown run's own value (the gain, dt) rather than setting one
+GAIN_TIMES = {"×2": "×2", "×½": "×½"}
+_FACTORS = {"×2": 2.0, "×½": 0.5}
+#: the third and fourth runs of a comparison: none, or as the second
+NO_RUN = "(none)"
 #: the second run of a comparison: one setting changed
 COMPARISONS = {
     "law: PBVS": ("control.law", "pbvs"),
@@ -74,6 +94,11 @@ COMPARISONS = {
     "L-hat: mean": ("control.interaction", "mean"),
     "L-hat: learned": ("control.interaction", "learned"),
     "L-hat: Broyden": ("control.interaction", "broyden"),
+    "gain: ×2": ("control.gain", GAIN_TIMES["×2"]),
+    "gain: ×½": ("control.gain", GAIN_TIMES["×½"]),
+    "depth: desired Z*": ("control.depth", "desired"),
+    "depth: one constant depth": ("control.depth", "constant"),
+    "dt: ×2": ("control.dt", GAIN_TIMES["×2"]),
 }
 #: the second run of a stereo comparison: another law, the other inverse, or a perfect rig
 STEREO_COMPARISONS = {
@@ -86,7 +111,70 @@ STEREO_COMPARISONS = {
 
 
 def _key(choices: dict[str, str], label: str) -> str:
-    return next(k for k, v in choices.items() if v == label)
+    """The key of an option's label ("" for a label that is not one)."""
+    return next((k for k, v in choices.items() if v == label), "")
+
+
+def _shown(value: object) -> str:
+    """A widget value in a message: a string quoted and cut short, a number as %g."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    text = f'"{value}"' if isinstance(value, str) else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _listed(options: tuple[str, ...], most: int = 8) -> str:
+    shown = ", ".join(f'"{o}"' for o in options[:most])
+    return shown + (f", ... ({len(options)} in all)" if len(options) > most else "")
+
+
+def _choice(choices: dict[str, str], widget: viser.GuiDropdownHandle) -> str:
+    """The key of the option a dropdown holds; a label none of ``choices`` has is a ScenarioError."""
+    key = _key(choices, widget.value)
+    if not key:
+        raise ScenarioError("Setup", f"{widget.label} = {_shown(widget.value)}",
+                            f"is not one of {_listed(tuple(choices.values()))}")
+    return key
+
+
+def _number(widget: viser.GuiInputHandle) -> float:
+    """The value of a number widget; NaN or an infinity is a ScenarioError."""
+    value = float(widget.value)
+    if not math.isfinite(value):
+        raise ScenarioError("Setup", f"{widget.label} = {_shown(value)}", "must be a finite number")
+    return value
+
+
+def widget_problem(widget: viser.GuiInputHandle, whole: bool = False) -> ScenarioError | None:
+    """Why a widget holds a value it does not offer, or None. A browser keeps to the options and to min..max;
+    a crafted client can send anything (viser casts it to the widget's type): an unknown option, a number
+    outside min..max, NaN, a fraction for a whole number (``whole``)."""
+    value = widget.value
+    key = f"{widget.label} = {_shown(value)}"
+    if isinstance(widget, (viser.GuiDropdownHandle, viser.GuiButtonGroupHandle)):
+        if value in widget.options:
+            return None
+        return ScenarioError("Setup", key, f"is not one of {_listed(tuple(widget.options))}")
+    if isinstance(widget, (viser.GuiNumberHandle, viser.GuiSliderHandle)):
+        low, high = widget.min, widget.max
+        bounded = low is not None and high is not None
+        ok = math.isfinite(value) and (not whole or float(value).is_integer()) and (
+            not bounded or low <= value <= high)
+        if ok:
+            return None
+        if bounded:
+            what = "a whole number " if whole else "" if math.isfinite(value) else "a number "
+            return ScenarioError("Setup", key, f"must be {what}between {low:g} and {high:g}")
+        return ScenarioError("Setup", key, "must be a whole number" if whole and math.isfinite(value)
+                             else "must be a finite number")
+    if isinstance(widget, viser.GuiVector3Handle):
+        low, high = widget.min or (-math.inf,) * 3, widget.max or (math.inf,) * 3
+        ok = isinstance(value, tuple) and len(value) == 3 and all(
+            isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi for v, lo, hi in zip(value, low, high))
+        if ok:
+            return None
+        return ScenarioError("Setup", key, f"must be three numbers, each between {min(low):g} and {max(high):g}")
+    return None
 
 
 @dataclass(frozen=True)
@@ -119,6 +207,8 @@ class Setup:
     gain_diagonal: tuple[float, ...] | None = None
     #: a robot under torque control: the gain is K_P of the PD law (no adaptive gain)
     torque: bool = False
+    #: the values of the lesson's own controls but the start pose, (key, value) in its order (``lesson_controls``)
+    controls: tuple[tuple[str, Any], ...] = ()
 
     @classmethod
     def from_scenario(cls, s: Scenario) -> "Setup":
@@ -127,7 +217,8 @@ class Setup:
             return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
                        adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
-                       inverse=c.inverse, rig_error=1.0 if s.stereo.miscalibrated else 0.0)
+                       inverse=c.inverse, rig_error=1.0 if s.stereo.miscalibrated else 0.0,
+                       controls=control_values(s))
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", default_for(s.target.kind))
         torque = s.robot is not None and s.robot.control == "torque"
@@ -138,7 +229,13 @@ class Setup:
                    slope_at_zero=a.slope_at_zero if a else 30.0, dt=c.dt, pixel_sigma=s.noise.pixel_sigma,
                    fx_scale=s.calibration.fx_scale, fy_scale=s.calibration.fy_scale,
                    cx_offset=s.calibration.cx_offset, cy_offset=s.calibration.cy_offset,
-                   learned_samples=c.learned_samples, broyden_alpha=c.broyden_alpha, broyden_start=c.broyden_start)
+                   learned_samples=c.learned_samples, broyden_alpha=c.broyden_alpha, broyden_start=c.broyden_start,
+                   controls=control_values(s))
+
+
+def control_values(s: Scenario) -> tuple[tuple[str, Any], ...]:
+    """The values of a lesson's own controls in ``s`` (the start pose apart: it is the session's start)."""
+    return tuple((c.key, value_in(s, c.key)) for c in own_controls(s) if c.key != START_KEY)
 
 
 def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | None = None,
@@ -184,6 +281,7 @@ class Panel:
         #: what the lesson shown offers (``set_lesson``, ``write_setup``)
         self.variants: dict[str, str] = {}
         self.task_points = False
+        self.measured = False
         self.torque = False
         self.has_diagonal = False
         self.titles = [entry.title for entry in lessons]
@@ -195,23 +293,34 @@ class Panel:
         self.status = gui.add_html(status_html([], "loading..."))
 
         self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Step", "Reset"))
-        self.timeline = gui.add_slider("Iteration", min=0, max=1, step=1, initial_value=0,
+        # a float (as "Test motions N"): a fraction sent by a client is refused rather than cut by viser's cast
+        self.timeline = gui.add_slider("Iteration", min=0, max=1, step=1, initial_value=0.0,
                                        hint="Scrub to any iteration of the run")
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED,
                                       hint="1x: one control period dt of simulated time per second of real time")
         self.variant = gui.add_dropdown("Variant", (LESSON_RUN,), initial_value=LESSON_RUN, visible=False,
                                         hint="The lesson's named variants (its schemes): the run shown, with "
                                              "the Setup folder's settings")
-        self.compare = gui.add_checkbox("Compare", False, hint="Run the same start a second time with one "
-                                        "setting changed, or as another of the lesson's variants; both runs "
-                                        "in two colours")
+        self.compare = gui.add_checkbox("Compare", False, hint="Run the same start again with one setting "
+                                        "changed, or as another of the lesson's variants (up to four runs, "
+                                        "each in its colour)")
         self.compare_with = gui.add_dropdown("Second run", tuple(COMPARISONS), initial_value="law: PBVS",
                                              disabled=True)
+        #: up to two more runs, each with one setting changed (all four in their colours)
+        self.compare_more = tuple(
+            gui.add_dropdown(label, (NO_RUN, *COMPARISONS), initial_value=NO_RUN, disabled=True,
+                             hint="Another run from the same start, with one setting changed")
+            for label in ("Third run", "Fourth run"))
         self.virtual_link = gui.add_checkbox(
             "Virtual link", False, visible=False,
             hint="Draw the camera motions the features leave free at the goal (the kernel of L(s*), "
                  "vsdemo.features.virtual_links): an arrow per free translation, an axis with a ring per free "
                  "rotation, each named")
+
+        #: the lesson's own controls (``set_lesson``): key -> its widgets (two boxes for a pose)
+        self.lesson_folder = gui.add_folder("This lesson", visible=False)
+        self.control_widgets: dict[str, tuple[viser.GuiInputHandle, ...]] = {}
+        self.controls_note: viser.GuiMarkdownHandle | None = None
 
         with gui.add_folder("Setup"):
             self.features = gui.add_dropdown("Features", tuple(feature_labels().values()),
@@ -219,7 +328,8 @@ class Panel:
             self.law = gui.add_dropdown("Law", tuple(MONO_LAWS.values()))
             self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
                                                 hint="Which interaction matrix the law uses")
-            self.learned_samples = gui.add_number("Test motions N", 30, min=6, max=10000, step=1,
+            # a float, so that a fraction sent by a client is refused rather than cut to an integer by viser
+            self.learned_samples = gui.add_number("Test motions N", 30.0, min=6, max=10000, step=1,
                                                   hint="Small motions around the goal for the least-squares "
                                                        "estimate of L (learned, or Broyden's start)")
             self.broyden_alpha = gui.add_number("Broyden α", 0.1, min=0.001, max=1.0, step=0.01,
@@ -258,6 +368,16 @@ class Panel:
         with gui.add_folder("Lesson"):
             self.text = gui.add_markdown("")
 
+        #: the widgets the Setup folder is read from (``read_setup``)
+        self.setup_inputs = (self.compare_with, *self.compare_more, self.features, self.law, self.interaction, self.learned_samples,
+                             self.broyden_alpha, self.broyden_start, self.depth, self.depth_value,
+                             self.gain_type, self.gain, self.gain_diagonal, self.at_zero, self.at_infinity,
+                             self.slope, self.dt, self.noise, self.fx_scale, self.fy_scale, self.cx_offset,
+                             self.cy_offset, self.inverse, self.rig_error)
+        self._whole = {id(self.learned_samples), id(self.timeline)}  # widgets of whole numbers
+        #: each input's last value that passed its check (``_accepted``), keyed by id(widget)
+        self._good = {id(w): w.value for w in (self.lesson, self.timeline, self.speed, self.variant,
+                                                *self.setup_inputs)}
         self._wire()
 
     # ------------------------------------------------------------------ callbacks
@@ -265,31 +385,68 @@ class Panel:
     def _quiet(self) -> bool:
         return getattr(self._local, "depth", 0) > 0
 
+    def _problem(self, widget: viser.GuiInputHandle) -> ScenarioError | None:
+        """Why ``widget`` holds a value it does not offer (``widget_problem``; the gain diagonal must parse)."""
+        if widget is self.gain_diagonal:
+            try:
+                if self.has_diagonal:
+                    self._read_diagonal()
+            except ScenarioError as error:
+                return error
+            return None
+        return widget_problem(widget, whole=id(widget) in self._whole)
+
+    def _accepted(self, event: viser.GuiEvent) -> bool:
+        """Is the value the widget of ``event`` now holds one it offers? What the app writes is; what a client
+        sends is checked: refused, it becomes the status message and the widget goes back to its last good
+        value, so the tab keeps working."""
+        widget = event.target
+        problem = None if event.client_id is None else self._problem(widget)
+        if problem is None:
+            self._good[id(widget)] = widget.value
+            return True
+        if id(widget) in self._good:
+            with self.syncing_widgets():
+                widget.value = self._good[id(widget)]
+        self._refuse(problem)
+        return False
+
+    def _refuse(self, error: ScenarioError) -> None:
+        """Show a refused value in the status line (the session's error), as a refused setting is shown."""
+        with self.session.lock:
+            self.session.error = error_message(error)
+            self.session._show_status()
+
     def _wire(self) -> None:
         session = self.session
 
         @self.lesson.on_update
-        def _(_: viser.GuiEvent) -> None:
-            if not self._quiet():
+        def _(event: viser.GuiEvent) -> None:
+            if self._accepted(event) and not self._quiet():
                 session.open_lesson_by_title(self.lesson.value)
 
         @self.playback.on_click
         def _(event: viser.GuiEvent) -> None:
+            problem = widget_problem(event.target)
+            if problem is not None:
+                self._refuse(problem)
+                return
             {"Play": session.play, "Pause": session.pause, "Step": session.step,
              "Reset": session.rewind}[event.target.value]()
 
         @self.timeline.on_update
-        def _(_: viser.GuiEvent) -> None:
-            if not self._quiet():
+        def _(event: viser.GuiEvent) -> None:
+            if self._accepted(event) and not self._quiet():
                 session.seek(int(self.timeline.value))
 
         @self.speed.on_update
-        def _(_: viser.GuiEvent) -> None:
-            session.set_speed(SPEEDS[self.speed.value])
+        def _(event: viser.GuiEvent) -> None:
+            if self._accepted(event):
+                session.set_speed(SPEEDS[self.speed.value])
 
         @self.variant.on_update
-        def _(_: viser.GuiEvent) -> None:
-            if not self._quiet():
+        def _(event: viser.GuiEvent) -> None:
+            if self._accepted(event) and not self._quiet():
                 session.choose_variant(self.variant_name())
 
         @self.virtual_link.on_update
@@ -299,18 +456,16 @@ class Panel:
 
         @self.compare.on_update
         def _(_: viser.GuiEvent) -> None:
-            self.compare_with.disabled = not self.compare.value
+            for widget in (self.compare_with, *self.compare_more):
+                widget.disabled = not self.compare.value
             if not self._quiet():
                 session.setup_changed()
 
-        setup_widgets = (self.compare_with, self.features, self.law, self.interaction, self.learned_samples,
-                         self.broyden_alpha, self.broyden_start, self.depth, self.depth_value,
-                         self.gain_type, self.gain, self.gain_diagonal, self.at_zero, self.at_infinity, self.slope,
-                         self.dt, self.noise,
-                         self.fx_scale, self.fy_scale, self.cx_offset, self.cy_offset, self.inverse, self.rig_error)
-        for widget in setup_widgets:
+        for widget in self.setup_inputs:
             @widget.on_update
-            def _(_: viser.GuiEvent) -> None:
+            def _(event: viser.GuiEvent) -> None:
+                if not self._accepted(event):
+                    return
                 self._enable_relevant()
                 if not self._quiet():
                     session.setup_changed()
@@ -376,20 +531,44 @@ class Panel:
             self._local.depth -= 1
 
     def read_setup(self) -> Setup:
+        """The Setup folder's values; a label no option has or a number that is not finite (a client's, not yet
+        put back by ``_accepted``) is a ScenarioError; the core checks the ranges."""
         return Setup(
-            features=_key(feature_labels(), self.features.value), law=_key(LAWS, self.law.value),
-            interaction=_key(INTERACTIONS, self.interaction.value), depth=_key(DEPTHS, self.depth.value),
-            depth_value=float(self.depth_value.value), adaptive=self.gain_type.value == GAINS["adaptive"],
-            gain=float(self.gain.value), at_zero=float(self.at_zero.value),
-            at_infinity=float(self.at_infinity.value), slope_at_zero=float(self.slope.value),
-            dt=float(self.dt.value), pixel_sigma=float(self.noise.value),
-            fx_scale=float(self.fx_scale.value), fy_scale=float(self.fy_scale.value),
-            cx_offset=float(self.cx_offset.value), cy_offset=float(self.cy_offset.value),
-            learned_samples=int(round(float(self.learned_samples.value))),
-            broyden_alpha=float(self.broyden_alpha.value),
-            broyden_start=_key(BROYDEN_STARTS, self.broyden_start.value),
-            inverse=_key(INVERSES, self.inverse.value), rig_error=float(self.rig_error.value),
-            gain_diagonal=self._read_diagonal() if self.has_diagonal else None, torque=self.torque)
+            features=_choice(feature_labels(), self.features), law=_choice(LAWS, self.law),
+            interaction=_choice(INTERACTIONS, self.interaction), depth=_choice(DEPTHS, self.depth),
+            depth_value=_number(self.depth_value), adaptive=_choice(GAINS, self.gain_type) == "adaptive",
+            gain=_number(self.gain), at_zero=_number(self.at_zero),
+            at_infinity=_number(self.at_infinity), slope_at_zero=_number(self.slope),
+            dt=_number(self.dt), pixel_sigma=_number(self.noise),
+            fx_scale=_number(self.fx_scale), fy_scale=_number(self.fy_scale),
+            cx_offset=_number(self.cx_offset), cy_offset=_number(self.cy_offset),
+            learned_samples=int(round(_number(self.learned_samples))),
+            broyden_alpha=_number(self.broyden_alpha),
+            broyden_start=_choice(BROYDEN_STARTS, self.broyden_start),
+            inverse=_choice(INVERSES, self.inverse), rig_error=_number(self.rig_error),
+            gain_diagonal=self._read_diagonal() if self.has_diagonal else None, torque=self.torque,
+            controls=tuple((key, self._control_value(CONTROLS[key], widgets))
+                           for key, widgets in self.control_widgets.items() if key != START_KEY))
+
+    def _control_value(self, control: Control, widgets: tuple[viser.GuiInputHandle, ...]) -> Any:
+        """What a lesson control's widgets hold; an option it does not offer, or numbers that are not finite (a
+        client's, not yet put back by ``_accepted``), is a ScenarioError."""
+        widget = widgets[0]
+        if control.kind == "choice":
+            if widget.value not in widget.options:
+                raise ScenarioError("This lesson", f"{widget.label} = {_shown(widget.value)}",
+                                    f"is not one of {_listed(tuple(widget.options))}")
+            return widget.value
+        if control.kind == "bool":
+            return bool(widget.value)
+        if control.kind in ("number", "whole"):
+            value = _number(widget)
+            return int(round(value)) if control.kind == "whole" else value
+        values = tuple(v for w in widgets for v in w.value)
+        if len(values) != 3 * len(widgets) or not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                                      for v in values):
+            raise ScenarioError("This lesson", f"{control.label} = {_shown(values)}", "must be finite numbers")
+        return tuple(float(v) for v in values)
 
     def _read_diagonal(self) -> tuple[float, ...]:
         text = self.gain_diagonal.value.strip().strip("[]()")
@@ -397,9 +576,9 @@ class Panel:
             values = tuple(float(v) for v in re.split(r"[,;\s]+", text) if v)
         except ValueError:
             values = ()
-        if not values:
-            raise ScenarioError("Setup", "Gain diagonal", f"'{self.gain_diagonal.value}' must be numbers separated "
-                                                          "by commas (one per task component, or one for all)")
+        if not values or not all(math.isfinite(v) for v in values):
+            raise ScenarioError("Setup", f"Gain diagonal = {_shown(self.gain_diagonal.value)}",
+                                "must be finite numbers separated by commas (one per task component, or one for all)")
         return values
 
     def write_setup(self, setup: Setup, keep_comparison: bool = False) -> None:
@@ -414,6 +593,10 @@ class Panel:
             comparisons = (*self.variants.values(), *(STEREO_COMPARISONS if stereo else COMPARISONS))
             if tuple(self.compare_with.options) != comparisons:
                 self.compare_with.options = comparisons
+            more_picked = [w.value for w in self.compare_more]
+            for widget in self.compare_more:
+                if tuple(widget.options) != (NO_RUN, *comparisons):
+                    widget.options = (NO_RUN, *comparisons)
             self.inverse.value = INVERSES[setup.inverse]
             self.rig_error.value = setup.rig_error
             # a lesson with a perfect rig has no error to scale
@@ -448,16 +631,40 @@ class Panel:
                 default = f"law {STEREO_LAWS[other]}"
             else:
                 default = "law: PBVS" if setup.law != "pbvs" else "law: IBVS"
+                if self.measured:
+                    default = "L-hat: desired L(s*)"
             keep = keep_comparison and picked in comparisons and picked != self.variant.value
             self.compare_with.value = picked if keep else self._default_variant() or default
+            for widget, value in zip(self.compare_more, more_picked):
+                widget.value = value if keep_comparison and value in comparisons else NO_RUN
+            if not keep_comparison:  # a new lesson opens with one run, as a fresh page does
+                self.compare.value = False
+                for widget in (self.compare_with, *self.compare_more):
+                    widget.disabled = True
+            for key, value in setup.controls:
+                if key in self.control_widgets:
+                    self._write_control(CONTROLS[key], self.control_widgets[key], value)
             self._enable_relevant()
+
+    def _write_control(self, control: Control, widgets: tuple[viser.GuiInputHandle, ...], value: Any) -> None:
+        """A lesson control's widgets from ``value`` (a choice's value the widget lacks is added to its options)."""
+        if control.kind == "choice" and value not in widgets[0].options:
+            widgets[0].options = (*widgets[0].options, value)
+        if control.kind in ("pose", "angles"):
+            for i, widget in enumerate(widgets):
+                widget.value = tuple(float(v) for v in value[3 * i:3 * i + 3])
+        else:
+            widgets[0].value = float(value) if control.kind in ("number", "whole") else value
 
     def set_lesson(self, scenario: Scenario) -> None:
         """What the lesson offers: its target's feature types (only "points" when its task selects points,
         ``features.points``), its variants in the Variant picker (lesson's run first) and, through
-        ``write_setup``, in Compare."""
+        ``write_setup``, in Compare; its own controls in the "This lesson" folder."""
         self.set_target_kind(scenario.target.kind, points_only=scenario.task_points is not None)
+        self._build_controls(scenario)
         self.task_points = scenario.task_points is not None
+        #: features measured in the rendered image: PBVS would need a pose estimate, so Compare starts elsewhere
+        self.measured = scenario.measurement.source == "image" and scenario.measurement.pose != "estimated"
         self.variants = {name: label for name, (label, _) in scenario.lesson.variants.items()}
         with self.syncing_widgets():
             options = (LESSON_RUN, *self.variants.values())
@@ -484,20 +691,44 @@ class Panel:
             if tuple(self.features.options) != options:
                 self.features.options = options
 
-    def comparison(self) -> tuple[str, dict[str, str | None]] | None:
+    def comparison(self) -> tuple[str, dict[str, Any]] | None:
         """(label, overrides) of the second run, or None when not comparing (a value None removes the key).
 
         A variant of the lesson comes as ``{VARIANT_KEY: name}``: the session runs that variant as the lesson
         sets it, from the same start."""
+        runs = self.comparisons_picked()
+        return runs[0] if runs else None
+
+    def comparisons_picked(self) -> list[tuple[str, dict[str, Any]]]:
+        """(label, overrides) of each run compared with the shown one (the second, then a third and a fourth
+        when picked); empty when not comparing."""
         if not self.compare.value:
-            return None
-        key, value = self.comparisons[self.compare_with.value]
-        change: dict[str, str | None] = {key: value}
+            return []
+        out = []
+        for widget in (self.compare_with, *self.compare_more):
+            if widget is not self.compare_with and widget.value == NO_RUN:
+                continue
+            if widget.value not in self.comparisons:
+                raise ScenarioError("Setup", f"{widget.label} = {_shown(widget.value)}",
+                                    f"is not one of {_listed(tuple(self.comparisons))}")
+            out.append((widget.value, self._change(*self.comparisons[widget.value])))
+        return out
+
+    def _change(self, key: str, value: Any) -> dict[str, Any]:
+        """The overrides of one compared run: ``key`` set to ``value`` (scaled from the run shown, for ×2 and
+        ×½), and what that change implies."""
+        if value in _FACTORS:
+            if key == "control.gain" and (self.has_diagonal or self.torque):
+                raise ScenarioError("Setup", f"Compare: gain {value}", "this lesson's gain is a matrix or a PD "
+                                    "law's: compare another setting")
+            shown = float(self.gain.value if key == "control.gain" else self.dt.value)
+            value = round(shown * _FACTORS[value], 6)
+        change: dict[str, Any] = {key: value}
         if self.stereo and key == "control.law" and value != "point_2d_z_direct":
             change["control.as_printed"] = None  # a reading of eq. (18), meaningless for the other laws
         if self.task_points and key == "control.law" and value != "ibvs":
             change["features.points"] = None  # the points a task selects are IBVS's (as the lesson's variants do)
-        return self.compare_with.value, change
+        return change
 
     def show_lesson(self, title: str, scenario: Scenario) -> None:
         with self.syncing_widgets():
@@ -505,10 +736,86 @@ class Panel:
             self.text.content = lesson_markdown(scenario)
 
     def show_timeline(self, k: int, last: int) -> None:
+        """The timeline at frame k of ``last``, and the start pose's boxes at the start of the run shown."""
         with self.syncing_widgets():
             if self.timeline.max != max(last, 1):
                 self.timeline.max = max(last, 1)
             self.timeline.value = min(k, last)
+            self._show_start()
+
+    def _show_start(self) -> None:
+        """The start pose's boxes (a lesson control) hold the start of the first run shown: the lesson's, a
+        dragged one, a Basin cell's; when a start is dragged, the drag wins and the boxes show it."""
+        widgets = self.control_widgets.get(START_KEY)
+        runs = self.session.runs
+        if widgets is None or not runs:
+            return
+        start = tuple(float(v) for v in runs[0].scenario.start)
+        position, angles = widgets
+        position.value, angles.value = start[:3], start[3:]
+
+    # ------------------------------------------------------------------ the lesson's own controls
+
+    def _build_controls(self, scenario: Scenario) -> None:
+        """The "This lesson" folder for ``scenario``: the old lesson's widgets removed, a widget per own control
+        (``lesson_controls.CONTROLS``), then the Setup widgets its other controls name; hidden when empty."""
+        for widgets in self.control_widgets.values():
+            for widget in widgets:
+                self._good.pop(id(widget), None)
+                self._whole.discard(id(widget))
+                widget.remove()
+        if self.controls_note is not None:
+            self.controls_note.remove()
+        self.control_widgets, self.controls_note = {}, None
+        own, labels = own_controls(scenario), setup_labels(scenario)
+        with self.lesson_folder:
+            for control in own:
+                widgets = self._add_control(control, scenario)
+                self.control_widgets[control.key] = widgets
+                for widget in widgets:
+                    self._good[id(widget)] = widget.value
+                    if control.kind == "whole":
+                        self._whole.add(id(widget))
+                    self._wire_control(control, widget)
+            if labels:
+                named = ", ".join(f"**{html.escape(label, quote=False)}**" for label in labels)
+                self.controls_note = self.gui.add_markdown(f"In the Setup folder: {named}")
+        self.lesson_folder.visible = bool(own or labels)
+
+    def _add_control(self, control: Control, scenario: Scenario) -> tuple[viser.GuiInputHandle, ...]:
+        """The widgets of one control, holding the lesson's value (``lesson_controls.value_in``)."""
+        gui, value, hint = self.gui, value_in(scenario, control.key), control.hint
+        if control.kind == "choice":
+            return (gui.add_dropdown(control.label, options_for(scenario, control), initial_value=value, hint=hint),)
+        if control.kind == "bool":
+            return (gui.add_checkbox(control.label, bool(value), hint=hint),)
+        if control.kind in ("number", "whole"):  # a float, so that a client's fraction is refused, not cut
+            return (gui.add_number(control.label, float(value), min=control.low, max=control.high,
+                                   step=control.step, hint=hint),)
+        if control.kind == "angles":
+            return (gui.add_vector3(control.label, tuple(float(v) for v in value), min=(control.low,) * 3,
+                                    max=(control.high,) * 3, step=control.step, hint=hint),)
+        return (gui.add_vector3(f"{control.label} x, y, z (m)", tuple(float(v) for v in value[:3]),
+                                min=(-POSE_REACH_M,) * 3, max=(POSE_REACH_M,) * 3, step=POSE_STEP_M, hint=hint),
+                gui.add_vector3(f"{control.label} θu x, y, z (deg)", tuple(float(v) for v in value[3:]),
+                                min=(-POSE_ANGLE_DEG,) * 3, max=(POSE_ANGLE_DEG,) * 3, step=POSE_STEP_DEG,
+                                hint=hint))
+
+    def _wire_control(self, control: Control, widget: viser.GuiInputHandle) -> None:
+        @widget.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if self._accepted(event) and not self._quiet():
+                self._control_changed(control)
+
+    def _control_changed(self, control: Control) -> None:
+        """A lesson control changed: the start pose moves the start as a drag does; any other key simulates the
+        run again (the session builds the scene again when the key is one it is built from)."""
+        session = self.session
+        if control.key == START_KEY:
+            position, angles = self.control_widgets[START_KEY]
+            session.load_start(tuple(float(v) for v in (*position.value, *angles.value)))
+            return
+        session.setup_changed()  # a key the scene is built from (the goal, the camera model) rebuilds it there
 
 
 def run_label(scenario: Scenario) -> str:
@@ -523,7 +830,8 @@ def run_label(scenario: Scenario) -> str:
 
 
 def scenario_for(base: Scenario, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
-    """The lesson's scenario with the Setup folder's values (and a dragged start pose) written in."""
+    """The lesson's scenario with the Setup folder's values, the lesson's own controls (``Setup.controls``, as
+    overrides of the values that differ from the lesson's) and a dragged start pose written in."""
     raw = copy.deepcopy(dict(base.raw))
     if base.stereo is not None:
         _write_rig_setup(raw, setup)
@@ -531,7 +839,7 @@ def scenario_for(base: Scenario, setup: Setup, start: tuple[float, ...] | None) 
         _write_camera_setup(raw, setup)
     if start is not None:
         write_start(raw, start)
-    return load_scenario(raw, source=base.source)
+    return load_scenario(raw, source=base.source, overrides=overrides(base, setup.controls))
 
 
 def write_start(raw: dict, start: tuple[float, ...]) -> None:

@@ -37,6 +37,8 @@ the depth plot: each point's |Z-hat - Z| in metres against time, on a log scale
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import re
 
@@ -48,11 +50,13 @@ from ..features.registry import FEATURE_TYPES
 from ..sim import Result
 from ..views import DepthErrors
 from ..views.plots import (TRANSLATION_NAMES, AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot,
-                           estimate_plot, feature_error_plot, log_ticks, run_mark, twist_plots)
+                           estimate_plot, feature_error_plot, ghost_error, log_ticks, run_mark, twist_plots)
 from ..views.robots import RobotDrawing, command_units
 from . import palette
 
 PLOT_POINTS = 300
+#: the name of the previous run's error in the error plot
+GHOST_LABEL = "before the change"
 #: the translation plot's series of one free-camera run (the rotation plot's are ωx, ωy, ωz)
 VELOCITY_LABELS = TRANSLATION_NAMES
 #: what uPlot leaves undrawn after a run's end (it draws NaN as a plunge; +inf maps off the canvas)
@@ -115,6 +119,22 @@ def _axes(label: str, ticks: AxisTicks) -> tuple[up.Axis, up.Axis]:
             up.Axis(label=label, ticks={"show": False}, splits=ticks.ticks, values=ticks.labels, size=52))
 
 
+def scaled_axes(axes, scale: float) -> tuple:  # type: ignore[no-untyped-def]
+    """``axes`` with their tick and label fonts, and the room they take, ``scale`` times uPlot's (projector
+    mode: uPlot draws axes on a canvas, which the page's CSS does not scale)."""
+    if scale == 1.0:
+        return tuple(axes)
+    out = []
+    for axis in axes:
+        axis = dict(axis)
+        axis["font"] = f"{12 * scale:.0f}px system-ui, sans-serif"
+        axis["labelFont"] = f"bold {12 * scale:.0f}px system-ui, sans-serif"
+        axis["size"] = round(axis.get("size", 50) * scale)
+        axis["labelSize"] = round(axis.get("labelSize", 20) * scale)
+        out.append(up.Axis(**axis))  # type: ignore[misc]
+    return tuple(out)
+
+
 def _empty_plot(gui, series: str, title: str, height: int, visible: bool = True):  # type: ignore[no-untyped-def]
     """A plot of one placeholder curve, filled by ``show_runs``."""
     return gui.add_uplot(
@@ -123,14 +143,15 @@ def _empty_plot(gui, series: str, title: str, height: int, visible: bool = True)
         legend=LEGEND, height=height, padding=PADDING, visible=visible)
 
 
-def _set(plot: viser.GuiUplotHandle, curves: PlotCurves, series: list[up.Series], duration: float) -> None:
+def _set(plot: viser.GuiUplotHandle, curves: PlotCurves, series: list[up.Series], duration: float,
+         text_scale: float = 1.0) -> None:
     """Show the core's ``curves`` in ``plot``: title, series, fixed scales, axes (each option change rebuilds
     the chart in the browser: only changed options are sent)."""
     full = (up.Series(label="t (s)"), *series)
     if full != tuple(plot.series):
         plot.series = full
     plot.scales = {"x": _x_scale(duration), "y": _y_scale(curves.ticks)}
-    axes = _axes(curves.axis_label, curves.ticks)
+    axes = scaled_axes(_axes(curves.axis_label, curves.ticks), text_scale)
     if axes != tuple(plot.axes or ()):
         plot.axes = axes
     if plot.title != curves.title:
@@ -204,6 +225,11 @@ class Plots:
         """The plots in the current GUI container; the feature plot in ``features_tab``."""
         self.gui = gui
         self.runs: list[Result] = []
+        #: the axes' fonts over uPlot's own (projector mode: ``Session.set_projector``)
+        self.text_scale = 1.0
+        #: the run before the last change of a setting, and its error as the error plot draws it
+        self.ghost: Result | None = None
+        self.ghost_curve: np.ndarray | None = None
         self.error = _empty_plot(gui, "||e||", "Error norm ||e|| (log scale)", 210)
         #: the translation velocity of a twist (a free camera's, an end-effector's), or a robot's commands
         self.velocity = _empty_plot(gui, "vx", "Camera translation v (m/s)", 190)
@@ -238,17 +264,27 @@ class Plots:
 
     def show_runs(self, runs: list[Result], labels: list[str],
                   robots: list[RobotDrawing | None] | None = None,
-                  depths: list[DepthErrors | None] | None = None) -> None:
+                  depths: list[DepthErrors | None] | None = None, ghost: Result | None = None) -> None:
         """New runs (1 to 4): series, names, units and the time range; ``robots[r]`` the drawing of run r's
-        robot (or None), ``depths[r]`` its depth estimate's error (or None)."""
+        robot (or None), ``depths[r]`` its depth estimate's error (or None); ``ghost`` the run shown before the
+        last change of a setting, whose error is drawn whole, faded (``views.plots.ghost_error``)."""
         self.runs = runs
         self.robots = list(robots) if robots is not None else [None] * len(runs)
         self.depths = list(depths) if depths is not None else [None] * len(runs)
         duration = max(r.time for r in runs)
         error = error_plot(runs, labels)
-        _set(self.error, error, _run_series(error), duration)
+        self.ghost = ghost
+        self.ghost_curve = ghost_error(error, runs, ghost)
+        error_series = _run_series(error)
+        if self.ghost_curve is not None and ghost is not None:
+            error = dataclasses.replace(error, ticks=log_ticks(np.concatenate([*error.curves, self.ghost_curve])))
+            error_series.append(up.Series(label=GHOST_LABEL, stroke=palette.css(palette.GHOST_RUN), width=1.5,
+                                          **_dash((6.0, 4.0))))
+        error_duration = max(duration, ghost.time) if self.ghost_curve is not None and ghost is not None \
+            else duration
+        _set(self.error, error, error_series, error_duration, self.text_scale)
         condition = condition_plot(runs, labels)
-        _set(self.condition, condition, _run_series(condition), duration)
+        _set(self.condition, condition, _run_series(condition), duration, self.text_scale)
         self.curves = {"error": error, "condition": condition}
 
         self.twist_command = all(_is_twist(r) for r in runs)
@@ -256,8 +292,8 @@ class Plots:
         if self.twist_command:
             self.command_runs = (list(range(len(runs))), [])
             translation, rotation = twist_plots(runs, labels)
-            _set(self.velocity, translation, _twist_series(translation), duration)
-            _set(self.rotation, rotation, _twist_series(rotation), duration)
+            _set(self.velocity, translation, _twist_series(translation), duration, self.text_scale)
+            _set(self.rotation, rotation, _twist_series(rotation), duration, self.text_scale)
             self.curves.update(translation=translation, rotation=rotation)
             self.command_second.visible = False
         else:
@@ -271,14 +307,15 @@ class Plots:
         self._joint_plot(labels, duration)
 
         features = feature_error_plot(runs, labels)
-        _set(self.features, features, feature_series(runs[0].scenario.features, features.names), duration)
+        _set(self.features, features, feature_series(runs[0].scenario.features, features.names), duration,
+             self.text_scale)
         self.curves["features"] = features
 
         estimate = estimate_plot(runs, labels)
         self.estimate_runs = list(estimate.runs) if estimate is not None else []
         self.estimate.visible = estimate is not None
         if estimate is not None:
-            _set(self.estimate, estimate, _run_series(estimate), duration)
+            _set(self.estimate, estimate, _run_series(estimate), duration, self.text_scale)
             self.curves["estimate"] = estimate
         self._depth_plot(labels, duration)
 
@@ -302,7 +339,7 @@ class Plots:
             self.depth.series = tuple(series)
         ticks = log_ticks(np.concatenate([self.depths[r].error.reshape(-1) for r in self.depth_runs]))  # type: ignore[union-attr]
         self.depth.scales = {"x": _x_scale(duration), "y": _y_scale(ticks)}
-        self.depth.axes = _axes("|Z-hat - Z| (m)", ticks)
+        self.depth.axes = scaled_axes(_axes("|Z-hat - Z| (m)", ticks), self.text_scale)
         self.depth.title = "Depth estimate error |Z-hat - Z| (m, log scale)" + (
             ": " + ", ".join(f"{run_mark(r)} {labels[r]}" for r in self.depth_runs) if comparing else "")
 
@@ -330,7 +367,7 @@ class Plots:
         ticks = command_ticks([runs[r].command for r in members])
         plot.scales = {"x": _x_scale(duration), "y": _y_scale(ticks)}
         unit_words = ", ".join(units_seen)
-        axes = _axes(unit_words or "command", ticks)
+        axes = scaled_axes(_axes(unit_words or "command", ticks), self.text_scale)
         if tuple(axes) != tuple(plot.axes or ()):
             plot.axes = axes
         first = runs[members[0]]
@@ -386,6 +423,7 @@ class Plots:
         if tuple(series) != tuple(self.joints.series):
             self.joints.series = tuple(series)
         self.joints.scales = scales
+        axes = scaled_axes(axes, self.text_scale)
         if tuple(axes) != tuple(self.joints.axes or ()):
             self.joints.axes = tuple(axes)
         words = ", ".join(f"{u}" for u in JOINT_AXES if u in units)
@@ -402,10 +440,11 @@ class Plots:
         if len(idx) == 1:  # uPlot wants two samples to draw a line
             idx = np.repeat(idx, 2)
         t = longest.t[idx]
-        for name, plot, log in (("error", self.error, True), ("condition", self.condition, True),
-                                ("features", self.features, False), ("estimate", self.estimate, True)):
+        for name, plot, log in (("condition", self.condition, True), ("features", self.features, False),
+                                ("estimate", self.estimate, True)):
             if name in self.curves:
                 plot.data = (t, *self._measured(self.curves[name], idx, log))
+        self._show_error(k)
         if self.depth_runs:
             columns = []
             for r in self.depth_runs:
@@ -424,12 +463,29 @@ class Plots:
                 if members:
                     self._show_commands(plot, members, k)
 
-    def _measured(self, curves: PlotCurves, idx: np.ndarray, log: bool) -> list[np.ndarray]:
+    def _show_error(self, k: int) -> None:
+        """The error plot up to iteration k, and the ghost's error whole (its time axis as long as both)."""
+        ghost, curve = self.ghost, self.ghost_curve
+        if ghost is None or curve is None:
+            longest = max(self.runs, key=lambda r: r.iterations)
+            idx = _samples(k + 1)
+            idx = np.repeat(idx, 2) if len(idx) == 1 else idx
+            self.error.data = (longest.t[idx], *self._measured(self.curves["error"], idx, True))
+            return
+        last = max(k, ghost.iterations)
+        idx = _samples(last + 1)
+        idx = np.repeat(idx, 2) if len(idx) == 1 else idx
+        t = idx * ghost.dt  # the runs of a tab share dt (a change of dt leaves no ghost)
+        self.error.data = (t, *self._measured(self.curves["error"], idx, True, until=k),
+                           _log_column(curve, idx, len(curve) - 1))
+
+    def _measured(self, curves: PlotCurves, idx: np.ndarray, log: bool, until: int | None = None) -> list[np.ndarray]:
         """The columns of a plot of measured quantities (one sample per iteration) at the samples ``idx``; a run
-        ends at its last measurement (GAP after it), and a log plot leaves zero, NaN and negatives undrawn."""
+        ends at its last measurement or at iteration ``until`` (GAP after it), and a log plot leaves zero, NaN
+        and negatives undrawn."""
         columns = []
         for curve, r in zip(curves.curves, curves.runs):
-            last = min(len(curve), self.runs[r].iterations + 1) - 1
+            last = min(len(curve), self.runs[r].iterations + 1, (until + 1) if until is not None else len(curve)) - 1
             column = _log_column(curve, idx, last) if log else _column(curve, idx, last)
             column[~np.isfinite(column)] = GAP
             columns.append(column)

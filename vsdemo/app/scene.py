@@ -24,6 +24,7 @@ What the student sees, and the scene names it uses:
   along ``/target_path/0`` (its whole path), ``/goal`` rides with it (``show_frame``);
 - a planned reference (``[planning]``): ``/plan/0/path`` the planned camera path, ``/plan/0/camera`` a
   ghost frustum at the planned camera of the frame shown;
+- ``/ghost/path``: the camera path of the run shown before the last change of a setting, faded grey;
 - ``/virtual_link/0``: the goal's virtual link (arrows for free translations, axes with a ring for free
   rotations, tagged T1.., R1.., whose words the panel lists), riding with the target when it moves.
 
@@ -77,10 +78,12 @@ def matrix_from_wxyz_position(wxyz: np.ndarray, position: np.ndarray) -> np.ndar
 
 
 class PosedScene:
-    """A ``viser.SceneApi`` whose ``add_*`` calls always send the new node's pose, even the default one."""
+    """A ``viser.SceneApi`` whose ``add_*`` calls always send the new node's pose, even the default one, and
+    whose labels are ``label_scale`` times their size (projector mode)."""
 
     def __init__(self, scene: viser.SceneApi):
         self._scene = scene
+        self.label_scale = 1.0
 
     def __getattr__(self, name: str):
         attribute = getattr(self._scene, name)
@@ -88,6 +91,8 @@ class PosedScene:
             return attribute
 
         def add(*args, **kwargs):
+            if name == "add_label":
+                kwargs["font_screen_scale"] = kwargs.get("font_screen_scale", 1.0) * self.label_scale
             handle = attribute(*args, **kwargs)
             send_pose(handle)
             return handle
@@ -143,7 +148,8 @@ class SceneView:
         self._time_varying_reset()
 
     def _time_varying_reset(self) -> None:
-        """No planned path, target path or virtual link drawn (the scene was just cleared)."""
+        """No planned path, target path, virtual link or ghost drawn (the scene was just cleared)."""
+        self.ghost_path: viser.LineSegmentsHandle | None = None
         self.goal: viser.CameraFrustumHandle | None = None
         #: one per run: (planned path, ghost camera or None), or None for a run without a plan
         self.plans: list[tuple[viser.LineSegmentsHandle, viser.CameraFrustumHandle | None] | None] = []
@@ -328,6 +334,20 @@ class SceneView:
                 thickness_units="screen"))
 
     # ------------------------------------------------------------------ time-varying runs, virtual links
+
+    def show_ghost(self, path: np.ndarray | None) -> None:
+        """The camera path of the run shown before the last change of a setting, faded (None: none)."""
+        if path is None:
+            if self.ghost_path is not None:
+                self.ghost_path.remove()
+                self.ghost_path = None
+            return
+        segments = _segments(path)
+        if self.ghost_path is not None:
+            self.ghost_path.points = segments
+            return
+        self.ghost_path = self.scene.add_line_segments("/ghost/path", segments, palette.GHOST_RUN, thickness=1.5,
+                                                       thickness_units="screen")
 
     def show_target_paths(self, paths: list[np.ndarray | None]) -> None:
         """A moving target's whole path per run ((K+1, 3) m, or None: that run's target stays or moves as run

@@ -27,6 +27,7 @@ import viser
 
 from ..scenario import ScenarioError, load_scenario
 from . import viser_fixes
+from .basin_tab import shutdown_workers
 from .player import Player
 from .session import Session
 
@@ -112,6 +113,7 @@ class App:
         for session in sessions:
             session.close()
         self.player.stop()
+        shutdown_workers()  # the Basin tab's sweep process
         self.server.stop()
 
 

@@ -19,6 +19,11 @@ the planned camera in 3D, its planned image tracks (dashed) and s*(t) as the des
 and its figures under the image; an on-line depth estimate adds the depth plot; "Virtual link" draws the
 goal's free motions (all from ``vsdemo.views``: ``time_varying.py``, ``virtual_links.py``).
 
+After a change of a setting the run shown before it stays drawn faded (its path, its error: the "ghost").
+"Keep and share" (``share.py``) sends the run as files and holds its link; "Display" (``viewpoint.py``)
+frames the 3D view and switches projector mode; the page's script (``page_script.py``) adds keys and opens
+links (``apply_link``). A tab opened on the default lesson shows a "Start here" card.
+
 The camera image (frustum and panel) is either the schematic outline or the
 image rendered by the core (``vsdemo.views.rendered_image``); each run's
 drawing, renders included, is kept by its ``Run`` (``run.py``). The "Image
@@ -47,10 +52,11 @@ import numpy as np
 import viser
 
 from ..geometry import pose_from_vector, pose_to_vector
-from ..lessons import LessonEntry, catalogue
+from ..lessons import DEFAULT_LESSON, LessonEntry, catalogue
+from ..limits import APP_MAX_ITERATIONS
 from ..scenario import Scenario, ScenarioError, load_scenario
-from .. import views
-from ..status import describe, error_words
+from .. import export, views
+from ..status import describe, error_words, format_condition
 from . import image_view, palette, two_views
 from ..views.robots import robot_floor, robot_viewpoint
 from ..views.virtual_links import link_legend
@@ -63,11 +69,24 @@ from .plots import Plots
 from .processing_tab import ProcessingTab
 from .basin_tab import BasinTab
 from .scene import SceneView, matrix_from_wxyz_position
+from .page_script import page_script_html
 from .share import ShareFolder
 from .viewpoint import ViewFolder
 
 
 LOG = logging.getLogger("vsdemo.app")
+
+#: projector mode: the page's text (its root font size, which every size of the page follows), the 3D labels
+#: and the plots' axes this many times their size, the side panels wider (px)
+PROJECTOR_SCALE = 1.6
+#: viser's page sets its root font size to 14.8 px
+PROJECTOR_STYLE = f"<style>html {{ font-size: {14.8 * PROJECTOR_SCALE:.1f}px !important; }}</style>"
+PANEL_WIDTHS = {"normal": (400, 440), "projector": (470, 540)}
+#: the card a tab opened on the default lesson shows first
+INTRO_TITLE = "Start here"
+INTRO = ("Left: pick a lesson, read its status, press Play (or Space). Middle: the 3D scene; drag the start "
+         "camera's handles and the run is simulated again from there. Right: what the camera sees, the error, "
+         "the velocities. Change a setting in Setup and watch both at once. Press ? for the keys.")
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
 
@@ -115,6 +134,8 @@ class Session:
         self.lesson_path = Path(lesson_path)
         self.start: tuple[float, ...] | None = None  # a dragged start pose, or None for the lesson's
         self.runs: list[Run] = []
+        self._scene_built_for: tuple = ()  # what the scene was built from (``_scene_keys`` but the start)
+        self.ghost: Run | None = None  # the run shown before the last change of a setting (drawn faded)
         self.error: str | None = None
         self.k = 0
         self.position = 0.0  # playback position in iterations (fractional)
@@ -132,9 +153,11 @@ class Session:
         self.rendered_view = False  # the camera image: rendered by the core (True) or schematic
         self.show_link = False  # draw the goal's virtual link ("Virtual link")
         self.follow = False  # keep the 3D view behind the current camera ("Follow the camera")
+        self.projector = False  # text, labels and plots sized for a room ("Projector mode")
         self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
         self._pending: dict[str, Any] = {}
         self._fault: str | None = None  # the words of the last unexpected error shown (``_report``)
+        self.intro: viser.NotificationHandle | None = None  # the "Start here" card of the default lesson
         #: counts the lessons opened in this tab: a start pose dragged in one lesson never lands in the next
         self.generation = 0
         self._busy = False
@@ -147,7 +170,7 @@ class Session:
             self.panel = Panel(client.gui, self, self.lessons, self.base.title)
             #: "Keep and share": the run shown as a scenario file, CSV, JSON, a picture (``share.py``)
             self.share = ShareFolder(client.gui, self)
-            #: "3D view": Reset view, its viewpoints, Follow the camera (``viewpoint.py``)
+            #: "Display": Reset view, its viewpoints, Follow the camera, Projector mode (``viewpoint.py``)
             self.view = ViewFolder(client.gui, self)
             self.image_panel = client.gui.add_panel()
             camera_tab = self.image_panel.add_tab("Camera view", viser.Icon.CAMERA)
@@ -181,10 +204,13 @@ class Session:
             self.scene = SceneView(client.scene, self._start_moved)
             self.robots = Robots(client)
             self._open(self.base, self.lesson_path)
+            #: the page's style sheet: empty, or projector mode's sizes
+            self.style = client.gui.add_html("")
+            #: the page's keyboard shortcuts and links (``page_script.py``)
+            client.gui.add_html(page_script_html())
         client.gui.main_panel.dock_left()
-        client.gui.main_panel.set_width(400)
         self.image_panel.dock_right()
-        self.image_panel.set_width(440)
+        self._size_panels()
 
     # ------------------------------------------------------------------ lessons and settings
 
@@ -202,14 +228,50 @@ class Session:
         with self.lock:
             self._open(scenario, path)
 
-    def _open(self, scenario: Scenario, path: Path) -> None:
-        """A new lesson: its scene, its settings in the widgets, its text, a fresh run."""
+    @_guarded("opening a link")
+    def apply_link(self, query: str) -> None:
+        """Open the lesson of a page link with its settings (``?lesson=NAME&set=KEY=VALUE...``); a link that
+        cannot be opened says why in the status and leaves the tab as it was."""
+        try:
+            name, overrides = export.read_link(query)
+            entry = next((e for e in self.lessons if e.name == name), None)
+            if entry is None:
+                raise ValueError(f'no lesson "{name}"; lessons: {", ".join(e.name for e in self.lessons)}')
+            scenario = load_scenario(entry.path, overrides=overrides)
+            _refuse_in_the_app(scenario)
+        except ScenarioError as error:
+            with self.lock:
+                self.error = f"this link cannot be opened: {error_message(error)}"
+                self._show_status()
+            return
+        except ValueError as error:
+            with self.lock:
+                self.error = f"this link cannot be opened: {error}"
+                self._show_status()
+            return
+        with self.lock:
+            self._open(scenario, entry.path, load_scenario(entry.path))
+            if self.panel.lesson.value != scenario.title:
+                with self.panel.syncing_widgets():
+                    self.panel.lesson.value = scenario.title
+
+    def _open(self, scenario: Scenario, path: Path, file_scenario: Scenario | None = None) -> None:
+        """A new lesson: its scene, its settings in the widgets, its text, a fresh run (``file_scenario``: the
+        lesson as its file says, when ``scenario`` is it with a link's settings)."""
         self.playing = False
         self.generation += 1
+        if self.intro is not None:  # the first-visit card belongs to the default lesson
+            self.intro.remove()
+            self.intro = None
+        if Path(path).stem == DEFAULT_LESSON:  # where things are, what to do
+            self.intro = self.client.add_notification(INTRO_TITLE, INTRO, with_close_button=True)
         with self._pending_lock:  # a drag still queued belongs to the old lesson
             self._pending.pop("start", None)
         self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
         self.lesson_scenario, self.variant = scenario, None
+        # what a link's settings are counted from: the lesson's file as the Setup folder writes it
+        file_scenario = scenario if file_scenario is None else file_scenario
+        self.link_reference = scenario_for(file_scenario, Setup.from_scenario(file_scenario), None)
         self.runs = []  # the old lesson's runs do not belong to the new scene
         # measured features: the learner sees the image they are measured on; else the coloured outline
         self.rendered_view = scenario.measurement.source == "image"
@@ -240,6 +302,7 @@ class Session:
                          moving_target=scenario.camera_mount == "eye_to_hand",
                          tracking=scenario.target_motion is not None and scenario.camera_mount != "eye_to_hand")
         self.robots.forget()  # the reset took the robots with it
+        self._scene_built_for = _scene_keys(scenario)[1:]  # what the scene depends on, but the start (dragged)
 
     @_guarded("choosing a variant")
     def choose_variant(self, name: str | None) -> None:
@@ -259,6 +322,8 @@ class Session:
                 if rebuild:  # another target, goal, start or camera: the scene from scratch, no stale run in it
                     self.runs = []
                     self._build_scene(base)
+                # the feature types the variant's target can take (a variant may change the target)
+                self.panel.set_target_kind(base.target.kind, points_only=base.task_points is not None)
                 self.panel.write_setup(Setup.from_scenario(base), keep_comparison=True)
                 self._simulate()
 
@@ -286,6 +351,27 @@ class Session:
             camera.up_direction = tuple(float(v) for v in up)
             camera.position = tuple(float(v) for v in position)
             camera.look_at = tuple(float(v) for v in look_at)
+
+    @_guarded("switching projector mode")
+    def set_projector(self, on: bool) -> None:
+        """Projector mode (True): every text of the page, the 3D view's labels and the plots' axes
+        ``PROJECTOR_SCALE`` times larger, the side panels wider; the scene and the plots drawn again."""
+        with self.lock:
+            self.projector = bool(on)
+            scale = PROJECTOR_SCALE if self.projector else 1.0
+            with self.client.atomic():
+                self.style.content = PROJECTOR_STYLE if self.projector else ""
+                self._size_panels()
+                self.scene.scene.label_scale = scale
+                self.plots.text_scale = scale
+                self.runs = []  # the scene from scratch, its labels at their new size
+                self._build_scene(self.base)
+                self._simulate()
+
+    def _size_panels(self) -> None:
+        left, right = PANEL_WIDTHS["projector" if self.projector else "normal"]
+        self.client.gui.main_panel.set_width(left)
+        self.image_panel.set_width(right)
 
     @_guarded("following the camera")
     def set_follow(self, follow: bool) -> None:
@@ -364,6 +450,7 @@ class Session:
                         if generation != self.generation:  # dragged in a lesson that is no longer open
                             continue
                         self.start = start
+                    self._show_busy()
                     self._simulate()
         except BaseException:
             with self._pending_lock:
@@ -376,10 +463,10 @@ class Session:
         try:
             setup = self.panel.read_setup()
             scenario = self.scenario_for(setup, self.start)
+            _refuse_in_the_app(scenario)
             runs = [Run(self._run_label(scenario, setup), scenario, simulate(scenario))]
-            comparison = self.panel.comparison()
-            if comparison is not None:
-                label, change = comparison
+            rebuild = _scene_keys(scenario)[1:] != self._scene_built_for  # a lesson control moved the goal, ...
+            for label, change in self.panel.comparisons_picked():
                 if VARIANT_KEY in change:  # one of the lesson's variants, as the lesson sets it, from the same start
                     second = with_start(self.lesson_scenario.variant(str(change[VARIANT_KEY])), self.start)
                     second_label = label
@@ -388,8 +475,9 @@ class Session:
                 else:
                     second = scenario.with_overrides(change)
                     second_label = run_label(second)
-                    if second_label == runs[0].label:  # a setting the label does not name: say which, or that none is
+                    if second_label in [run.label for run in runs]:  # a setting the label does not name: say which
                         second_label += " (same settings)" if second.raw == scenario.raw else f" ({label})"
+                _refuse_in_the_app(second)
                 runs.append(Run(second_label, second, simulate(second)))
         except ScenarioError as error:
             self.error = error_message(error)
@@ -401,6 +489,15 @@ class Session:
             return
         self.simulations += 1
         self.error = None
+        # the run shown before this change, drawn faded (its path, its error): "double the gain" becomes visible;
+        # none after a new lesson or a new scene (the runs were cleared) or a change of dt (another time axis)
+        if rebuild:  # the goal, the camera or the target changed: the scene from scratch, no run of the old one
+            self.runs = []
+            with self.client.atomic():
+                self._build_scene(runs[0].scenario)
+        previous = self.runs[0] if self.runs else None
+        self.ghost = previous if previous is not None and previous.scenario.raw != runs[0].scenario.raw and \
+            previous.result.dt == runs[0].result.dt else None
         self.runs = runs
         # the camera image can be the core's render only when every run's camera can be rendered
         self.camera_image.disabled = not all(run.drawing.renders for run in runs)
@@ -414,15 +511,25 @@ class Session:
             self.scene.show_target_paths([run.target_path if r == 0 or not _same_path(run, first) else None
                                           for r, run in enumerate(runs)])
             self.scene.show_plans([run.planned for run in runs])
+            self.scene.show_ghost(self.ghost.path if self.ghost is not None else None)
             self._show_links()
             plan = first.planned
             self.plan_text.visible = plan is not None and bool(plan.readout)
             self.plan_text.content = plan.readout if plan is not None else ""
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs],
-                                 [run.robot for run in runs], [run.depth for run in runs])
+                                 [run.robot for run in runs], [run.depth for run in runs],
+                                 ghost=self.ghost.result if self.ghost is not None else None)
             self.position = 0.0
             self._show(0)
+        sets, unsets = export.setting_changes(self.link_reference, first.scenario)
+        self.share.show_link(export.link_query(self.lesson_path.stem, sets, unsets))
         self.last_simulate_seconds = time.perf_counter() - started
+
+    def _show_busy(self) -> None:
+        """Say that the run is being simulated again (a fast one replaces these words before they are sent: a
+        message window is 1/60 s; a slow one, a measured-image run of seconds, shows them meanwhile)."""
+        self.panel.status.content = status_html([], "simulating the run again with the new settings…", None, ())
+        self.client.flush()
 
     def _run_label(self, scenario: Scenario, setup: Setup) -> str:
         """The shown run's name: the variant's label (saying when the Setup folder changed it), or its law."""
@@ -557,6 +664,7 @@ class Session:
                 return False
             if done:  # after the last frame is shown: whoever sees playing = False sees the end too
                 self.playing = False
+                self._show_status()  # the page's script reads that the tab no longer plays
             return True
 
     def _report(self, error: BaseException, doing: str) -> None:
@@ -677,7 +785,8 @@ class Session:
             first = self.runs[0].result
             f0 = self.runs[0].frame(self.k)
             readout = (f"iteration {self.k} of {self.last} · t = {self.k * first.dt:.2f} s · "
-                       f"{error_words(first, float(first.error_norm[f0]))}")
+                       f"{error_words(first, float(first.error_norm[f0]))} · "
+                       f"cond(L-hat) = {format_condition(float(first.condition[f0]))}")
             for run in self.runs:
                 error = run.result.estimate_error
                 if error is not None:
@@ -688,7 +797,12 @@ class Session:
             notes = self.runs[0].scenario.notes
         else:
             readout, notes = "no run", ()
-        self.panel.status.content = status_html(statuses, readout, self.error, notes)
+        error = self.error
+        if error and self.runs and error != self._fault:  # a refused setting: what the scene still shows
+            error += " (the scene shows the last run that could be simulated)"
+        # the page's script reads whether the tab plays (Space: play or pause)
+        self.panel.status.content = status_html(statuses, readout, error, notes).replace(
+            '<div id="vs-status"', f'<div id="vs-status" data-playing="{int(self.playing)}"', 1)
 
     # ------------------------------------------------------------------ end
 
@@ -702,6 +816,15 @@ class Session:
             self.runs = []
         if self._own_player:
             self.player.stop()
+
+
+def _refuse_in_the_app(scenario: Scenario) -> None:
+    """A run too long for a server that a class shares is refused before it starts (``vsdemo run`` runs it)."""
+    n = scenario.control.max_iterations
+    if n > APP_MAX_ITERATIONS:
+        raise ScenarioError(scenario.source, f"control.max_iterations = {n}",
+                            f"the web app simulates at most {APP_MAX_ITERATIONS} iterations a run "
+                            "(vsdemo.limits.APP_MAX_ITERATIONS); vsdemo run FILE runs longer ones")
 
 
 def _same_path(run: Run, first: Run) -> bool:

@@ -5,7 +5,11 @@
   ``vsdemo run FILE`` simulates exactly this run;
 - "Download data (.csv)": one row per iteration (``vsdemo.export.result_csv``);
 - "Download result (.json)": what ``vsdemo run --json`` writes;
-- "Save camera image (.png)": the camera image as the panel shows it.
+- "Save camera image (.png)": the camera image as the panel shows it;
+- "Link": the query that opens this lesson with these settings
+  (``?lesson=NAME&set=KEY=VALUE...``, ``vsdemo.export.link_query``): put after
+  the page's address, it opens the page on this run (the page's script hands
+  it over, ``page_script.py``); typed or pasted into the box, it opens too.
 
 Files go to the browser with viser's ``send_file_download`` (saved at once).
 A compared run is not in the files: they hold the run the Setup folder makes.
@@ -22,6 +26,7 @@ import numpy as np
 import viser
 
 from .. import export
+from .page_script import LINK_LABEL
 
 if TYPE_CHECKING:
     from .session import Session
@@ -55,6 +60,21 @@ class ShareFolder:
             for label, (make, hint) in buttons.items():
                 button = gui.add_button(label, icon=viser.Icon.DOWNLOAD, hint=hint)
                 button.on_click(self._sender(make))
+            self.link = gui.add_text(LINK_LABEL, "", hint="Put it after the page's address (http://host:port/) "
+                                                          "to open this lesson with these settings")
+        self._written = ""  # the link this folder wrote last (an update with another one came from the page)
+
+        @self.link.on_update
+        def _(_: viser.GuiEvent) -> None:
+            value = str(self.link.value)
+            if value.strip() and value != self._written:
+                session.apply_link(value)
+
+    def show_link(self, query: str) -> None:
+        """The link of the run shown (the session's lock held)."""
+        self._written = query
+        if self.link.value != query:
+            self.link.value = query
 
     def _sender(self, make: Callable[[], tuple[str, bytes] | None]) -> Callable[[viser.GuiEvent], None]:
         def send(_: viser.GuiEvent) -> None:

@@ -1,11 +1,14 @@
-"""The "3D view" folder: put the 3D view back where it frames the run, from a chosen side, or ride behind the camera.
+"""The "Display" folder: the 3D view framed again from a chosen side or riding behind the camera; projector mode.
 
 "Viewpoint" picks where "Reset view" looks from (``vsdemo.views.VIEWPOINTS``:
 the whole run, behind the start camera, from above, from the side; a robot's
 whole run is seen upright, ``vsdemo.views.robots.robot_viewpoint``); a new
 lesson opens on the whole run. "Follow the camera" keeps the 3D view behind
-the current camera during playback and scrubbing. The session computes the
-viewpoints from the core (``Session.frame_view``); this folder holds widgets.
+the current camera during playback and scrubbing. "Projector mode" makes the
+page readable from the back of a room: its text, the 3D labels and the plots'
+axes larger, the side panels wider (``Session.set_projector``). The session
+computes the viewpoints from the core (``Session.frame_view``); this folder
+holds widgets.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ class ViewFolder:
     """The widgets; their callbacks call the session."""
 
     def __init__(self, gui: viser.GuiApi, session: "Session"):
-        with gui.add_folder("3D view", expand_by_default=False):
+        with gui.add_folder("Display", expand_by_default=False):
             self.viewpoint = gui.add_dropdown("Viewpoint", tuple(VIEWPOINTS.values()),
                                               initial_value=VIEWPOINTS["whole"],
                                               hint="Where Reset view looks from")
@@ -32,6 +35,8 @@ class ViewFolder:
                                         hint="Frame the start, the goal, the path and the target again")
             self.follow = gui.add_checkbox("Follow the camera", False,
                                            hint="Keep the 3D view behind the current camera as it moves")
+            self.projector = gui.add_checkbox("Projector mode", False,
+                                              hint="Larger text, labels and plot axes, for a classroom")
 
         @self.reset.on_click
         def _(_: viser.GuiEvent) -> None:
@@ -44,6 +49,10 @@ class ViewFolder:
         @self.follow.on_update
         def _(_: viser.GuiEvent) -> None:
             session.set_follow(bool(self.follow.value))
+
+        @self.projector.on_update
+        def _(_: viser.GuiEvent) -> None:
+            session.set_projector(bool(self.projector.value))
 
     @property
     def preset(self) -> str:

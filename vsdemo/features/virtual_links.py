@@ -106,7 +106,7 @@ def kernel(L: ArrayLike, rtol: float = RTOL) -> tuple[Array, Array, int]:
         raise ValueError("the interaction matrix has non-finite entries: its kernel is undefined")
     if L.shape[0] == 0:
         return np.eye(6), np.zeros(0), 0
-    _, S, Vt = np.linalg.svd(L, full_matrices=True)
+    _, S, Vt = np.linalg.svd(L, full_matrices=L.shape[0] < 6)  # all of V; U only as wide as needed
     rank = int(np.count_nonzero(S > rtol * S[0])) if S[0] > 0 else 0
     return Vt[rank:].T.copy(), S, rank
 

@@ -74,7 +74,8 @@ class Simulation:
         return self.sensor.count_in_view(cMo)
 
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
-        """Run the loop to its stop and return the recorded Result."""
+        """Run the loop to its stop and return the recorded Result; ``progress(k)`` is told each iteration k
+        applied (cheap callbacks only: ``vsdemo.cli.Progress.iteration`` stores k)."""
         p = self.parts
         sensor, task, reference, law, platform = p.sensor, p.task, p.reference, p.law, p.platform
         interaction = law.interaction
@@ -171,7 +172,7 @@ class Simulation:
             state = next_state
             cMo = platform.camera_pose(state)
             k += 1
-            if progress is not None and k % 256 == 0:
+            if progress is not None:  # every iteration: one of a large measured image can take seconds
                 progress(k)
 
         measured = len(poses)

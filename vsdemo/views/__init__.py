@@ -79,7 +79,7 @@ from .overlays import (AXIS_HALF_LENGTH, REGION_FEATURES, Overlay, feature_overl
 from .poses import (OVERVIEW_DIRECTION, VIEWPOINTS, goal_camera_pose, lesson_viewpoint, overview_viewpoint,
                     run_viewpoint, follow_viewpoint, start_from_gizmo, start_gizmo_pose, world_poses)
 from .plots import (AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot, error_unit, estimate_plot,
-                    feature_error_plot, feature_name, linear_ticks, log_ticks, twist_plots)
+                    feature_error_plot, feature_name, ghost_error, linear_ticks, log_ticks, twist_plots)
 from .runs import RunDrawing, run_drawing
 from .time_varying import (DepthErrors, PlannedPath, depth_errors, moving_scene_poses, planned_path,
                            scene_target_poses)
@@ -115,7 +115,7 @@ __all__ = [
     "DepthErrors", "PlannedPath", "depth_errors", "moving_scene_poses", "planned_path", "scene_target_poses",
     # plots
     "AxisTicks", "PlotCurves", "command_ticks", "condition_plot", "error_plot", "error_unit", "estimate_plot",
-    "feature_error_plot", "feature_name", "linear_ticks", "log_ticks", "twist_plots",
+    "feature_error_plot", "feature_name", "ghost_error", "linear_ticks", "log_ticks", "twist_plots",
     # virtual links
     "VirtualLinkDrawing", "arrow_heads", "goal_virtual_link_drawing", "rotation_rings",
 ]

@@ -267,6 +267,24 @@ def error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves:  # type:
                       tuple(range(len(runs))), (0,) * len(runs))
 
 
+def ghost_error(plot: PlotCurves, results: Sequence, ghost) -> Array | None:  # type: ignore[no-untyped-def,type-arg]
+    """The previous run's ||e||, drawn faded in ``plot`` (``error_plot(results)``) after a change of a setting:
+    in the plot's unit when the ghost regulates the runs' features (over its initial value when the plot is
+    normalised); None when it regulates other features (a change of features: its error is not comparable).
+
+    >>> import vsdemo
+    >>> from vsdemo.lessons import load_lesson
+    >>> s = load_lesson("ibvs-four-points").with_overrides({"control.max_iterations": 3})
+    >>> before, after = vsdemo.simulate(s), vsdemo.simulate(s.with_overrides({"control.gain": 1.0}))
+    >>> bool(ghost_error(error_plot([after], ["λ = 1"]), [after], before)[0] == before.error_norm[0])
+    True
+    """
+    if ghost is None or not same_features([*results, ghost]):
+        return None
+    norms = np.asarray(ghost.error_norm, dtype=float)
+    return _relative(norms) if plot.axis_label.startswith("||e||/") else norms
+
+
 def _relative(norms: Array) -> Array:
     """norms / norms[0]; all NaN when the run starts at zero error (nothing to normalise by)."""
     start = norms[0] if norms.size else math.nan

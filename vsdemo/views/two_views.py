@@ -106,6 +106,10 @@ def triangulation_view(camera: PinholeCamera, c1Mo: Array, c2Mo: Array, points_o
 
 #: below this distance (m) between two optical centres the epipolar geometry is undefined (E = 0)
 MIN_BASELINE = 1e-9
+#: a baseline shorter than this fraction of the points' depth is "short": E is printed up to its scale and the
+#: readout says how far SHORT_BASELINE_NOISE_PX of image noise would move the epipoles
+SHORT_BASELINE = 1e-3
+SHORT_BASELINE_NOISE_PX = 0.1
 #: below this spread s1 - s3 of the normalised homography's singular values, H is a rotation (no plane information)
 MIN_HOMOGRAPHY_SPREAD = 1e-6
 #: below this rotation (rad) a homography with no plane information means "the two views are the same"
@@ -198,9 +202,21 @@ def epipolar_view(camera1: PinholeCamera, c1Mo: Array, camera2: PinholeCamera, c
         in_1 = epipolar_lines(F, points2, from_image=2)
         in_2 = epipolar_lines(F, points1, from_image=1)
     e1, e2 = (None if e[2] == 0.0 else e[:2] for e in epipoles(F))
-    readout = (f"Essential matrix of c₂Mc₁ (x₂ᵀ E x₁ = 0):\n\n{_matrix_block('E', E)}\n\n"
-               f"Epipoles: {_pixel(e1)} in view 1, {_pixel(e2)} in view 2. "
-               f"Baseline ‖t‖ = {1000 * baseline:.1f} mm.")
+    depth = float(np.nanmean(transform_points(c1Mo, points_o)[:, 2]))
+    if np.isfinite(depth) and depth > 0 and baseline < SHORT_BASELINE * depth:
+        # E = [t]x R is ||t|| times a matrix of norm ~1: printed as is it reads 0.000; the epipoles are exact for
+        # exact images, but an image error of NOISE_PX moves them by about NOISE_PX * depth / ||t|| pixels
+        shift = SHORT_BASELINE_NOISE_PX * depth / baseline
+        readout = (f"Baseline ‖t‖ = {1000 * baseline:.2g} mm, {100 * baseline / depth:.2g} % of the points' depth "
+                   f"({depth:.2f} m): the two views nearly coincide and E = [t]× R nearly vanishes. Up to its "
+                   f"scale, E / ‖t‖ (x₂ᵀ E x₁ = 0):\n\n{_matrix_block('E/‖t‖', E / baseline)}\n\n"
+                   f"Epipoles: {_pixel(e1)} in view 1, {_pixel(e2)} in view 2, exact for these exact images; "
+                   f"{SHORT_BASELINE_NOISE_PX:g} px of image noise would move them by about {shift:.0f} px: "
+                   "so short a baseline cannot measure them.")
+    else:
+        readout = (f"Essential matrix of c₂Mc₁ (x₂ᵀ E x₁ = 0):\n\n{_matrix_block('E', E)}\n\n"
+                   f"Epipoles: {_pixel(e1)} in view 1, {_pixel(e2)} in view 2. "
+                   f"Baseline ‖t‖ = {1000 * baseline:.1f} mm.")
     return EpipolarView(E, F, points1, points2,
                         tuple(_clip_epipolar(l, camera1.width, camera1.height) for l in in_1),
                         tuple(_clip_epipolar(l, camera2.width, camera2.height) for l in in_2),

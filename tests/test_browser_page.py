@@ -1,0 +1,80 @@
+"""The page's own script in Chromium (``vsdemo/app/page_script.py``): a link opens its lesson with its settings,
+the keys play, pause, step, go back and reset, ? lists them; projector mode's text is large enough for a room;
+the first visit shows the "Start here" card. Screenshots go to the test's tmp_path."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from urllib.parse import quote
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from test_browser import (INPUT_VALUE_JS, ROTATION_TITLE, STATUS_JS, _require_chromium, chromium_page,  # noqa: E402
+                          free_port, input_value, set_checkbox, vsdemo_server)
+
+LABEL_FONT_JS = """(label) => {
+    const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
+    return l ? parseFloat(getComputedStyle(l).fontSize) : 0;
+}"""
+
+
+def wait_for_value(page, label: str, condition: str, timeout: float = 15_000) -> str:
+    """Wait until the value of the input labelled ``label`` satisfies ``condition`` (a JS expression of v)."""
+    page.wait_for_function(f"(label) => {{ const v = ({INPUT_VALUE_JS})(label); return v !== null && ({condition}); }}",
+                           arg=label, timeout=timeout)
+    return input_value(page, label)
+
+
+def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
+    _require_chromium()
+    port = free_port()
+    with chromium_page(tmp_path / "profile") as page, vsdemo_server(port):
+        page.set_viewport_size({"width": 1280, "height": 720})
+        # a first visit: the default lesson and its card
+        page.goto(f"http://127.0.0.1:{port}/?fixedDpr=1")
+        page.get_by_text("Start here").first.wait_for(timeout=30_000)
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=30_000)
+        page.screenshot(path=str(tmp_path / "1-first-visit.png"))
+
+        # a link: its lesson, its gain
+        query = "?lesson=rotation-180&set=" + quote("control.gain=0.8")
+        page.goto(f"http://127.0.0.1:{port}/{query}&fixedDpr=1")
+        page.wait_for_function(f"(t) => ({INPUT_VALUE_JS})('Lesson') === t", arg=ROTATION_TITLE, timeout=30_000)
+        assert wait_for_value(page, "Gain λ (1/s)", "Number(v) === 0.8") == "0.8"
+        assert "control.gain%3D0.8" in input_value(page, "Link")
+        for close in page.locator(".mantine-Notification-closeButton").all():
+            close.click()
+
+        # the keys (the focus on the page, not in an input; a click in the 3D view could pick a basin cell)
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
+        page.keyboard.press("?")
+        page.wait_for_function("() => getComputedStyle(document.querySelector('#vs-keys')).display === 'block'")
+        page.screenshot(path=str(tmp_path / "2-keys.png"))
+        page.keyboard.press("?")
+        page.keyboard.press("ArrowRight")
+        wait_for_value(page, "Iteration", "v === '1'")
+        page.keyboard.press("ArrowRight")
+        wait_for_value(page, "Iteration", "v === '2'")
+        page.keyboard.press("ArrowLeft")
+        wait_for_value(page, "Iteration", "v === '1'")
+        page.keyboard.press(" ")  # play
+        wait_for_value(page, "Iteration", "Number(v) >= 5")
+        page.keyboard.press(" ")  # pause
+        page.wait_for_function("() => document.querySelector('#vs-status')?.dataset.playing === '0'")
+        paused = input_value(page, "Iteration")
+        time.sleep(0.6)
+        assert input_value(page, "Iteration") == paused
+        page.keyboard.press("r")
+        wait_for_value(page, "Iteration", "v === '0'")
+        assert "iteration 0 of 25" in page.evaluate(STATUS_JS)  # the link's run (gain 0.8), from its own start
+
+        # projector mode: the page's text at least 20 px high at 1280 x 720
+        normal = page.evaluate(LABEL_FONT_JS, "Speed")
+        page.get_by_text("Display", exact=True).first.click()
+        set_checkbox(page, "Projector mode", True)
+        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= 20", timeout=10_000)
+        assert page.evaluate(LABEL_FONT_JS, "Speed") >= 1.5 * normal
+        page.wait_for_timeout(1500)
+        page.screenshot(path=str(tmp_path / "3-projector-1280x720.png"))
