@@ -230,10 +230,13 @@ def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatc
         wait_for(lambda: session.runs[0].scenario.start[5] == 40.0, what="the run from the loaded start")
         session.seek(25)
         share = session.share
-        for make in (share.setup_file, share.data_file, share.result_file, share.image_file):
+        for make in (share.setup_file, share.data_file, share.result_file, share.image_file, share.plots_file):
             share.send(make)
         names = sorted(sent)
-        assert sorted(n.rsplit(".", 1)[1] for n in names) == ["csv", "json", "png", "toml"], names
+        assert sorted(n.rsplit(".", 1)[1] for n in names) == ["csv", "json", "png", "png", "toml"], names
+        plots = cv2.imdecode(np.frombuffer(sent[next(n for n in names if n.endswith("-plots.png"))], np.uint8),
+                             cv2.IMREAD_COLOR)
+        assert plots.shape[0] > 1.5 * plots.shape[1]  # five plots one above the other
         setup = next(n for n in names if n.endswith(".toml"))
         (tmp_path / setup).write_bytes(sent[setup])
         assert f"vsdemo run {setup}" in sent[setup].decode()
@@ -242,7 +245,7 @@ def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatc
         assert (again.iterations, again.stop_reason) == (shown.iterations, shown.stop_reason)
         np.testing.assert_array_equal(again.cMo, shown.cMo)  # the same run, to the last bit
         assert sent[next(n for n in names if n.endswith(".csv"))].decode().count("\n") == shown.iterations + 2
-        picture = cv2.imdecode(np.frombuffer(sent[next(n for n in names if n.endswith(".png"))], np.uint8),
+        picture = cv2.imdecode(np.frombuffer(sent[next(n for n in names if "iteration" in n)], np.uint8),
                                cv2.IMREAD_COLOR)
         assert picture.shape[:2] == np.asarray(session.image.image).shape[:2]
         assert "iteration-25" in next(n for n in names if n.endswith(".png"))

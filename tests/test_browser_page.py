@@ -1,5 +1,6 @@
 """The page's own script in Chromium (``vsdemo/app/page_script.py``): a link opens its lesson with its settings,
-the keys play, pause, step, go back and reset, ? lists them; projector mode's text is large enough for a room;
+the keys play, pause, step, go back and reset, ? lists them; projector mode's text is large enough for a room
+(ticked, or asked for by ?projector=1);
 the first visit shows the "Start here" card. Screenshots go to the test's tmp_path."""
 
 from __future__ import annotations
@@ -78,3 +79,7 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         assert page.evaluate(LABEL_FONT_JS, "Speed") >= 1.5 * normal
         page.wait_for_timeout(1500)
         page.screenshot(path=str(tmp_path / "3-projector-1280x720.png"))
+
+        # a link to projector mode: ?projector=1 ticks it on a new page
+        page.goto(f"http://127.0.0.1:{port}/?projector=1&fixedDpr=1")
+        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= 20", timeout=30_000)

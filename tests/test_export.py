@@ -74,3 +74,20 @@ def test_non_finite_numbers_are_empty_cells():
     text = result_csv(result)
     assert "inf" not in text and "nan" not in text
     assert math.isfinite(float(list(csv.reader(io.StringIO(text)))[1][1]))
+
+
+def test_the_plots_picture_draws_the_cores_plots_one_above_the_other():
+    import cv2
+
+    from vsdemo import views
+    from vsdemo.export import plots_png
+
+    runs = [simulate(load_scenario(find_lesson("ibvs-four-points"))),
+            simulate(load_scenario(find_lesson("ibvs-four-points"), overrides={"control.gain": 1.0}))]
+    labels = ["λ = 0.5", "λ = 1"]
+    translation, rotation = views.twist_plots(runs, labels)
+    plots = {"error": views.error_plot(runs, labels), "translation": translation, "rotation": rotation,
+             "condition": views.condition_plot(runs, labels)}
+    picture = cv2.imdecode(np.frombuffer(plots_png(plots, runs[0].dt, "two gains"), np.uint8), cv2.IMREAD_COLOR)
+    assert picture is not None and picture.shape[0] > picture.shape[1]  # four plots in a column
+    assert (picture < 128).any(axis=2).mean() > 0.01  # drawn, not blank

@@ -378,3 +378,16 @@ def test_an_unknown_viewpoint_is_refused_by_name():
 
     with pytest.raises(ValueError, match="viewpoints: whole, behind, above, side"):
         views.run_viewpoint(load_lesson("ibvs-four-points"), "under")
+
+
+def test_the_camera_image_has_pixel_axes_every_100_px():
+    from vsdemo.app import image_view
+
+    frame = image_view.ViewFrame(640, 480, (), np.zeros((0, 2)), None, (), (), (), None, True, None, None)
+    picture = image_view.image_view(frame, out_width=640)  # one canvas pixel per image pixel
+    border = np.array(image_view.palette.IMAGE_BORDER)
+    for u in (100, 200, 300):  # ticks on the top and bottom borders at u = 100, 200, ...
+        assert np.all(picture[3, u] == border) and np.all(picture[-4, u] == border)
+    assert not np.all(picture[3, 150] == border)  # between two ticks: the background
+    for v in (100, 200, 300, 400):
+        assert np.all(picture[v, 3] == border) and np.all(picture[v, -4] == border)

@@ -5,7 +5,8 @@ setting the app changed written in) so that ``vsdemo run FILE`` simulates
 exactly the run shown; ``result_csv`` writes one row per iteration (time,
 error, condition number, the camera pose as the scenario gives poses, the
 features, the command, the joints); ``result_json`` is ``vsdemo run --json``'s
-text. The app's "Keep and share" folder offers all three
+text; ``plots_png`` draws the app's plots to a picture with matplotlib; ``link_query`` and ``read_link`` write
+and read the page's links. The app's "Keep and share" folder offers all three
 (``vsdemo/app/share.py``).
 """
 
@@ -17,6 +18,7 @@ import json
 import math
 from typing import Any, Mapping
 
+import numpy as np
 import tomli_w
 
 from .geometry import pose_to_vector
@@ -81,6 +83,8 @@ def result_json(result: Result) -> str:
 
 #: the sections a link may change: the run's settings, not the lesson's words
 LINK_EXCLUDED = ("lesson",)
+#: the page parameters of vsdemo's page itself (``vsdemo/app/page_script.py``): projector=1
+PAGE_PARAMETERS = ("projector",)
 #: the page parameters viser's own page reads (a link may carry them; vsdemo leaves them to the page)
 VISER_PAGE_PARAMETERS = ("fixedDpr", "darkMode", "hideViserLogo", "showStats", "logCamera", "playbackPath",
                          "forceOrbitOriginTool", "dummyWindowDimensions", "dummyWindowTitle", "websocket")
@@ -168,10 +172,56 @@ def read_link(query: str) -> tuple[str, dict[str, Any]]:
             overrides[key] = parsed
         elif name == "unset":
             overrides[value.strip()] = None
-        elif name in VISER_PAGE_PARAMETERS:
+        elif name in VISER_PAGE_PARAMETERS or name in PAGE_PARAMETERS:
             continue
         else:
             raise ValueError(f'the link has "{name}={value}": a link reads lesson=NAME, set=KEY=VALUE, unset=KEY')
     if not lesson:
         raise ValueError("the link names no lesson: it must start ?lesson=NAME (vsdemo list names them)")
     return lesson, overrides
+
+
+# ---------------------------------------------------------------------------------------------- plots
+
+#: the plots a saved picture holds, in order, by their key in the app's ``Plots.curves``
+PICTURE_PLOTS = ("error", "translation", "rotation", "condition", "features")
+
+
+def plots_png(plots: Mapping[str, Any], dt: float, title: str = "") -> bytes:
+    """The plots of a run (``views.plots.PlotCurves`` by name, as the app shows them) as one PNG, drawn with
+    matplotlib: each with its title, its axis label and unit, its ticks, time in seconds (``dt`` per sample)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as error:
+        raise ValueError("saving the plots needs matplotlib (python3 -m pip install matplotlib)") from error
+    shown = [plots[name] for name in PICTURE_PLOTS if name in plots]
+    figure, axes = plt.subplots(len(shown), 1, figsize=(8, 2.6 * len(shown)), squeeze=False)
+    for axis, plot in zip(axes[:, 0], shown):
+        comparing = len(set(plot.runs)) > 1
+        per_run = len(plot.curves) // max(1, len(set(plot.runs)))
+        for curve, name, run, component in zip(plot.curves, plot.names, plot.runs, plot.components):
+            values = np.asarray(curve, dtype=float)
+            # as the page draws them: a run in its colour, its x, y, z solid, dashed, dotted
+            style = {"color": f"C{run}", "linestyle": ("-", "--", ":")[component % 3] if per_run > 1 else "-"} \
+                if comparing else {}
+            axis.plot(np.arange(len(values)) * dt, values, label=name, linewidth=1.5, **style)
+        if plot.ticks.log:
+            axis.set_yscale("log")
+        axis.set_ylim(plot.ticks.low, plot.ticks.high)
+        axis.set_yticks(plot.ticks.ticks, plot.ticks.labels)
+        axis.set_title(plot.title, fontsize=10)
+        axis.set_ylabel(plot.axis_label)
+        axis.grid(alpha=0.3)
+        if 1 < len(plot.curves) <= 12:
+            axis.legend(fontsize=7, ncol=min(len(plot.curves), 6))
+    axes[-1, 0].set_xlabel("time (s)")
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    out = io.BytesIO()
+    figure.savefig(out, format="png", dpi=110)
+    plt.close(figure)
+    return out.getvalue()

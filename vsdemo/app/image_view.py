@@ -9,7 +9,8 @@ Three pictures come from here:
 - ``image_view``: the same picture annotated for the lesson, shown in the
   panel: image border, desired features as crosses, each feature's image
   trajectory, current features as filled dots, a marker at the border for a
-  feature outside the image, the iteration / time / error readout, and the
+  feature outside the image, the iteration / time / error readout, pixel axes
+  (ticks every 100 px), and the
   legend (two colours when two runs are compared);
 - ``stereo_view``: the two images of a stereo rig side by side, each with its
   point, desired cross and trajectory, and the epipolar line of the other
@@ -237,6 +238,32 @@ def ascii_text(text: str) -> str:
     return text.translate(ASCII).encode("ascii", "replace").decode("ascii")
 
 
+#: the camera image's pixel axes: a tick every this many image pixels (twice as many past 1000 pixels)
+PIXEL_TICK = 100
+
+
+def _pixel_axes(canvas: np.ndarray, width: int, height: int, scale: float) -> None:
+    """Ticks every ``PIXEL_TICK`` image pixels on the four borders, labelled in px along the top (u, right of
+    the readout) and the right border (v, between the readout and the legend)."""
+    h, w = canvas.shape[:2]
+    step = PIXEL_TICK * (2 if max(width, height) > 1000 else 1)
+    labelled = []
+    for u in range(step, int(width), step):
+        x = int(round(u * scale))
+        cv2.line(canvas, (x, 0), (x, 6), palette.IMAGE_BORDER, 1)
+        cv2.line(canvas, (x, h - 7), (x, h - 1), palette.IMAGE_BORDER, 1)
+        if 0.55 * w < x < w - 60:
+            labelled.append((u, x))
+    for i, (u, x) in enumerate(labelled):
+        _text(canvas, f"{u} px" if i == len(labelled) - 1 else f"{u}", (x - 10, 20), 0.38)
+    for v in range(step, int(height), step):
+        y = int(round(v * scale))
+        cv2.line(canvas, (0, y), (6, y), palette.IMAGE_BORDER, 1)
+        cv2.line(canvas, (w - 7, y), (w - 1, y), palette.IMAGE_BORDER, 1)
+        if 0.15 * h < y < 0.85 * h:
+            _text(canvas, f"{v}", (w - 36, y + 4), 0.38)
+
+
 def _text(canvas: np.ndarray, text: str, origin: tuple[int, int], scale: float = 0.5,
           color: tuple[int, int, int] = (255, 255, 255)) -> None:
     """Text on a dark box, readable on the plate and on the background alike."""
@@ -331,6 +358,7 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
                 _outside_marker(canvas, point * scale, trace.color or color)
 
     cv2.rectangle(canvas, (1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 2)
+    _pixel_axes(canvas, frame.width, frame.height, scale)
 
     y = 22
     for line in frame.readout:

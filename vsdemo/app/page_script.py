@@ -10,7 +10,7 @@ once: that installs the script below in the tab (only once per page). It
   and share folder, as if it had been typed there (the session opens that
   lesson with those settings, ``Session.apply_link``), again every second
   until the server's own link names that lesson (the page may rewrite the box
-  while it is being built);
+  while it is being built); ``?projector=1`` ticks "Projector mode";
 - answers keys when no input has the focus: Space plays or pauses (the status
   says which: ``data-playing``), the right arrow steps, the left arrow goes one
   iteration back (through the Iteration box), R resets, ? shows or hides the
@@ -24,12 +24,15 @@ import html
 
 #: the label of the Keep and share folder's box that holds the link of the settings shown
 LINK_LABEL = "Link"
+#: the label of the Display folder's checkbox that ``?projector=1`` ticks
+PROJECTOR_LABEL = "Projector mode"
 
 SCRIPT = r"""
 (() => {
   if (window.__vsdemoPage) return;
   window.__vsdemoPage = true;
   const LINK = "%(link)s";
+  const PROJECTOR = "%(projector)s";
   const button = (text) => [...document.querySelectorAll("button")].find((b) => b.textContent.trim() === text);
   const textBox = (row) => [...row.querySelectorAll("input")].find((i) => i.type === "text");
   const inputOf = (label) => {
@@ -58,6 +61,19 @@ SCRIPT = r"""
       if (performance.now() - started < 30000) setTimeout(handOver, 1000);
     };
     handOver();
+  }
+  if (new URLSearchParams(location.search).get("projector") === "1") {
+    const started = performance.now();
+    const tick = () => {
+      const tag = [...document.querySelectorAll("label")].find((l) => l.textContent.trim() === PROJECTOR);
+      let row = tag ? tag.parentElement : null;
+      while (row && !row.querySelector("input[type=checkbox]")) row = row.parentElement;
+      const box = row ? row.querySelector("input[type=checkbox]") : null;
+      if (box && box.checked) return;
+      if (box) box.click();
+      if (performance.now() - started < 30000) setTimeout(tick, 1000);
+    };
+    tick();
   }
   const help = document.createElement("div");
   help.id = "vs-keys";
@@ -97,5 +113,6 @@ def page_script_html() -> str:
     goes on one line: it holds no ``//`` comment)."""
     if "//" in SCRIPT:
         raise ValueError("the page script must hold no // comment: joined on one line, it would end there")
-    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL}).splitlines() if line.strip())
+    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL, "projector": PROJECTOR_LABEL})
+                      .splitlines() if line.strip())
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(script, quote=True)}">'

@@ -6,6 +6,7 @@
 - "Download data (.csv)": one row per iteration (``vsdemo.export.result_csv``);
 - "Download result (.json)": what ``vsdemo run --json`` writes;
 - "Save camera image (.png)": the camera image as the panel shows it;
+- "Save plots (.png)": the plots of the runs shown, whole (``vsdemo.export.plots_png``, matplotlib);
 - "Link": the query that opens this lesson with these settings
   (``?lesson=NAME&set=KEY=VALUE...``, ``vsdemo.export.link_query``): put after
   the page's address, it opens the page on this run (the page's script hands
@@ -56,6 +57,8 @@ class ShareFolder:
                                                          "pose, features, command"),
                 "Download result (.json)": (self.result_file, "The JSON that vsdemo run --json writes"),
                 "Save camera image (.png)": (self.image_file, "The camera image as shown, at this iteration"),
+                "Save plots (.png)": (self.plots_file, "The error, velocity, cond(L) and feature plots of the "
+                                                       "runs shown, whole"),
             }
             for label, (make, hint) in buttons.items():
                 button = gui.add_button(label, icon=viser.Icon.DOWNLOAD, hint=hint)
@@ -119,6 +122,19 @@ class ShareFolder:
     def result_file(self) -> tuple[str, bytes] | None:
         run = self._run()
         return None if run is None else (f"{self._stem()}.json", export.result_json(run.result).encode("utf-8"))
+
+    def plots_file(self) -> tuple[str, bytes] | None:
+        session = self.session
+        if not session.runs:
+            return None
+        try:
+            png = export.plots_png(session.plots.curves, session.runs[0].result.dt,
+                                   ", ".join(run.label for run in session.runs))
+        except ValueError as error:  # no matplotlib here: say so in the status
+            session.error = str(error)
+            session._show_status()
+            return None
+        return f"{self._stem()}-plots.png", png
 
     def image_file(self) -> tuple[str, bytes] | None:
         session = self.session

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import viser
 
 from ..views import VIEWPOINTS
+from .page_script import PROJECTOR_LABEL
 
 if TYPE_CHECKING:
     from .session import Session
@@ -35,7 +36,7 @@ class ViewFolder:
                                         hint="Frame the start, the goal, the path and the target again")
             self.follow = gui.add_checkbox("Follow the camera", False,
                                            hint="Keep the 3D view behind the current camera as it moves")
-            self.projector = gui.add_checkbox("Projector mode", False,
+            self.projector = gui.add_checkbox(PROJECTOR_LABEL, False,
                                               hint="Larger text, labels and plot axes, for a classroom")
 
         @self.reset.on_click
