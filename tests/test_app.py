@@ -1013,5 +1013,8 @@ def test_a_lesson_measured_in_the_image_compares_with_a_run_it_can_make(app):
         session.open_lesson_by_title(load_lesson("ibvs-on-measured-features").title)
         assert session.panel.compare_with.value == "L-hat: desired L(s*)"  # PBVS would need a pose estimate
         assert not session.panel.compare.value  # a new lesson opens with one run
+        assert session.panel.noise.disabled and "measurement.image_noise" in session.panel.noise.hint
+        session.open_lesson_by_title(load_lesson("ibvs-four-points").title)
+        assert not session.panel.noise.disabled  # projected features: the pixel noise acts
     finally:
         tab.close()

@@ -75,6 +75,9 @@ GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
 DEFAULT_SPEED = "2x"
 GAIN_LABEL = "Gain λ (1/s)"
+NOISE_HINT = "Gaussian noise added to each projected image point (noise.pixel_sigma)"
+NOISE_IN_IMAGE = ("Off here: the features are measured in the rendered image, whose noise is "
+                  "measurement.image_noise (This lesson folder)")
 #: the Variant picker's first entry: the lesson's own run
 LESSON_RUN = "the lesson (no variant)"
 #: the key of a comparison with one of the lesson's variants (``Panel.comparison``)
@@ -281,7 +284,7 @@ class Panel:
         #: what the lesson shown offers (``set_lesson``, ``write_setup``)
         self.variants: dict[str, str] = {}
         self.task_points = False
-        self.measured = False
+        self.measured = self.image_measured = False
         self.torque = False
         self.has_diagonal = False
         self.titles = [entry.title for entry in lessons]
@@ -348,7 +351,7 @@ class Panel:
             self.at_infinity = gui.add_number("λ(∞) (1/s)", 0.4, min=0.01, max=100.0, step=0.1)
             self.slope = gui.add_number("Slope λ'(0)", 30.0, min=0.01, max=1e4, step=1.0)
             self.dt = gui.add_number("dt (s)", 0.04, min=0.001, max=1.0, step=0.005)
-            self.noise = gui.add_number("Pixel noise σ (px)", 0.0, min=0.0, max=100.0, step=0.1)
+            self.noise = gui.add_number("Pixel noise σ (px)", 0.0, min=0.0, max=100.0, step=0.1, hint=NOISE_HINT)
             self.inverse = gui.add_dropdown("L⁺ of the stereo law", tuple(INVERSES.values()), visible=False,
                                             hint="Invert L at the rank it has by construction (3 for the stereo "
                                                  "2D point law), or the plain Moore-Penrose pseudo-inverse")
@@ -510,6 +513,11 @@ class Panel:
         for widget in (self.at_zero, self.at_infinity, self.slope):
             widget.visible = adaptive
         ibvs = self.law.value == LAWS["ibvs"]
+        # pixel noise perturbs projected features; features measured in the rendered image have its own noise
+        source = self.control_widgets.get("measurement.source")
+        in_image = source[0].value == "image" if source else self.image_measured
+        self.noise.disabled = in_image
+        self.noise.hint = NOISE_IN_IMAGE if in_image else NOISE_HINT
         self.features.disabled = not ibvs
         self.depth.disabled = not ibvs
         self.depth_value.disabled = not (ibvs and self.depth.value == DEPTHS["constant"])
@@ -665,6 +673,7 @@ class Panel:
         self.task_points = scenario.task_points is not None
         #: features measured in the rendered image: PBVS would need a pose estimate, so Compare starts elsewhere
         self.measured = scenario.measurement.source == "image" and scenario.measurement.pose != "estimated"
+        self.image_measured = scenario.measurement.source == "image"
         self.variants = {name: label for name, (label, _) in scenario.lesson.variants.items()}
         with self.syncing_widgets():
             options = (LESSON_RUN, *self.variants.values())
@@ -815,6 +824,7 @@ class Panel:
             position, angles = self.control_widgets[START_KEY]
             session.load_start(tuple(float(v) for v in (*position.value, *angles.value)))
             return
+        self._enable_relevant()  # e.g. measurement.source decides whether the pixel noise acts
         session.setup_changed()  # a key the scene is built from (the goal, the camera model) rebuilds it there
 
 
