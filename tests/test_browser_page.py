@@ -12,8 +12,8 @@ from urllib.parse import quote
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from test_browser import (INPUT_VALUE_JS, ROTATION_TITLE, STATUS_JS, _require_chromium, chromium_page,  # noqa: E402
-                          free_port, input_value, set_checkbox, vsdemo_server)
+from test_browser import (INPUT_JS, INPUT_VALUE_JS, ROTATION_TITLE, STATUS_JS, _require_chromium,  # noqa: E402
+                          chromium_page, free_port, input_value, pick, set_checkbox, vsdemo_server)
 
 LABEL_FONT_JS = """(label) => {
     const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
@@ -70,6 +70,22 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         page.keyboard.press("r")
         wait_for_value(page, "Iteration", "v === '0'")
         assert "iteration 0 of 25" in page.evaluate(STATUS_JS)  # the link's run (gain 0.8), from its own start
+
+        # a number typed into the Iteration box right after a lesson switch is taken, each time (the issue saw
+        # the first one ignored: that was Playwright's fill(), which the number box's formatter ignores after
+        # its first use; typing keys, as a person does, is what this checks)
+        for title, last in (("IBVS with four points", 419), (ROTATION_TITLE, 38)):
+            pick(page, "Lesson", title)
+            page.wait_for_function(f"(w) => ({STATUS_JS[6:]}).includes(w)", arg=f"iteration 0 of {last}",
+                                   timeout=20_000)
+            box = page.evaluate_handle(INPUT_JS, "Iteration").as_element()
+            box.click()
+            box.press("Control+a")
+            box.type("12")
+            box.press("Enter")
+            page.wait_for_function(f"(w) => ({STATUS_JS[6:]}).includes(w)", arg=f"iteration 12 of {last}",
+                                   timeout=10_000)
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
 
         # projector mode: the page's text at least 20 px high at 1280 x 720
         normal = page.evaluate(LABEL_FONT_JS, "Speed")
