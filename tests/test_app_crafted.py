@@ -41,7 +41,9 @@ def refused(tab, session, handle, value, *words):
     wait_for(lambda: session.error is not None and all(w in session.error for w in words),
              what=f"the refusal of {value!r} for {handle.label}")
     wait_for(lambda: handle.value == good, what=f"{handle.label} back to {good!r}")
-    assert "✖" in session.panel.status.content and html.escape(words[0]) in session.panel.status.content
+    # the status is written right after the error, under the session's lock this thread does not hold
+    wait_for(lambda: "✖" in session.panel.status.content and html.escape(words[0]) in session.panel.status.content,
+             what=f"the refusal of {value!r} in the status")
     assert session.runs[0].result is result  # the last good run stays
     return session.error
 
