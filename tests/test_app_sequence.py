@@ -31,8 +31,8 @@ What may differ, and why it is ignored:
 from __future__ import annotations
 
 import re
-import socket
-import time
+import sys
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -41,26 +41,13 @@ from vsdemo.app import App
 from vsdemo.app.load import LoadTab, TabMirror, differences, wait_quiet
 from vsdemo.lessons import catalogue, find_lesson
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_app import free_port, wait_for  # noqa: E402
+
 pytestmark = pytest.mark.filterwarnings("ignore:Queued a .* on a closed connection")
 QUIET_S = 0.3
 #: the Basin tab's line under a finished map: "1271 starts in 8.4 s (a map already made, shared by the tabs), law ..."
 SWEEP_TIME = re.compile(r"starts in [0-9.]+ s( \(a map already made, shared by the tabs\))?")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(condition, timeout: float, what: str):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.02)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def open_tab(app: App) -> tuple[LoadTab, Any]:

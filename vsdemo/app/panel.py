@@ -242,8 +242,9 @@ def control_values(s: Scenario) -> tuple[tuple[str, Any], ...]:
 
 
 def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | None = None,
-                notes: tuple[str, ...] = ()) -> str:
-    """The status box: one coloured headline per run, its warnings, the readout, then errors and notes."""
+                notes: tuple[str, ...] = (), playing: bool = False) -> str:
+    """The status box: one coloured headline per run, its warnings, the readout, then errors and notes;
+    ``data-playing`` says whether the tab plays (the page's script reads it: Space plays or pauses)."""
     rows = []
     for label, status in statuses:
         color = palette.SEVERITY_COLORS[status.severity]
@@ -257,8 +258,8 @@ def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | N
         rows.append(f'<div style="color:{palette.SEVERITY_COLORS["error"]};font-weight:600">✖ {html.escape(error)}</div>')
     for note in notes:
         rows.append(f'<div style="color:#666;font-size:0.92em">note: {html.escape(note)}</div>')
-    return ('<div id="vs-status" style="font-size:0.95em;line-height:1.4;padding:6px 8px;margin:0 12px;'
-            'border:1px solid #ddd;border-radius:6px;background:#fafafa">' + "".join(rows) + "</div>")
+    return (f'<div id="vs-status" data-playing="{int(playing)}" style="font-size:0.95em;line-height:1.4;'
+            'padding:6px 8px;margin:0 12px;border:1px solid #ddd;border-radius:6px;background:#fafafa">' + "".join(rows) + "</div>")
 
 
 def error_message(error: ScenarioError) -> str:

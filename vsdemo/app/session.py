@@ -800,9 +800,7 @@ class Session:
         error = self.error
         if error and self.runs and error != self._fault:  # a refused setting: what the scene still shows
             error += " (the scene shows the last run that could be simulated)"
-        # the page's script reads whether the tab plays (Space: play or pause)
-        self.panel.status.content = status_html(statuses, readout, error, notes).replace(
-            '<div id="vs-status"', f'<div id="vs-status" data-playing="{int(self.playing)}"', 1)
+        self.panel.status.content = status_html(statuses, readout, error, notes, playing=self.playing)
 
     # ------------------------------------------------------------------ end
 
