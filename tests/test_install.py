@@ -3,8 +3,9 @@ environment, run from a folder outside the checkout.
 
 The lessons (``lessons/``) and the robot descriptions (``assets/``) must ship inside the wheel
 (``pyproject.toml`` maps them to ``vsdemo/_lessons`` and ``vsdemo/_assets``) and be found there.
-The dependencies are not downloaded: the environment is made with ``--system-site-packages`` (and,
-when the tests run inside a virtual environment, sees that environment's packages too), and the
+The dependencies are not downloaded: the new environment sees the packages of the one the tests run
+in (``_share_packages``: the same folders in the same order, and their ``.pth`` hooks, through which
+some packages become importable at all: pinocchio, pip's ``pin``, only through ``cmeel.pth``), and the
 wheel is installed with ``--no-deps``. Nothing may import the checkout: no PYTHONPATH, a working
 directory in the test's temporary folder, and the imported vsdemo is checked to be the installed one.
 
@@ -90,6 +91,45 @@ def _run(*args: str | Path, cwd: Path, env: dict[str, str], timeout: float = 300
     assert p.returncode == 0, f"{' '.join(map(str, args))}\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}"
 
 
+#: run at the start-up of the new environment (from a .pth file): the folders of the tests' environment
+#: after its own, each with its .pth hooks run as the site module runs them, except vsdemo's own (an
+#: editable install of the checkout would then be importable)
+_SHARE = """\
+import os, site, sys
+for folder in {folders!r}:
+    if folder in sys.path or not os.path.isdir(folder):
+        continue
+    sys.path.append(folder)
+    for name in sorted(os.listdir(folder)):
+        if name.endswith(".pth") and "vsdemo" not in name:
+            site.addpackage(folder, name, set(sys.path))
+"""
+
+
+def _share_packages(venv: Path) -> None:
+    """Let the environment ``venv`` import what the tests' environment imports, vsdemo aside.
+
+    A plain folder in a .pth file is not enough: a folder added that way does not have its own .pth
+    files run, and pinocchio (pip's ``pin``) is importable only through its ``cmeel.pth``. Nor is
+    ``--system-site-packages``: the tests run in the README's virtual environment, whose packages are
+    not the system's, and the system's may be other releases of the same packages.
+    """
+    folders = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
+    (purelib,) = venv.glob("lib/python*/site-packages")
+    (purelib / "_tests_environment.py").write_text(_SHARE.format(folders=folders), encoding="utf-8")
+    (purelib / "_tests_environment.pth").write_text("import _tests_environment\n", encoding="utf-8")
+
+
+def test_the_new_environment_imports_what_the_tests_import(installed):
+    """pinocchio included: the robots need it, and it is importable only through a .pth hook."""
+    code = "import numpy, scipy, cv2, viser, pinocchio, yourdfpy; print(numpy.__file__)"
+    p = subprocess.run([str(installed.python), "-c", code], cwd=installed.cwd, env=installed.env,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    import numpy
+    assert Path(p.stdout.strip()) == Path(numpy.__file__), "the same numpy as the tests' environment"
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> Installed:
     tmp = tmp_path_factory.mktemp("install")
@@ -110,13 +150,8 @@ def installed(tmp_path_factory) -> Installed:
     (wheel,) = dist.glob("vsdemo-*.whl")
 
     venv = tmp / "venv"
-    _run(sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", venv, cwd=tmp, env=env)
-    if sys.prefix != sys.base_prefix:
-        # the tests run in a virtual environment (README, Quick start): its packages are not the
-        # "system" ones of the new environment; a .pth adds them (a .pth line adds a folder without
-        # running the .pth files in it, so an editable vsdemo there stays out)
-        (purelib,) = venv.glob("lib/python*/site-packages")
-        (purelib / "_outer_environment.pth").write_text("\n".join(site.getsitepackages()) + "\n", encoding="utf-8")
+    _run(sys.executable, "-m", "venv", "--without-pip", venv, cwd=tmp, env=env)
+    _share_packages(venv)
     # this pip installs into the new environment (pip >= 22.3): no pip needed inside it
     _run(sys.executable, "-m", "pip", "--python", venv / "bin" / "python", "install", "--no-deps",
          wheel, cwd=tmp, env=env)
