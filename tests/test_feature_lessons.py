@@ -25,14 +25,33 @@ def test_polar_points_turn_the_half_turn_in_place():
     polar = run("polar-points")
     assert polar.converged and polar.iterations == 547
     assert only_wz(polar) and path_length(polar) < 1e-9
-    assert polar.velocity[0, 5] == pytest.approx(-np.pi * 0.5, abs=1e-6) or \
-        polar.velocity[0, 5] == pytest.approx(np.pi * 0.5, abs=1e-6)
+    assert polar.velocity[0, 5] == pytest.approx(np.radians(179.0) * 0.5, abs=1e-6)  # 1.56 rad/s
+    near = run("polar-points", {"start.cMo": [1e-7, 0.0, 0.75, 0.0, 0.0, 179.99]})  # short of the seam
+    assert near.converged and near.iterations == 547 and path_length(near) < 1e-6  # it only turns
     cartesian = run("polar-points", {"features.type": "points"})
     assert cartesian.stop_reason == "diverged"
     visp = run("polar-points", {"start.cMo": [0.15, -0.1, 1.0, 10.0, -10.0, 50.0]})
     assert visp.converged
     assert path_length(visp) == pytest.approx(1.40, abs=0.01)
     assert np.linalg.norm(visp.velocity, axis=1).max() == pytest.approx(4.9, abs=0.05)
+
+
+def test_polar_points_exactly_180_sits_on_the_seam_of_theta():
+    """The text: moved by a nanometre from the exact half turn, two theta errors are +pi and two -pi, the
+    first command is 9.2 m/s and 11.8 rad/s instead of a turn about z, and what follows is chaotic."""
+    variant = load_lesson("polar-points").variant("exactly-180")
+    first = vsdemo.Simulation(variant.with_overrides({"control.max_iterations": 1})).run()
+    theta_errors = (first.features[0] - first.desired_features)[1::2]
+    np.testing.assert_allclose(np.sort(theta_errors), [-np.pi, -np.pi, np.pi, np.pi], atol=1e-6)
+    v = first.velocity[0]
+    assert np.linalg.norm(v[:3]) == pytest.approx(9.15, abs=0.05)
+    assert np.linalg.norm(v[3:]) == pytest.approx(11.78, abs=0.05) and abs(v[5]) < 1e-9
+    outcomes = set()
+    for d in (1e-12, 1e-9, 1e-8, 1e-7, 1e-6):  # starts a nanometre apart: converged far away, or lost
+        r = vsdemo.simulate(variant.with_overrides({"start.cMo": [d, 0.0, 0.75, 0.0, 0.0, 180.0]}))
+        outcomes.add(r.stop_reason)
+        assert not only_wz(r) and path_length(r) > 10.0
+    assert {"converged", "behind_camera"} <= outcomes, outcomes
 
 
 def test_polar_points_refuse_a_goal_at_the_principal_point():
@@ -293,7 +312,7 @@ def test_eye_to_hand_text_numbers():
     assert exact.iterations == in_hand.iterations == 419
     assert np.abs(exact.features - in_hand.features).max() < 1e-12
     # the command is the end-effector's twist v_e = -eVc v; the recorded velocity is the camera's
-    # twist relative to the target (DESIGN.md), the same as the eye-in-hand run's
+    # twist relative to the target (README, "The JSON result"), the same as the eye-in-hand run's
     for k in (0, 100):
         expected = -(twist_transform(inverse(in_hand.cMo[k])) @ in_hand.velocity[k])
         assert np.allclose(exact.command[k], expected, atol=1e-12)

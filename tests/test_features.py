@@ -1,7 +1,7 @@
 """Every analytic interaction matrix against a central finite difference of its own feature.
 
 For a camera twist v held for a short time h, the object pose in the camera
-frame becomes ``exp(-v h) @ cMo`` (DESIGN.md). The derivative of the feature
+frame becomes ``exp(-v h) @ cMo`` (README, "Conventions"). The derivative of the feature
 along twist direction j is estimated as (s(+h e_j) - s(-h e_j)) / 2h and must
 match column j of L(s, params) at 50 random poses, relative tolerance 1e-5.
 """

@@ -346,10 +346,32 @@ def test_lesson_ibvs_and_pbvs_lose_the_target(lesson):
         assert f"{words} {r.iterations}" in text, name
     free = runs["ibvs-not-stopped"]
     assert free.converged and free.in_view.min() == 0
-    assert f"converges after {free.iterations} iterations along an {path_length(free):.2f} m path" in text
     true_depths = runs["ibvs-true-depths"]
     assert true_depths.converged and true_depths.in_view.min() == 4
     assert f"keeps the points but travels {path_length(true_depths):.2f} m" in text
+
+
+#: starts within a micrometre of the lesson's, moved along x, y and z of cMo's translation (m)
+NEARBY = [(axis, d) for axis in range(3) for d in (1e-12, 1e-9, -1e-9, 1e-7)]
+
+
+def test_lesson_ibvs_let_go_on_is_chaotic_and_its_text_quotes_ranges(lesson):
+    """The text quotes ranges for the run that loses every point, not its digits: they change with the
+    start's last digits (and with the machine's linear algebra)."""
+    scenario, text, _ = lesson
+    variant = scenario.variant("ibvs-not-stopped")
+    assert "about 550 to 900 iterations" in text and "about 10 to 50 m" in text
+    outcomes = []
+    for axis, d in NEARBY:
+        start = list(variant.start)
+        start[axis] += d
+        r = vsdemo.simulate(variant.with_overrides({"start.cMo": start}))
+        assert r.converged and r.in_view.min() == 0 and int(np.argmax(r.in_view < 4)) == 28, (axis, d)
+        outcomes.append((r.iterations, path_length(r)))
+    iterations, paths = zip(*outcomes)
+    assert 500 <= min(iterations) and max(iterations) <= 1000, iterations
+    assert 5.0 <= min(paths) and max(paths) <= 60.0, paths
+    assert len(set(iterations)) >= len(NEARBY) // 2, "a nanometre changes its course"
 
 
 def test_lesson_thetau_variant(lesson):

@@ -8,7 +8,7 @@ import pytest
 import vsdemo
 from vsdemo.geometry import pose_from_vector
 
-VISP = {  # ViSP's servoSimuFourPoints setup, as in DESIGN.md
+VISP = {  # ViSP's servoSimuFourPoints setup (README, "What it is": 419 iterations)
     "title": "ViSP four points",
     "target": {"kind": "square", "size": 0.2},
     "start": {"cMo": [0.15, -0.1, 1.0, 10.0, -10.0, 50.0]},

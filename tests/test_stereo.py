@@ -272,7 +272,7 @@ def test_simulation_records_one_entry_per_iteration(calibrated):
 
     r = calibrated["stereo_2d_point"]
     assert r.iterations == 600 and r.stop_reason == "max_iterations"
-    # DESIGN.md's loop: measurements 0..600, steps 0..599
+    # the README's loop ("Conventions"): measurements 0..600, steps 0..599
     assert r.cMo.shape == (601, 4, 4) and r.features.shape == (601, 4) and r.command.shape == (600, 6)
     assert r.series["law_error"].shape == (601, 4) and calibrated["point_3d"].series["law_error"].shape == (601, 3)
     assert np.allclose(np.diff(r.t), 0.033)

@@ -274,7 +274,7 @@ def test_tracks_poses_and_clamping(misaligned_run):
     assert np.array_equal(frame.point_w, [0.0, 0.0, 0.0])
     assert np.array_equal(frame.left_desired, misaligned_run.desired_features[:2])
     last = views.stereo_frame(misaligned_run, 10_000)
-    # 40 steps: measurements 0..40 (DESIGN.md's loop), the last frame is k = 40
+    # 40 steps: measurements 0..40 (the README's loop, "Conventions"), the last frame is k = 40
     assert last.k == 40 and last.left_track.shape == (41, 2)
     assert views.stereo_frame(misaligned_run, -3).k == 0
     # the point seen through the true left camera projects at the measured pixel

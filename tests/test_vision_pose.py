@@ -4,7 +4,7 @@ Data: a 640x480 camera (fx = fy = 800); poses 0.6 to 1.2 m away, the object
 rotated freely about the optical axis and tilted up to 40 degrees. OpenCV gets
 the pixels and K, our functions the same pixels divided by K (normalised).
 
-What is compared (DESIGN.md: every hand-written vision algorithm against OpenCV):
+What is compared (every hand-written vision algorithm is checked against OpenCV on the same data):
 
 - noise-free: every method equals ``cv2.solvePnP`` (IPPE and ITERATIVE for
   coplanar points, ITERATIVE for non-coplanar ones) within 1e-6 (rotation angle

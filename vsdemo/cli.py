@@ -8,13 +8,14 @@ program cannot do what was asked (a busy port, the web app unavailable).
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import os
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import IO, Any, Callable, Iterator, Sequence
+from typing import IO, Any, Callable, Iterator, NoReturn, Sequence
 
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
 from .limits import MAX_JSON_BYTES
@@ -201,11 +202,62 @@ def _overrides(items: Sequence[str]) -> dict[str, Any]:
     return dict(parse_override(item) for item in items)
 
 
-def _summary(result) -> str:
-    """One line: the status line of the app's last frame (vsdemo/status.py), then the figures of the run."""
+def _dotted_keys(table: Any, prefix: str = "") -> list[str]:
+    """Every key of a TOML table, dotted ("control.gain"); a table's own name too ("control")."""
+    keys = []
+    if isinstance(table, dict):
+        for key, value in table.items():
+            dotted = f"{prefix}{key}"
+            keys += [dotted, *_dotted_keys(value, dotted + ".")]
+    return keys
+
+
+def _variant_words(scenario: Scenario, name: str) -> str:
+    """ "variant A: PBVS, PD + gravity compensation", "variant ibvs (IBVS, L(s, z_d) (the notes'))"."""
+    label = scenario.lesson.variants[name][0]
+    return f"variant {label}" if label.startswith(name) else f"variant {name} ({label})"
+
+
+def _lessons_own_variant(scenario: Scenario) -> str | None:
+    """The variant that changes nothing (scara-four-schemes' "D"), which the lesson's own run therefore is."""
+    return next((name for name, (_, changes) in scenario.lesson.variants.items() if not changes), None)
+
+
+def _load(args: argparse.Namespace) -> tuple[Scenario, str | None]:
+    """The scenario a command runs: FILE (a file or a lesson's name), its --variant, then --set and --unset
+    on top; and the variant it is in words, for the summary line (None for a scenario without variants).
+    Raises ValueError (ScenarioError) for what the user typed wrong."""
+    overrides = _overrides(args.set)
+    for key in getattr(args, "unset", []):
+        if not key or any(not part for part in key.split(".")):
+            raise ValueError(f"--unset {key!r}: expected section.key, each part named (e.g. control.adaptive_gain)")
+        if key in overrides:
+            raise ValueError(f"--unset {key} and --set {key}=...: keep one")
+    base = load_scenario(args.file)
+    variant = getattr(args, "variant", None)
+    chosen = base.variant(variant) if variant is not None else base
+    present = _dotted_keys(chosen.raw)
+    for key in getattr(args, "unset", []):
+        if key not in present:
+            close = difflib.get_close_matches(key, present, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise ScenarioError(chosen.source, key, f"--unset: the scenario{' variant' if variant else ''} does not "
+                                                    f"set this key{hint}")
+        overrides[key] = None
+    scenario = chosen.with_overrides(overrides) if overrides else chosen
+    if variant is not None:
+        return scenario, _variant_words(base, variant)
+    own = _lessons_own_variant(base)
+    return scenario, (f"{_variant_words(base, own)}, the lesson's own run" if own and not overrides else None)
+
+
+def _summary(result, variant: str | None = None) -> str:
+    """One line: the status line of the app's last frame (vsdemo/status.py), then the figures of the run;
+    ``variant`` (the lesson's variant, in words) after the title."""
     from .status import summary
 
     status = summary(result)
+    title = f"{result.title} [{variant}]" if variant else result.title
     words = "; ".join((status.headline, *status.warnings))
     if result.extra.get("lost_reason") and result.extra["lost_reason"] not in words:
         words += f" ({result.extra['lost_reason']})"
@@ -216,25 +268,15 @@ def _summary(result) -> str:
         figures = study_figures(result)
         secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
             if result.scenario.stereo.has_secondary_task else ""
-        return (f"{result.title}: {words}; the point {translation * 1000:.3g} mm from its goal position; "
+        return (f"{title}: {words}; the point {translation * 1000:.3g} mm from its goal position; "
                 f"mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of the positioning{secondary}")
-    return (f"{result.title}: {words}; final ||e|| = {result.final_error_norm:.3g}; "
+    return (f"{title}: {words}; final ||e|| = {result.final_error_norm:.3g}; "
             f"final pose error {translation * 1000:.3g} mm, {rotation:.3g} deg")
-
-
-def _scenario_file(name: str) -> str | Path:
-    """A scenario file as given, or a lesson by name ("pan-tilt") when no such file exists."""
-    if not Path(name).exists() and not Path(name).suffix and "/" not in name:
-        try:
-            return find_lesson(name)
-        except ScenarioError:
-            return name  # "no such file" then names what was typed
-    return name
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     try:
-        scenario = load_scenario(_scenario_file(args.file), overrides=_overrides(args.set))
+        scenario, variant = _load(args)
     except ValueError as error:  # ScenarioError, or a malformed --set
         return _fail(str(error))
     problem = _unwritable(args.json)
@@ -251,20 +293,21 @@ def cmd_run(args: argparse.Namespace) -> int:
             result = simulate(scenario, progress=progress.iteration)
         except ScenarioError as error:  # features undefined at the goal, found when the run is built
             return _fail(str(error))
+        data = {**result.to_dict(), "variant": args.variant} if args.json else None
         if args.json == "-":
             progress.doing("writing the JSON result")
-            sys.stdout.writelines(_json_chunks(result.to_dict()))
+            sys.stdout.writelines(_json_chunks(data))
             sys.stdout.write("\n")
             return 0
         if args.json:
             progress.doing(f"writing the JSON result to {args.json}")
             try:
                 with open(args.json, "w", encoding="utf-8") as out:
-                    out.writelines(_json_chunks(result.to_dict()))
+                    out.writelines(_json_chunks(data))
             except OSError as error:
                 return _fail(f"{args.json}: cannot write the JSON result ({error.strerror})", 1)
         progress.doing("describing the run")
-        print(_summary(result))
+        print(_summary(result, variant))
     for note in scenario.notes:
         print(f"note: {note}")
     return 0
@@ -285,7 +328,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         for i, name in enumerate(args.files, start=1):
             progress.doing(f"checking {name}" + (f" ({i} of {len(args.files)})" if len(args.files) > 1 else ""))
             try:
-                scenario = load_scenario(_scenario_file(name))
+                scenario = load_scenario(name)
                 Simulation(scenario)  # builds the features at the goal: catches what only the geometry can tell
                 for variant in scenario.lesson.variants:  # and each named variant of a lesson
                     Simulation(scenario.variant(variant))
@@ -333,7 +376,7 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
     from .sweep import ProgressBar
 
     try:
-        base = load_scenario(args.file, overrides=_overrides(args.set))
+        base, _ = _load(args)
     except ValueError as error:
         return _fail(str(error))
     if base.stereo is not None:
@@ -356,7 +399,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from . import sweep
 
     try:
-        base = load_scenario(args.file, overrides=_overrides(args.set))
+        base, _ = _load(args)
         axes = [sweep.parse_vary(text) for text in args.vary]
         plan = sweep.plan_sweep(base, axes, random=args.random, seed=args.seed, confirm_large=args.yes)
         if args.out:
@@ -439,9 +482,27 @@ def cmd_stereo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario_arguments(p: argparse.ArgumentParser, what: str = "the scenario") -> None:
+    """FILE, --variant, --set and --unset: what run, sweep and find-local-minimum start from."""
+    p.add_argument("file", metavar="FILE|LESSON", help=f"{what}: a TOML file, or a lesson's name (vsdemo list)")
+    p.add_argument("--variant", metavar="NAME", help="one of the lesson's variants ([[lesson.variants]])")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a key; the value is parsed as TOML (repeatable)")
+    p.add_argument("--unset", action="append", default=[], metavar="SECTION.KEY",
+                   help="remove a key the scenario sets: its default applies (repeatable)")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (the exit code stays 2): the usage it prints before them is
+    one ``--help`` away, and a one-line message is what the other refusals print."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="vsdemo", description="Visual servoing, taught by simulation.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser = _Parser(prog="vsdemo", description="Visual servoing, taught by simulation.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     p = sub.add_parser("serve", help="start the web app (default lesson: %s)" % DEFAULT_LESSON)
     p.add_argument("lesson", nargs="?", help="lesson name (see `vsdemo list`) or a scenario file")
@@ -450,9 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_serve)
 
     p = sub.add_parser("run", help="run one scenario headless")
-    p.add_argument("file", help="scenario file (TOML)")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a key; the value is parsed as TOML (repeatable)")
+    _scenario_arguments(p)
     p.add_argument("--json", metavar="OUT|-", help="write the JSON result to a file, or to stdout with -")
     p.set_defaults(run=cmd_run)
 
@@ -474,7 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_stereo)
 
     p = sub.add_parser("sweep", help="many starts of one scenario: a table (CSV, Parquet) and a basin map")
-    p.add_argument("file", help="scenario file (TOML)")
+    _scenario_arguments(p, what="the base scenario")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:COUNT",
                    help="a numeric key on a grid of COUNT values, ends included; a list element by its index: "
                         "start.cMo[5] (rotation about the optical axis, deg), start.cMo[2] (distance, m) (repeatable)")
@@ -482,8 +541,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="N seeded random starts around the target: 0.5-1.5 m away, up to 70 deg off the plate's "
                         "normal, aimed within 5 cm of its centre, any roll")
     p.add_argument("--seed", type=_seed, default=0, help="seed of --random (default 0)")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a key of the base scenario (repeatable)")
     p.add_argument("--out", metavar="TABLE", help="write the table: .csv or .parquet, or - for CSV on stdout")
     p.add_argument("--map", metavar="PNG", help="draw the basin of a one- or two-key grid")
     p.add_argument("--dask", metavar="ADDRESS|local",
@@ -497,10 +554,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("find-local-minimum",
                        help="search start poses where IBVS with L(s) stops in a local minimum")
-    p.add_argument("file", help="base scenario (its target, goal and law settings are kept)")
+    _scenario_arguments(p, what="the base scenario (its target, goal and law settings are kept)")
     p.add_argument("--trials", type=int, default=200, help="random start poses to try (default 200)")
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     p.set_defaults(run=cmd_find_local_minimum)
     return parser
 

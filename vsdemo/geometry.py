@@ -1,6 +1,6 @@
 """Rigid-body geometry: SO(3) and SE(3) as used throughout vsdemo.
 
-Conventions (DESIGN.md):
+Conventions (README, "Conventions"):
 
 - A pose is a 4x4 homogeneous matrix ``aMb``: the pose of frame b expressed in
   frame a, so that a point with coordinates ``X_b`` in frame b has coordinates

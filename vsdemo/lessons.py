@@ -10,6 +10,7 @@ it is ``lessons/`` beside the package. The environment variable
 
 from __future__ import annotations
 
+import difflib
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,18 +62,29 @@ def catalogue() -> list[LessonEntry]:
     return entries
 
 
-def find_lesson(name_or_path: str | None = None) -> Path:
-    """The file of a lesson given by name (``rotation-180``), file name or path; None gives the default."""
-    name_or_path = name_or_path or DEFAULT_LESSON
+def find_lesson(name_or_path: str | Path | None = None) -> Path:
+    """The file of a lesson given by name (``rotation-180``), file name or path; None gives the default.
+
+    A name that is no lesson is refused with the closest names ("did you mean ...?") and the list.
+    """
+    name_or_path = str(name_or_path or DEFAULT_LESSON)
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" and candidate.exists():
+    if candidate.exists() and not candidate.is_dir():
         return candidate
     stem = candidate.stem if candidate.suffix == ".toml" else name_or_path
     path = lessons_dir() / f"{stem}.toml"
     if path.exists():
         return path
-    names = ", ".join(e.name for e in catalogue()) or "none"
-    raise ScenarioError(name_or_path, "", f"no such lesson or file; lessons: {names}")
+    names = [e.name for e in catalogue()]
+    close = difflib.get_close_matches(stem, names, n=3, cutoff=0.6)
+    hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+    listed = f"`vsdemo list` shows the {len(names)} lessons" if close else f"lessons: {', '.join(names) or 'none'}"
+    raise ScenarioError(name_or_path, "", f"no such lesson or file{hint}; {listed}")
+
+
+def is_lesson_name(text: str) -> bool:
+    """Whether ``text`` can name a lesson: a file stem, no folder and no suffix ("rotation-180")."""
+    return bool(text) and "/" not in text and "\\" not in text and not Path(text).suffix and text not in {".", ".."}
 
 
 def load_lesson(name_or_path: str | None = None) -> Scenario:

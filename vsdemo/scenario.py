@@ -436,12 +436,16 @@ def _show(value: Any) -> str:
 class _Table:
     """One TOML table being read: typed getters that raise ScenarioError, and a check for unknown keys."""
 
-    def __init__(self, data: Any, name: str, source: str):
+    def __init__(self, data: Any, name: str, source: str, family: list["_Table"] | None = None):
         self.source, self.name = source, name
         if not isinstance(data, dict):
             raise ScenarioError(source, name, f"must be a table ([{name}]), got {_show(data)}")
         self.data = data
         self.read: set[str] = set()
+        #: every table of the same file read so far, this one included: an unknown key is looked up in the
+        #: others too ("gain" -> "did you mean 'control.gain'?")
+        self.family = family if family is not None else []
+        self.family.append(self)
 
     def key(self, key: str) -> str:
         return f"{self.name}.{key}" if self.name else key
@@ -493,7 +497,10 @@ class _Table:
     def text(self, key: str, default: str) -> str:
         value = self.raw(key, default)
         if not isinstance(value, str):
-            raise self.fail(key, "must be a string")
+            quoted = (f" in quotes (TOML reads a bare {_show(value)} as a "
+                      f"{'boolean' if isinstance(value, bool) else 'number'}: --set '{self.key(key)}=\"{_show(value)}\"')"
+                      if isinstance(value, (bool, int, float)) else "")
+            raise self.fail(key, f"must be a string{quoted}")
         return value
 
     def choice(self, key: str, default: str, choices: tuple[str, ...]) -> str:
@@ -522,16 +529,31 @@ class _Table:
         self.read.add(key)
         if key not in self.data:
             return None
-        return _Table(self.data[key], self.key(key), self.source)
+        return _Table(self.data[key], self.key(key), self.source, self.family)
+
+    def section(self, key: str) -> "_Table":
+        """The table ``key``, empty when the file has none (its defaults are then read from it)."""
+        return self.table(key) or _Table({}, self.key(key), self.source, self.family)
 
     def finish(self) -> None:
-        """Reject keys that nothing read, suggesting the closest known key."""
+        """Reject keys that nothing read, suggesting the closest known key, of this table or another."""
         for key in self.data:
             if key not in self.read:
-                close = difflib.get_close_matches(key, sorted(self.read), n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
                 allowed = ", ".join(sorted(self.read)) or "none"
-                raise ScenarioError(self.source, self.key(key), f"unknown key{hint}; allowed here: {allowed}")
+                raise ScenarioError(self.source, self.key(key), f"unknown key{self._suggestion(key)}; "
+                                                               f"allowed here: {allowed}")
+
+    def _suggestion(self, key: str) -> str:
+        """ " (did you mean 'control.gain'?)": the same key in another table first (a key put in the wrong
+        section), then the closest key of this table, then the closest of the others."""
+        elsewhere = {other.key(k): k for other in self.family if other is not self for k in other.read
+                     if not isinstance(other.data.get(k), dict)}
+        same = sorted(dotted for dotted, k in elsewhere.items() if k == key)
+        close_here = difflib.get_close_matches(key, sorted(self.read), n=1)
+        close_elsewhere = [dotted for k in difflib.get_close_matches(key, sorted(set(elsewhere.values())), n=1)
+                           for dotted in sorted(elsewhere) if elsewhere[dotted] == k]
+        best = same or close_here or close_elsewhere
+        return f" (did you mean {' or '.join(repr(b) for b in best[:2])}?)" if best else ""
 
 
 def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...], stereo.StereoRig | None]:
@@ -883,6 +905,11 @@ def _robot(t: _Table, mount: str) -> RobotConfig:
     if not path.is_file() and "/" not in name and not name.endswith(".urdf"):
         names = ", ".join(f'"{n}"' for n in robot_names())
         raise t.fail("model", f"no such robot; allowed: {names}, or the path of a URDF file")
+    if not path.is_file():
+        names = ", ".join(f'"{n}"' for n in robot_names())
+        where = (f"looked for {path}" if Path(name).is_absolute() else
+                 f"looked for {name} in the working folder and in the scenario's folder ({path.parent})")
+        raise t.fail("model", f"no such URDF file: {where}; or name a robot of vsdemo's own: {names}")
     try:
         model = RobotModel(path)
     except RobotError as error:
@@ -1230,6 +1257,28 @@ def _lesson_basin(b: _Table) -> LessonBasin:
     return LessonBasin(axes=tuple(axes), overrides=dict(changes), open=opened)
 
 
+def _check_pose_method(t: _Table, method: str, target: TargetConfig) -> None:
+    """What each pose estimator needs of the target's points, checked on the points themselves (a "points"
+    target may be planar too), with the methods that do suit them in the message."""
+    from .vision.pose import is_coplanar
+
+    points = target.build().points
+    n = len(points)
+    coplanar = is_coplanar(points)
+    in_z0 = bool(np.allclose(points[:, 2], 0.0))
+    suits = [m for m, ok in (("homography", in_z0 and n >= 4), ("opencv_ippe", coplanar and n >= 4),
+                             ("dlt", not coplanar and n >= 6), ("iterative", n >= 4))
+             if ok and m != method]
+    instead = "; use " + " or ".join(f'"{m}"' for m in suits) if suits else ""
+    has = f"the target has {n} points" + (" in its z = 0 plane" if in_z0 else ", all in one plane" if coplanar
+                                         else ", not in one plane")
+    needs = {"dlt": (not coplanar and n >= 6, "six or more points not all in one plane"),
+             "homography": (in_z0 and n >= 4, "four or more points in the object's z = 0 plane"),
+             "opencv_ippe": (coplanar and n >= 4, "four or more points in one plane")}
+    if method in needs and not needs[method][0]:
+        raise t.fail("pose_method", f'"{method}" needs {needs[method][1]}; {has}{instead}')
+
+
 def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig,
                  camera: PinholeCamera) -> MeasurementConfig:
     m = MeasurementConfig()
@@ -1246,15 +1295,10 @@ def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: 
         if target.kind not in ("square", "points", "polygon"):
             raise t.fail("pose", f'"estimated" needs a target of points (kind "square", "points" or "polygon"); '
                                  f'got "{target.kind}"')
-        if config.pose_method == "dlt" and (target.kind != "points" or len(target.points) < 6):
-            raise t.fail("pose_method", '"dlt" needs six or more non-coplanar points (target kind "points"); '
-                                        'use "homography" or "iterative" for a plane')
+        _check_pose_method(t, config.pose_method, target)
         if config.pose_method == "two_points" and not np.allclose(target.build().points[:2, 2], 0.0):
             raise t.fail("pose_method", "estimates (x, y, z, alpha) from the first two target points, which must "
                                         "lie in the object's z = 0 plane")
-        if config.pose_method in ("homography", "opencv_ippe") and target.kind == "points":
-            raise t.fail("pose_method", "needs coplanar points in the object's z = 0 plane: use a square or a "
-                                        'polygon, or pose_method = "dlt" / "iterative"')
     if config.pose == "goal_homography":
         n_points = 4 if target.kind == "square" else len(target.points or ())
         if target.kind not in ("square", "polygon") or n_points < 4:
@@ -1476,13 +1520,23 @@ def _unreadable(text: str, error: ValueError, in_file: bool = True) -> str:
     return f"{where}an integer of {len(long.group())} digits; at most {most} can be read"
 
 
+def _close_files(path: Path) -> str:
+    """ " (did you mean lessons/rotation-180.toml?)" for a file name mistyped in a folder that exists."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        return f" (no folder {folder})"
+    names = sorted(p.name for p in folder.glob("*.toml"))
+    close = difflib.get_close_matches(path.name, names, n=2, cutoff=0.7)
+    return f" (did you mean {' or '.join(str(folder / n) for n in close)}?)" if close else ""
+
+
 def read_toml(path: str | Path) -> dict:
     """A TOML file as a dict; unreadable or malformed files raise ScenarioError."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (as Notepad saves) is not content
     except FileNotFoundError:
-        raise ScenarioError(str(path), "", "no such file") from None
+        raise ScenarioError(str(path), "", "no such file" + _close_files(path)) from None
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(str(path), "", f"cannot read the file ({error})") from None
     try:
@@ -1497,14 +1551,27 @@ def read_toml(path: str | Path) -> dict:
     return data
 
 
+def _scenario_file(name: str | Path) -> str | Path:
+    """A scenario file as given, or the file of a lesson given by name ("rotation-180") when no file of that
+    name exists; a name that is neither is refused with the closest lesson names."""
+    if Path(name).exists():
+        return name
+    # the catalogue sits a layer above the scenario files it lists: imported here, when a name needs it
+    from .lessons import find_lesson, is_lesson_name
+
+    return find_lesson(str(name)) if is_lesson_name(str(name)) else name
+
+
 def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | None = None,
                   overrides: Mapping[str, Any] | None = None) -> Scenario:
-    """A validated Scenario from a TOML file path or from an already parsed table.
+    """A validated Scenario from a TOML file's path, a lesson's name (``"ibvs-four-points"``, see
+    ``vsdemo list``) or an already parsed table.
 
     ``overrides`` maps dotted keys to values (``{"control.gain": 1.0}``), as
     ``vsdemo run --set control.gain=1.0`` does; a value of None removes the key.
     """
     if isinstance(scenario, (str, Path)):
+        scenario = _scenario_file(scenario)
         source = source or str(scenario)
         data = read_toml(scenario)
     else:
@@ -1519,8 +1586,8 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     root = _Table(data, "", source)
 
     title = root.text("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
-    camera, camera_mount, extrinsic_error, rig = _camera(root.table("camera") or _Table({}, "camera", source))
-    target_config = _target(root.table("target") or _Table({}, "target", source))
+    camera, camera_mount, extrinsic_error, rig = _camera(root.section("camera"))
+    target_config = _target(root.section("target"))
     if (target_config.kind == "point") != (rig is not None):
         if rig is None:
             raise ScenarioError(source, 'target.kind = "point"', 'is the single point of camera.model = "stereo"; a '
@@ -1540,8 +1607,8 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
             raise ScenarioError(source, "camera.extrinsic_error_deg", "applies to the free-flying eye-to-hand "
                                                                       "platform; with [robot] it is not modelled")
 
-    start = _pose_or_joints(root.table("start") or _Table({}, "start", source), "cMo", robot, "q_start")
-    goal = _pose_or_joints(root.table("goal") or _Table({}, "goal", source), "cdMo", robot, "q_goal")
+    start = _pose_or_joints(root.section("start"), "cMo", robot, "q_start")
+    goal = _pose_or_joints(root.section("goal"), "cdMo", robot, "q_goal")
     if rig is not None:
         _check_stereo_in_front(source, "start.cMo", start, target, rig)
         _check_stereo_in_front(source, "goal.cdMo", goal, target, rig)
@@ -1549,12 +1616,12 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
         _check_in_front(source, "start.cMo", start, target, camera)
         _check_in_front(source, "goal.cdMo", goal, target, camera)
 
-    control = _control(root.table("control") or _Table({}, "control", source), stereo_rig=rig is not None,
+    control = _control(root.section("control"), stereo_rig=rig is not None,
                        torque=robot is not None and robot.control == "torque")
     if robot is None and control.derivative_gain is not None:
         raise ScenarioError(source, "control.derivative_gain", 'applies to robot.control = "torque" only')
 
-    features_table = root.table("features") or _Table({}, "features", source)
+    features_table = root.section("features")
     if rig is not None:
         ibvs_features = features = features_table.choice("type", DEFAULT_FEATURES["point"], STEREO_FEATURES)
     else:
@@ -1567,6 +1634,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
                                 f"target.kind {allowed}")
         features = ibvs_features if control.law == "ibvs" else control.law
     task_points = None
+    features_table.read.add("points")  # an allowed key, named in the messages
     if features_table.has("points"):
         n_points = len(target.points)
         raw_points = features_table.raw("points", None)
@@ -1590,13 +1658,13 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
                             f'works with law "ibvs" and features {unified}, or law "pbvs"; {what} assumes a pinhole')
     features_table.finish()
 
-    noise_table = root.table("noise") or _Table({}, "noise", source)
+    noise_table = root.section("noise")
     noise = NoiseConfig(pixel_sigma=noise_table.number("pixel_sigma", 0.0, check=lambda v: 0 <= v <= 100,
                                                        allowed=">= 0 and <= 100", unit="pixels"),
                         seed=noise_table.integer("seed", 0, low=0, high=2**32 - 1))
     noise_table.finish()
 
-    calibration_table = root.table("calibration") or _Table({}, "calibration", source)
+    calibration_table = root.section("calibration")
     stereo_setup = None
     if rig is not None:
         stereo_setup = StereoSetup(rig=rig, error=_stereo_error(calibration_table, rig))
@@ -1612,7 +1680,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     )
     calibration_table.finish()
 
-    measurement_table = root.table("measurement") or _Table({}, "measurement", source)
+    measurement_table = root.section("measurement")
     if rig is not None and measurement_table.data:
         raise measurement_table.fail(next(iter(measurement_table.data)), 'camera.model = "stereo" measures by '
                                      "projection through the true rig; [measurement] is for a single camera")
@@ -1650,7 +1718,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     else:
         notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
 
-    lesson = _lesson(root.table("lesson") or _Table({}, "lesson", source), target_config, camera_mount, camera)
+    lesson = _lesson(root.section("lesson"), target_config, camera_mount, camera)
     root.finish()
     return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
                     features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,

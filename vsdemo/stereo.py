@@ -2,7 +2,7 @@
 Cervera, Berry & Martinet, "Stereo visual servoing with a single point: a comparative study"
 (seed 002; equation numbers below are the paper's).
 
-Frames (all poses ``aMb`` as in DESIGN.md):
+Frames (all poses ``aMb`` as in the README's "Conventions"):
 
 - ``w``: the world, where the observed point ``P`` is fixed.
 - ``e``: the end-effector (the paper's control frame F_e). The controller's twist

@@ -14,6 +14,7 @@ server that had 30 tabs would stay at its peak).
 from __future__ import annotations
 
 import ctypes
+import errno
 import ctypes.util
 import gc
 import signal
@@ -36,16 +37,41 @@ class PortBusy(RuntimeError):
     """The requested port is taken: ``str(error)`` is the message for the user."""
 
 
-def port_is_free(host: str, port: int) -> bool:
-    """True when (host, port) can be bound for listening right now."""
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    with socket.socket(family, socket.SOCK_STREAM) as probe:
+class CannotBind(ValueError):
+    """The address cannot be listened on for a reason the user must change (not an address of this machine,
+    a port out of range or reserved): ``str(error)`` is the message, naming the option and the cause."""
+
+
+def check_bind(host: str, port: int) -> None:
+    """Raise PortBusy or CannotBind, with the real cause, unless (host, port) can be bound right now.
+
+    The causes are told apart because each needs its own fix: a name that does not resolve, an address
+    that is not this machine's, a port that needs root, a port that another program holds.
+    """
+    if not 0 <= port <= 65535:
+        raise CannotBind(f"--port {port}: must be from 1 to 65535 (or 0: any free port)")
+    try:
+        (family, kind, proto, _, address), *_ = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM,
+                                                                   flags=socket.AI_PASSIVE)
+    except (socket.gaierror, UnicodeError) as error:
+        raise CannotBind(f"--host {host}: not an address, nor a name this machine can resolve "
+                         f"({getattr(error, 'strerror', None) or error}); the default 127.0.0.1 is this machine "
+                         "only, 0.0.0.0 every interface") from None
+    with socket.socket(family, kind, proto) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server will: TIME_WAIT is not busy
         try:
-            probe.bind((host, port))
-        except OSError:
-            return False
-    return True
+            probe.bind(address)
+        except OSError as error:
+            if error.errno == errno.EADDRINUSE:
+                raise PortBusy(f"port {port} on {host} is busy (another vsdemo or another program uses it); "
+                               "choose another with --port") from None
+            if error.errno == errno.EACCES:
+                raise CannotBind(f"--port {port}: ports below 1024 need administrator rights here; choose "
+                                 "another, e.g. --port 8080") from None
+            if error.errno == errno.EADDRNOTAVAIL:
+                raise CannotBind(f"--host {host}: not an address of this machine; the default 127.0.0.1 is this "
+                                 "machine only, 0.0.0.0 every interface") from None
+            raise CannotBind(f"--host {host} --port {port}: cannot listen there ({error.strerror})") from None
 
 
 class App:
@@ -55,9 +81,7 @@ class App:
         self.lesson_path = Path(lesson_path)
         load_scenario(self.lesson_path)  # a bad lesson fails here, with its one-line ScenarioError
         viser_fixes.install()  # before the server makes its first message buffer
-        if port != 0 and not port_is_free(host, port):
-            raise PortBusy(f"port {port} on {host} is busy (another vsdemo or another program uses it); "
-                           f"choose another with --port")
+        check_bind(host, port)  # viser alone would move to another port, or fail with a traceback
         self.server = viser.ViserServer(host=host, port=port, label="vsdemo", verbose=False)
         if port != 0 and self.server.get_port() != port:  # lost a race for the port: viser moved on
             self.server.stop()
@@ -137,7 +161,8 @@ def release_memory() -> None:
 
 
 def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
-    """Run the web app until Ctrl-C / SIGTERM. Returns the exit code (0, or 1 when the port is busy)."""
+    """Run the web app until Ctrl-C / SIGTERM. Returns the exit code: 0, 1 when the port is busy, 2 for an
+    address or a lesson the user must change."""
     # a tab closing while its frame is on the way: viser warns, nothing is wrong
     warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
     stop = threading.Event()
@@ -150,7 +175,7 @@ def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         app = App(lesson_path, host=host, port=port)
-    except (PortBusy, ScenarioError) as error:
+    except (PortBusy, CannotBind, ScenarioError) as error:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         print(f"vsdemo: {error}", file=sys.stderr)

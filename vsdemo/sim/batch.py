@@ -4,7 +4,7 @@
 start pose of ``starts`` (N, 4, 4) at once: the features, L-hat, the
 least-squares solve, the exponential map and the stop tests are numpy
 operations over the runs still going, and each run stops on its own, with
-the loop's order of tests and stop reasons (DESIGN.md, "Loop semantics"):
+the loop's order of tests and stop reasons (README, "Conventions": the loop):
 
 1. measure s_k at pose k; ``behind_camera`` (a target point at Z <= 1 mm),
    ``diverged`` (100 times farther than at the start, or ||e|| not finite);

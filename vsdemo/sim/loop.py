@@ -1,6 +1,6 @@
 """The one servo loop: from the parts of a run to a recorded Result.
 
-Loop semantics (DESIGN.md), at iteration k = 0, 1, ... (t = k dt):
+Loop semantics (README, "Conventions"), at iteration k = 0, 1, ... (t = k dt):
 
 1. the sensor measures at the platform's camera pose k: the features s_k,
    the error e_k = s_k - s*(t_k) to the reference, and its norm, recorded;

@@ -145,7 +145,7 @@ class Result:
                     and self.error_norm[-1] > 10 * self.scenario.control.tolerance)
 
     def to_dict(self, trajectory: bool = True) -> dict[str, Any]:
-        """The JSON structure of DESIGN.md (non-finite numbers become None)."""
+        """The JSON structure of README's "The JSON result" (non-finite numbers become None)."""
         translation_error, rotation_error = self.final_pose_error
         out: dict[str, Any] = {
             "title": self.title,

@@ -23,7 +23,7 @@ Three methods, as in the notes, each a chain of small pure functions:
   ``x_dot = J_As^-1 K_s (s - s(x))`` with ``K_s = 160 I`` and a 1 ms step
   (``pose_two_points``).
 
-Image points are normalised coordinates (x = X/Z, y = Y/Z; DESIGN.md); divide
+Image points are normalised coordinates (x = X/Z, y = Y/Z; README, "Conventions"); divide
 pixels by K first (``PinholeCamera.pixel_to_normalized``). The linear systems
 are solved after Hartley's normalisation (centroid to the origin, mean distance
 sqrt(2) in 2D, sqrt(3) in 3D), which changes nothing in exact arithmetic but
@@ -327,7 +327,7 @@ def pose_iterative(object_points: ArrayLike, image_xy: ArrayLike, cMo_initial: A
         e_k = s(cMo_k) - s*,     v_k = -gain L_x(s(cMo_k), Z_k)^+ e_k,     cMo_{k+1} = exp(-v_k) cMo_k
 
     (the camera twist v moves the camera, so the object in the camera frame
-    moves by ``exp(v)^-1 = exp(-v)``; DESIGN.md). It stops after ``iterations``
+    moves by ``exp(v)^-1 = exp(-v)``; README, "Conventions"). It stops after ``iterations``
     steps or when ``||v_k|| < tolerance``.
 
     Returns the final cMo and the history of RMS residuals in normalised units,

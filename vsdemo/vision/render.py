@@ -1,7 +1,7 @@
 """The camera image of a target: what the virtual camera sees, as a gray-level image.
 
 A pixel of the rendered image is the light of the scene point its ray meets,
-through the true intrinsic matrix ``K`` (DESIGN.md: ``u = cx + fx x``,
+through the true intrinsic matrix ``K`` (README, "Conventions": ``u = cx + fx x``,
 ``x = X / Z``), optionally through the lens distortion of OpenCV's model, then
 blurred (optics) and corrupted by seeded Gaussian noise (sensor). Pixel
 centres sit at integer coordinates (OpenCV's convention): the pixel in
