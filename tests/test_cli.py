@@ -1,5 +1,6 @@
 """The `vsdemo` command as a user runs it: exit codes, messages, JSON on stdout and in files."""
 
+import contextlib
 import io
 import json
 import os
@@ -120,12 +121,141 @@ def test_bench_quick_prints_json_with_the_measured_figures():
 
 
 def test_find_local_minimum_reports_its_search(tmp_path):
-    p = vsdemo("find-local-minimum", ROOT / "lessons" / "local-minimum.toml", "--trials", "6", "--seed", "0")
+    p = vsdemo("find-local-minimum", ROOT / "lessons" / "local-minimum.toml", "--trials", "6", "--seed", "0",
+               "--json", "-")
     assert p.returncode == 0, p.stderr
     report = json.loads(p.stdout)
     assert report["trials"] == 6 and report["seed"] == 0
     for found in report["local_minima"]:
         assert found["current"]["final_error_norm"] > 1e-3
+
+
+def test_find_local_minimum_says_what_it_found_in_a_line_and_counts_what_it_runs(capsys):
+    from vsdemo.search import starts_in_view
+
+    assert cli.main(["find-local-minimum", "local-minimum", "--trials", "40", "--seed", "0"]) == 0
+    out, err = capsys.readouterr()
+    first = out.splitlines()[0]
+    fair = len(starts_in_view(cli.load_scenario("local-minimum"), 40, 0)[1])
+    assert re.fullmatch(rf"40 random starts, {fair} with every point in view: \d+ end in a local minimum of IBVS "
+                        r"with L\(s\) \([\d.]+ %\)(; from them L\(s\*\) converges in \d+)?", first), first
+    assert len(out.splitlines()) <= 7 and "{" not in out  # the line and at most five starts, no JSON
+    bar = [line for line in err.splitlines() if "/" in line]
+    assert bar and bar[-1].startswith(f"find-local-minimum: {fair}/{fair} ")  # reaches its end, says whose it is
+
+
+def test_a_lesson_name_works_wherever_a_file_is_taken(tmp_path, capsys):
+    """From a folder outside the checkout: run, check, sweep and load_scenario take "ibvs-four-points"."""
+    os.chdir(tmp_path)
+    assert cli.main(["run", "ibvs-four-points"]) == 0
+    assert "converged after 419 iterations" in capsys.readouterr().out
+    assert cli.main(["sweep", "ibvs-four-points", "--vary", "start.cMo[5]=-180:180:37", "--out", "-"]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()
+    assert rows[0].startswith("start.cMo[5],") and len(rows) == 1 + 37
+    assert cli.load_scenario("rotation-180").title.startswith("A 180-degree rotation")
+
+
+@pytest.mark.parametrize("typed, suggested", [("ibvs-four-point", "ibvs-four-points"), ("rotation-90", "rotation-180")])
+def test_a_mistyped_lesson_gets_a_did_you_mean(capsys, typed, suggested):
+    assert cli.main(["run", typed]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and f"did you mean {suggested}" in err
+
+
+def test_a_variant_runs_and_its_line_names_it(capsys):
+    assert cli.main(["run", "scara-four-schemes", "--variant", "A"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "[variant A: PBVS, PD + gravity compensation]: converged after" in line
+    assert cli.main(["run", "scara-four-schemes", "--variant", "B"]) == 0
+    assert "[variant B: PBVS, resolved velocity]: converged" in capsys.readouterr().out
+    assert cli.main(["run", "scara-four-schemes"]) == 0  # the lesson's own run is variant D: say so
+    assert "[variant D: IBVS, resolved velocity, the lesson's own run]" in capsys.readouterr().out
+    assert cli.main(["run", "scara-four-schemes", "--variant", "E"]) == 2
+    assert 'has no variant "E"; variants: "A", "B", "C", "D", "C-held"' in capsys.readouterr().err
+
+
+def test_variant_then_set_then_unset_in_the_json(capsys):
+    assert cli.main(["run", "hybrid-homography", "--variant", "ibvs", "--set", "control.gain=1.0", "--json", "-"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["variant"] == "ibvs" and data["law"] == "ibvs" and data["stop_reason"] == "out_of_view"
+    # --unset removes the lesson's key: adaptive-gain without its gain table takes the constant gain 0.5
+    assert cli.main(["run", "adaptive-gain", "--unset", "control.gain", "--unset", "control.adaptive_gain",
+                     "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["iterations"] == 419
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--unset", "control.adaptiv_gain"], "control.adaptiv_gain: --unset: the scenario does not set this key "
+                                          "(did you mean control.adaptive_gain?)"),
+    (["--unset", "control.gain", "--set", "control.gain=1"], "--unset control.gain and --set control.gain=...: "
+                                                             "keep one"),
+    (["--unset", "control..gain"], "--unset 'control..gain': expected section.key"),
+])
+def test_unset_refuses_what_it_cannot_remove(capsys, args, words):
+    assert cli.main(["run", "adaptive-gain", *args]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and words in err
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--port", "80000"], "--port 80000: must be from 1 to 65535"),
+    (["--host", "999.1.1.1", "--port", "8099"], "--host 999.1.1.1: not an address, nor a name this machine can resolve"),
+    (["--host", "192.0.2.1", "--port", "8099"], "--host 192.0.2.1: not an address of this machine"),
+    (["--port", "abc"], "argument --port: invalid int value: 'abc'"),
+    (["nosuchlesson"], "nosuchlesson: no such lesson or file"),
+])
+def test_serve_refuses_a_bad_argument_in_one_line_naming_the_cause(capsys, args, words):
+    with pytest.raises(SystemExit) if "abc" in args else contextlib.nullcontext() as raised:
+        code = cli.main(["serve", *args])
+    code = raised.value.code if raised is not None else code
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and words in err, err
+
+
+@pytest.mark.parametrize("override, words", [
+    ("gain=1.0", "gain: unknown key (did you mean 'control.gain'?)"),
+    ("features.tolerance=1e-3", "features.tolerance: unknown key (did you mean 'control.tolerance'?)"),
+    ("title=true", "title = true: must be a string in quotes (TOML reads a bare true as a boolean: "
+                   "--set 'title=\"true\"')"),
+])
+def test_set_mistakes_get_a_suggestion(capsys, override, words):
+    assert cli.main(["run", "ibvs-four-points", "--set", override]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_a_noise_floor_is_said_once(capsys):
+    assert cli.main(["run", "ibvs-four-points", "--set", "noise.pixel_sigma=0.5", "--set",
+                     "control.max_iterations=800"]) == 0
+    line = capsys.readouterr().out
+    assert "||e|| levelled off at" in line and "pixel noise of 0.5 px (noise.pixel_sigma) keeps it there" in line
+    assert line.count("||e||") == 1
+
+
+def test_stereo_says_the_unit_of_each_figure(capsys):
+    assert cli.main(["stereo", "--json", "-"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for figures in report["laws"].values():
+        assert set(figures) == set(report["units"])
+    assert report["units"]["omega_z_positioning"].startswith("rad/s")
+    assert report["units"]["image_error_positioning"].startswith("pixels")
+
+
+def test_bench_is_quiet_unless_asked(monkeypatch, capsys):
+    import vsdemo.bench
+
+    def fake_benchmarks(quick, progress, banners=None):
+        for what in ("the step", "the app"):
+            progress(what)
+        print("viser's address box", file=banners or io.StringIO())
+        return {"quick": quick}
+
+    monkeypatch.setattr(vsdemo.bench, "run_benchmarks", fake_benchmarks)
+    assert cli.main(["bench", "--quick"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out) == {"quick": True} and err == ""  # stderr is not a terminal here: nothing
+    assert cli.main(["bench", "--quick", "--verbose"]) == 0
+    err = capsys.readouterr().err
+    assert "measuring the step..." in err and "measuring the app..." in err and "viser's address box" in err
 
 
 def test_a_lost_feature_is_a_stop_reason_not_an_error():

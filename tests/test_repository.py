@@ -101,3 +101,25 @@ def test_no_file_refers_to_a_file_the_repository_does_not_hold():
                  for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)
                  if outside.search(line)]
     assert not offenders, offenders
+
+
+def _quick_start() -> list[str]:
+    """The command lines of the README's Quick start."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text.split("## Quick start", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    return [line for line in block.splitlines() if line.strip()]
+
+
+def test_ci_runs_the_readmes_test_line_as_written():
+    serve, test = _quick_start()
+    assert serve.endswith("vsdemo serve") and test.endswith("-m pytest")
+    commands = [line for line in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+                if line.strip() and not line.lstrip().startswith("#")]
+    assert commands[-1] == test
+
+
+def test_the_quick_start_makes_an_environment_of_its_own():
+    """No system packages: the lines must work on a machine that has none of the dependencies, and must
+    not pick up other releases of them where a machine has some."""
+    for line in _quick_start():
+        assert line.startswith("python3 -m venv .venv && ") and "--system-site-packages" not in line

@@ -312,8 +312,12 @@ def test_bad_robot_input_names_the_key(tmp_path):
     broken.write_text("<robot name='x'><link name='a'>")
     with pytest.raises(ScenarioError, match=r"robot\.model.*not a readable URDF"):
         scara(**{"robot.model": str(broken)})
-    with pytest.raises(ScenarioError, match=r"robot\.model.*no such robot description"):
+    with pytest.raises(ScenarioError, match=r"robot\.model.*no such URDF file: looked for .*missing\.urdf; or name "
+                                            r"a robot of vsdemo's own: .*\"scara\""):
         scara(**{"robot.model": str(tmp_path / "missing.urdf")})
+    with pytest.raises(ScenarioError, match=r"no such URDF file: looked for my_arm\.urdf in the working folder and "
+                                            r"in the scenario's folder \(.*lessons\)"):
+        scara(**{"robot.model": "my_arm.urdf"})
     sheared = [[1.0, 0.2, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
     with pytest.raises(ScenarioError, match=r"robot\.eMc.*not a rigid transform"):
         scara(**{"robot.eMc": sheared})

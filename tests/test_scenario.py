@@ -179,3 +179,27 @@ def test_extrinsic_error_is_a_control_of_an_eye_to_hand_lesson():
     s = load_scenario(BASE, overrides={"camera.mount": "eye_to_hand",
                                        "lesson.controls": ["camera.extrinsic_error_deg"]})
     assert s.lesson.controls == ("camera.extrinsic_error_deg",)
+
+
+FIVE_COPLANAR = {"title": "five points in z = 0", "target": {"kind": "points", "points": [
+    [-0.1, -0.1, 0.0], [0.1, -0.1, 0.0], [0.1, 0.1, 0.0], [-0.1, 0.1, 0.0], [0.05, 0.0, 0.0]]},
+    "start": {"cMo": [0.05, -0.05, 1.0, 5.0, -5.0, 20.0]}, "goal": {"cdMo": [0.0, 0.0, 0.75, 0.0, 0.0, 0.0]},
+    "control": {"law": "pbvs"}, "measurement": {"pose": "estimated", "pose_method": "homography"}}
+
+
+def test_the_pose_methods_read_the_points_a_points_target_in_its_plane_takes_the_homography():
+    import vsdemo
+
+    for method in ("homography", "opencv_ippe", "iterative"):
+        scenario = load_scenario(FIVE_COPLANAR, overrides={"measurement.pose_method": method})
+        assert vsdemo.simulate(scenario).converged, method
+    with pytest.raises(ScenarioError) as refused:
+        load_scenario(FIVE_COPLANAR, overrides={"measurement.pose_method": "dlt"})
+    # the suggestion fits this target: no "homography" offered where it is refused, and the reverse
+    assert str(refused.value).endswith('"dlt" needs six or more points not all in one plane; the target has 5 '
+                                       'points in its z = 0 plane; use "homography" or "opencv_ippe" or "iterative"')
+    raised = dict(FIVE_COPLANAR, target={"kind": "points", "points": [
+        [-0.1, -0.1, 0.0], [0.1, -0.1, 0.05], [0.1, 0.1, 0.0], [-0.1, 0.1, 0.05], [0.0, 0.0, 0.1], [0.05, -0.05, 0.0]]})
+    with pytest.raises(ScenarioError, match=r'"homography" needs four or more points in the object\'s z = 0 plane; '
+                                            r'the target has 6 points, not in one plane; use "dlt" or "iterative"'):
+        load_scenario(raised)

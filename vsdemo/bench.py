@@ -58,12 +58,13 @@ Each figure is the median of several repeats, each repeat the mean of many calls
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import platform
 import sys
 import statistics
 import time
-from typing import Any, Callable
+from typing import IO, Any, Callable
 
 import numpy as np
 
@@ -449,8 +450,13 @@ def sweep_figures(quick: bool = False, mvtb_step_us: float | None = None) -> dic
     return out
 
 
-def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement)."""
+def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None,
+                   banners: IO[str] | None = None) -> dict[str, Any]:
+    """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement).
+
+    ``progress(what)`` is told each section as it starts; the address boxes that viser prints when the
+    app's servers start go to ``banners`` (None: nowhere; stdout carries the JSON only).
+    """
     say = progress or (lambda what: None)
     scale = 10 if quick else 1
     say("the four-point IBVS step")
@@ -493,7 +499,7 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
     say("every lesson")
     report["lesson_run_ms"] = lesson_run_ms(repeats=1 if quick else 3)
     say("the web app's frames")
-    with contextlib.redirect_stdout(sys.stderr):  # viser's banners: stdout carries the JSON only
+    with contextlib.redirect_stdout(banners or io.StringIO()):  # viser's banners: stdout carries the JSON only
         report["app"] = app_frame_figures(frames=10 if quick else 40)
     report["app_frame_target_ms"] = 40.0
     say("a class on one server: 1, 10 and 30 tabs playing at once (frames counted where the tabs receive them)")

@@ -129,6 +129,28 @@ class Progress:
             self.tick()
 
 
+class StatusLine:
+    """One line redrawn in place on a terminal (``\r``), for a long command that is otherwise quiet; on a pipe
+    or a file it writes nothing, so a log holds the result alone."""
+
+    def __init__(self, stream: IO[str]):
+        self.stream = stream
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.width = 0
+
+    def show(self, text: str) -> None:
+        if self.tty:
+            self.stream.write("\r" + text.ljust(self.width))
+            self.stream.flush()
+            self.width = len(text)
+
+    def clear(self) -> None:
+        if self.tty and self.width:
+            self.stream.write("\r" + " " * self.width + "\r")
+            self.stream.flush()
+            self.width = 0
+
+
 def _json_bytes(scenario: Scenario) -> tuple[int, int]:
     """(bytes, bytes per iteration): the size of the JSON result of ``scenario`` at most, estimated before
     the run: the numbers it records per iteration (counted on the same run stopped after one and after two
@@ -270,8 +292,8 @@ def _summary(result, variant: str | None = None) -> str:
             if result.scenario.stereo.has_secondary_task else ""
         return (f"{title}: {words}; the point {translation * 1000:.3g} mm from its goal position; "
                 f"mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of the positioning{secondary}")
-    return (f"{title}: {words}; final ||e|| = {result.final_error_norm:.3g}; "
-            f"final pose error {translation * 1000:.3g} mm, {rotation:.3g} deg")
+    error = "" if "||e||" in status.headline else f"final ||e|| = {result.final_error_norm:.3g}; "
+    return f"{title}: {words}; {error}final pose error {translation * 1000:.3g} mm, {rotation:.3g} deg"
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -360,8 +382,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     problem = _unwritable(args.json)
     if problem:
         return _fail(problem)
-    with Progress() as progress:
-        report = run_benchmarks(quick=args.quick, progress=lambda what: progress.say(f"measuring {what}"))
+    if args.verbose:  # each section, a line every second of it, and viser's address boxes
+        with Progress() as progress:
+            report = run_benchmarks(quick=args.quick, progress=lambda what: progress.say(f"measuring {what}"),
+                                    banners=sys.stderr)
+    else:  # one line redrawn on a terminal, nothing in a pipe or a log
+        status = StatusLine(sys.stderr)
+        try:
+            report = run_benchmarks(quick=args.quick, progress=lambda what: status.show(f"bench: measuring {what}"))
+        finally:
+            status.clear()
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":
         failed = _write_json(args.json, text)
@@ -372,7 +402,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_find_local_minimum(args: argparse.Namespace) -> int:
-    from .search import find_local_minima
+    from .search import find_local_minima, starts_in_view, summary
     from .sweep import ProgressBar
 
     try:
@@ -384,14 +414,36 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
                      "single-camera IBVS run; use vsdemo stereo for the stereo laws")
     if args.trials < 1:
         return _fail(f"--trials {args.trials}: must be at least 1")
-    bar = ProgressBar(args.trials, what="starts in view run")
+    problem = _unwritable(args.json)
+    if problem:
+        return _fail(problem)
+    # the bar counts what is run: the starts that see every point, drawn here as the search draws them
+    bar = ProgressBar(len(starts_in_view(base, args.trials, args.seed)[1]), what="starts with every point in view",
+                      label="find-local-minimum")
     try:
         found = find_local_minima(base, trials=args.trials, seed=args.seed, progress=bar.update)
     except ValueError as error:  # a start the fallback to vsdemo.simulate cannot build
         return _fail(str(error))
     finally:
         bar.close()
-    print(json.dumps(found, indent=2))
+    text = json.dumps(found, indent=2)
+    if args.json == "-":
+        print(text)
+        return 0
+    if args.json:
+        failed = _write_json(args.json, text)
+        if failed is not None:
+            return failed
+    print(summary(found))
+    for i, case in enumerate(found["local_minima"][:5], start=1):
+        start = ", ".join(f"{v:g}" for v in case["start_cMo"])
+        print(f"  {i}. start.cMo = [{start}]: ||e|| stays at {case['current']['final_error_norm']:.3g}; "
+              f"L(s*): {case['desired']['stop_reason']}")
+    more = len(found["local_minima"]) - 5
+    if more > 0:
+        print(f"  ... and {more} more (--json OUT or - for all)")
+    if args.json:
+        print(f"wrote {args.json}")
     return 0
 
 
@@ -456,7 +508,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_stereo(args: argparse.Namespace) -> int:
-    from .stereo import LAWS, figures
+    from .stereo import LAWS, STUDY_UNITS, figures
 
     problem = _unwritable(args.json)
     if problem:
@@ -472,7 +524,7 @@ def cmd_stereo(args: argparse.Namespace) -> int:
             progress.doing(f"law {i} of {len(LAWS)} ({name})", scenario.control.max_iterations)
             result = simulate(scenario, progress=progress.iteration)
             table[name] = {k: (round(v, 9) if v == v else None) for k, v in figures(result).items()}
-    report = {"calibration_error": not args.no_error, "laws": table}
+    report = {"calibration_error": not args.no_error, "units": STUDY_UNITS, "laws": table}
     text = json.dumps(report, indent=2)
     if args.json and args.json != "-":
         failed = _write_json(args.json, text)
@@ -525,6 +577,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="measure speed; prints JSON")
     p.add_argument("--json", metavar="OUT", help="also write the report to a file")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (for a smoke test)")
+    p.add_argument("--verbose", action="store_true",
+                   help="say each section on stderr, with the servers' address boxes (default: one line "
+                        "redrawn on a terminal, nothing otherwise)")
     p.set_defaults(run=cmd_bench)
 
     p = sub.add_parser("stereo", help="the stereo study: seven single-point laws, final |omega_z| of each")
@@ -557,6 +612,7 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_arguments(p, what="the base scenario (its target, goal and law settings are kept)")
     p.add_argument("--trials", type=int, default=200, help="random start poses to try (default 200)")
     p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0)")
+    p.add_argument("--json", metavar="OUT|-", help="write the whole report as JSON to a file, or to stdout with -")
     p.set_defaults(run=cmd_find_local_minimum)
     return parser
 

@@ -48,8 +48,8 @@ class Status:
     """The words for one iteration of a run.
 
     ``kind`` is one machine word (start, converging, levelling, diverging, converged, diverged,
-    behind_camera, singular, out_of_view, features_lost, joint_limit, max_iterations, local_minimum,
-    secondary); ``headline`` says it for a person; ``warnings`` add what else is
+    behind_camera, singular, out_of_view, features_lost, joint_limit, max_iterations, noise_floor,
+    local_minimum, secondary, completed); ``headline`` says it for a person; ``warnings`` add what else is
     happening (retreat, near-singular matrix, features outside the image);
     ``severity`` is ok | warning | failure, for colouring.
     """
@@ -292,8 +292,36 @@ def _final(result: Result) -> tuple[str, str, str]:
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
                 f"{after}", "failure")
+    floor = noise_floor(result)
+    if floor is not None:
+        level, window, source = floor
+        return ("noise_floor", f"not converged at max_iterations {after}: ||e|| levelled off at {level:.2g} "
+                f"(mean of the last {window} iterations), above the tolerance "
+                f"{result.scenario.control.tolerance:g}: {source} keeps it there", "warning")
     return "max_iterations", f"not converged at max_iterations {after}: " \
         f"{error_words(result, result.final_error_norm)}", "warning"
+
+
+def noise_floor(result: Result) -> tuple[float, int, str] | None:
+    """(level, window, source) when measurement noise holds ||e|| above the tolerance: the run used all its
+    iterations, its noise is on, and ||e|| no longer falls (the mean of the last quarter of the run is more
+    than half the mean of the quarter before). None otherwise, or for a run too short to tell."""
+    scenario = result.scenario
+    if result.stop_reason != "max_iterations" or result.local_minimum or _rig(result):
+        return None
+    sources = []
+    if scenario.noise.pixel_sigma > 0:
+        sources.append(f"pixel noise of {scenario.noise.pixel_sigma:g} px (noise.pixel_sigma)")
+    if scenario.measurement.source == "image" and scenario.measurement.image_noise > 0:
+        sources.append(f"image noise of {scenario.measurement.image_noise:g} gray levels (measurement.image_noise)")
+    window = len(result.error_norm) // 4
+    if not sources or window < 20:
+        return None
+    last = float(np.mean(result.error_norm[-window:]))
+    before = float(np.mean(result.error_norm[-2 * window:-window]))
+    if not (last > scenario.control.tolerance and last > 0.5 * before):
+        return None
+    return last, window, " and ".join(sources)
 
 
 def describe(result: Result, k: int) -> Status:

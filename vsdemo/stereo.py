@@ -632,6 +632,17 @@ def mean_abs_omega_z(omega_z: Array, step_phase: Array, phase: int, last: int | 
     return float(np.mean(w if last is None else w[-last:])) if len(w) else math.nan
 
 
+#: the unit and meaning of each figure of ``study_figures`` (``vsdemo stereo`` prints them beside the figures)
+STUDY_UNITS = {
+    "omega_z_positioning": "rad/s: mean |omega_z| over the last 50 steps of the positioning",
+    "omega_z_secondary": "rad/s: mean |omega_z| during the secondary task",
+    "image_error_positioning": "pixels: ||s - s*|| at the end of the positioning",
+    "speed_positioning": "norm of the end-effector twist (m/s and rad/s together), mean over the last 50 "
+                         "positioning steps",
+    "image_error_secondary": "pixels: mean ||s - s*|| during the secondary task",
+}
+
+
 def study_figures(velocity: Array, phase: Array, image_error: Array, last: int = 50) -> dict[str, float]:
     """The study's figures from a run's records: ``velocity`` (K, 6) the end-effector twists, ``phase``
     (K + 1,) 0 positioning / 1 secondary per measurement, ``image_error`` (K + 1, 4) s - s* (pixels).
