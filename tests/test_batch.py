@@ -131,3 +131,16 @@ def test_the_batched_exponential_map_is_exp_se3_rows_bit_for_bit():
     batched = exp_se3_batch(twists)
     single = np.array([exp_se3_rows(*t.tolist()) for t in twists])
     assert np.array_equal(batched, single)
+
+
+@pytest.mark.parametrize("lesson, setting", [
+    ("tracking-moving-target", "[target_motion] (a moving target)"),
+    ("helical-path-planning", "[planning] (a planned image path)"),
+])
+def test_what_the_batch_does_not_model_is_refused_not_run_as_a_fixed_target(lesson, setting):
+    """The batched loop has no moving target, no planned reference and no depth estimator: a scenario with one
+    must run start by start through vsdemo.simulate, or a sweep would report the wrong outcome."""
+    from vsdemo.sim.batch import batch_refusal
+
+    refusal = batch_refusal(load_lesson(lesson))
+    assert refusal is not None and refusal.startswith(setting)

@@ -258,3 +258,16 @@ def test_serve_opens_a_robot_lesson(installed):
         output = server.communicate(timeout=20)[0]
     assert status == 200, output
     assert f"serving pan-tilt at http://127.0.0.1:{port}" in output
+
+
+def test_a_sweep_and_the_python_api_take_a_lesson_name_outside_the_checkout(installed):
+    p = installed.vsdemo("sweep", "ibvs-four-points", "--vary", "start.cMo[5]=-180:180:37", "--out", "-")
+    assert p.returncode == 0, p.stderr
+    rows = p.stdout.strip().splitlines()
+    assert rows[0].split(",")[0] == "start.cMo[5]" and len(rows) == 1 + 37
+    code = ("import vsdemo; r = vsdemo.simulate(vsdemo.load_scenario('ibvs-four-points', "
+            "overrides={'control.gain': 1.0})); print(r.stop_reason, r.iterations)")
+    p = subprocess.run([str(installed.python), "-c", code], cwd=installed.cwd, env=installed.env,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["converged", "207"]  # the README's example

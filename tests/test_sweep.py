@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,8 +13,8 @@ import pytest
 import vsdemo
 from vsdemo.cli import main
 from vsdemo.lessons import load_lesson
-from vsdemo.sweep import (OUTCOMES, RESULT_COLUMNS, Axis, SweepError, draw_basin, lesson_axes, parse_vary,
-                          plan_sweep, random_start_vectors, run_sweep)
+from vsdemo.sweep import (OUTCOMES, RESULT_COLUMNS, Axis, SweepError, SweepTable, basin_cells, basin_figure,
+                          draw_basin, lesson_axes, parse_vary, plan_sweep, random_start_vectors, run_sweep)
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSON = ROOT / "lessons" / "ibvs-four-points.toml"
@@ -38,6 +39,7 @@ def test_vary_parses_a_key_its_range_and_its_unit():
     assert (axis.key, axis.dotted, axis.index, axis.count) == ("start.cMo[5]", "start.cMo", 5, 73)
     assert axis.values[0] == -180.0 and axis.values[-1] == 180.0 and axis.values[1] == -175.0
     assert axis.label == "start.cMo[5] (deg)" and parse_vary("start.cMo[2]=0.5:2:4").unit == "m"
+    assert axis.words == "start roll about the optical axis, θu_z (deg)"
     for bad in ("start.cMo[5]=-180:180", "start.cMo[5]", "gain=0:1:3", "start.cMo[5]=a:1:3", "control.gain=0:1:2.5"):
         with pytest.raises(SweepError):
             parse_vary(bad)
@@ -111,6 +113,21 @@ def test_the_table_is_csv_or_parquet_by_extension_and_the_map_a_png(tmp_path, ca
         assert tuple(int(hexa[i:i + 2], 16) for i in (1, 3, 5)) in colours, outcome
 
 
+def map_parts(table):
+    """The basin map of ``table`` read back from its matplotlib figure: the axis labels (lines), the cells
+    drawn (rows, columns of the mesh), the legend's texts, the star of the lesson's start ((x, y) or None)
+    and the text of the X tick at ``x``."""
+    figure = basin_figure(table)
+    (ax,) = figure.axes
+    (mesh,) = [c for c in ax.collections if c.get_gid() == "basin-cells"]
+    stars = [line for line in ax.lines if line.get_gid() == "base-start"]
+    assert len(stars) <= 1
+    star = (float(stars[0].get_xdata()[0]), float(stars[0].get_ydata()[0])) if stars else None
+    return SimpleNamespace(ax=ax, x_label=ax.get_xlabel().splitlines(), y_label=ax.get_ylabel().splitlines(),
+                           cells=np.shape(mesh.get_array()), legend=[t.get_text() for t in ax.get_legend().get_texts()],
+                           star=star, x_tick=lambda x: ax.xaxis.get_major_formatter()(x, 0))
+
+
 def test_a_one_key_map_is_a_strip(tmp_path):
     plan = plan_sweep(load_lesson("rotation-180").with_overrides({"control.max_iterations": 200}),
                       [parse_vary("start.cMo[5]=0:180:7")])
@@ -118,6 +135,99 @@ def test_a_one_key_map_is_a_strip(tmp_path):
     draw_basin(table, tmp_path / "strip.png")
     assert (tmp_path / "strip.png").stat().st_size > 1000
     assert table.columns["stop_reason"][-1] == "diverged" and table.columns["stop_reason"][0] == "converged"
+    drawn = map_parts(table)
+    assert drawn.cells == (1, 7) and drawn.y_label == []  # half a turn: no end drawn twice, no note
+    assert drawn.x_label == ["start roll about the optical axis, θu_z (deg)"]
+    assert drawn.legend == ["converged: 14.3%", "max iterations: 71.4%", "diverged: 14.3%",
+                            "the lesson's start (180 deg)"]
+    assert drawn.star == (180.0, 0.5)  # the lesson's half turn, the last value, in the middle of the strip
+
+
+def test_the_axes_are_in_words_and_a_key_without_words_is_itself():
+    words = [parse_vary(f"start.cMo[{i}]=0:1:2").words for i in range(6)]
+    assert words == ["start x of the target in the camera frame (m)", "start y of the target in the camera frame (m)",
+                     "start distance z of the target in the camera frame (m)",
+                     "start rotation about the camera's x axis, θu_x (deg)",
+                     "start rotation about the camera's y axis, θu_y (deg)",
+                     "start roll about the optical axis, θu_z (deg)"]
+    assert parse_vary("goal.cdMo[2]=0.5:1:2").words == "goal distance z of the target in the camera frame (m)"
+    assert parse_vary("control.gain=0.1:1:3").words == "gain λ (1/s)"
+    assert parse_vary("control.max_iterations=100:300:3").words == "control.max_iterations"  # no words, no unit
+    # a map of both: the lesson's start is off it (roll 180 outside 0 to 90), and said so in the legend
+    plan = plan_sweep(load_lesson("rotation-180"), [parse_vary("start.cMo[5]=0:90:2"),
+                                                   parse_vary("control.max_iterations=100:300:2")])
+    drawn = map_parts(run_sweep(plan))
+    assert drawn.x_label == ["start roll about the optical axis, θu_z (deg)"]
+    assert drawn.y_label == ["control.max_iterations"] and drawn.cells == (2, 2)
+    assert drawn.star is None and drawn.legend[-1] == "the lesson's own setting (180 deg, 2000): off this map"
+
+
+def test_a_full_turn_about_the_optical_axis_is_drawn_once_with_the_lesson_start_on_it():
+    """Roll -180 and +180 about the optical axis (the rest of theta-u 0) are one pose: one column, not two."""
+    plan = plan_sweep(load_lesson("rotation-180"), [parse_vary("start.cMo[5]=-180:180:37")])
+    table = run_sweep(plan)
+    assert len(table) == 37 and table.columns["stop_reason"][0] == table.columns["stop_reason"][-1] == "diverged"
+    drawn = map_parts(table)
+    assert drawn.cells == (1, 36)
+    assert drawn.x_label == ["start roll about the optical axis, θu_z (deg)",
+                             "−180° and +180° are one pose, drawn once (at ±180)"]
+    assert drawn.x_tick(-180.0) == "±180" and drawn.x_tick(90.0) == "90"
+    assert drawn.ax.get_xlim() == pytest.approx((-185.0, 175.0))  # the turn from half a step before -180
+    # the half turn diverges, once among 36 poses; the lesson's start, 180, is drawn on the column of ±180
+    assert drawn.legend == ["converged: 97.2%", "diverged: 2.8%", "the lesson's start (180 deg)"]
+    assert drawn.star == (-180.0, 0.5)
+
+
+def test_one_pose_at_both_ends_of_a_turn_with_two_outcomes_is_drawn_once_as_such():
+    """At theta-u (0, 0, +-180) the pose is one, its two matrices differ by rounding (sin(pi) is not 0 in
+    floating point) and the hybrid law reads the half turn's sign from them: it turns the camera one way round
+    from -180 (out of view) and the other way from +180 (converged). The map says so instead of picking one."""
+    from vsdemo.geometry import pose_from_vector
+
+    lesson = load_lesson("hybrid-homography").with_overrides({"start.cMo": [-0.1, -0.11, 0.96, 0.0, 0.0, 131.5]})
+    plus, minus = (pose_from_vector([0.0, 0.0, 1.0, 0.0, 0.0, angle]) for angle in (180.0, -180.0))
+    assert 0.0 < np.abs(plus - minus).max() < 1e-15
+    table = run_sweep(plan_sweep(lesson, [parse_vary("start.cMo[5]=-180:180:3")]))
+    assert list(table.outcome) == ["out_of_view", "converged", "converged"]
+    cells = basin_cells(table)
+    assert list(cells.outcomes) == ["two_outcomes", "converged"] and cells.values[0].tolist() == [-180.0, 0.0]
+    drawn = map_parts(table)
+    assert drawn.cells == (1, 2) and drawn.ax.get_xlim() == pytest.approx((-270.0, 90.0))
+    assert drawn.star == (131.5 - 360.0, 0.5)  # the lesson's roll 131.5 lies in the cell of ±180 (-270 to -90)
+    # out of view is no cell's outcome: not in the legend
+    assert drawn.legend == ["converged: 50.0%", "one pose, two outcomes (the turn's ends): 50.0%",
+                            "the lesson's start (131.5 deg)"]
+
+
+def test_a_full_turn_of_a_tilted_start_keeps_its_two_ends():
+    """With theta-u (2, tilt, roll) the rolls -180 and +180 are two poses (65 degrees apart at the lesson's tilt
+    of 51): both rows stay, with their own outcomes."""
+    plan = plan_sweep(load_lesson("local-minimum"), [parse_vary("start.cMo[4]=0:80:3"),
+                                                      parse_vary("start.cMo[5]=-180:180:5")])
+    table = run_sweep(plan)
+    outcome = table.outcome.reshape(3, 5)
+    assert outcome[0, 0] == "local_minimum" and outcome[0, -1] == "converged"  # tilt 0: the two ends differ
+    drawn = map_parts(table)
+    assert drawn.cells == (5, 3)  # five rolls (rows) by three tilts (columns)
+    assert drawn.x_label == ["start rotation about the camera's y axis, θu_y (deg)"]
+    assert drawn.y_label == ["start roll about the optical axis, θu_z (deg)",
+                             "−180° and +180° are two poses wherever θu_x or θu_y is not 0"]
+    assert drawn.legend == ["converged: 40.0%", "local minimum: 60.0%", "the lesson's start (51 deg, 74 deg)"]
+    assert drawn.star == (51.0, 74.0)
+
+
+def test_a_rare_outcome_is_never_shown_as_none_and_a_common_one_never_as_all():
+    """1 of 3002 cells: 0.0 % and 100.0 % as printed with one decimal; the legend says <0.1 % and >99.9 %."""
+    plan = plan_sweep(load_lesson("rotation-180"), [parse_vary("start.cMo[5]=-180:180:3"),
+                                                   parse_vary("start.cMo[2]=0.5:1.5:1501")])
+    stop_reason = np.full(plan.rows, "converged", dtype="<U16")
+    stop_reason[1501 + 700] = "diverged"  # roll 0, one distance
+    columns = {**plan.varied, "stop_reason": stop_reason, "local_minimum": np.zeros(plan.rows, bool)}
+    table = SweepTable(plan, columns)  # the outcomes as given: a test of the legend, not of a run
+    drawn = map_parts(table)
+    assert drawn.cells == (1501, 2)
+    assert drawn.legend == ["converged: >99.9%", "diverged: <0.1%", "the lesson's start (180 deg, 0.75 m)"]
+    assert drawn.star == (-180.0, 0.75)
 
 
 def test_a_dask_local_cluster_gives_the_same_table():

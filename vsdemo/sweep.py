@@ -30,6 +30,12 @@ per start: the varied values, ``stop_reason``, ``iterations``,
   which a target point is behind the camera is a row that stopped
   ``behind_camera`` at iteration 0. The chunks are the same in process and on
   a Dask cluster (``client``), so both give the same table.
+- **The map** (``draw_basin``, a grid of one or two keys): one cell per start pose in its outcome's colour,
+  for a student to read alone: the axes in words with their units (``KEY_WORDS``), the legend with the
+  share of the cells of each outcome that occurs, a star at the scenario's own values of the varied keys
+  (the lesson's start) when they are on the map, and the two ends of a full turn drawn once when they are
+  one pose (``ends_are_one_pose``: why they may still have two outcomes, which the map says instead of
+  picking one).
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ import itertools
 import math
 import re
 import sys
+import textwrap
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,12 +76,34 @@ OUTCOMES: dict[str, tuple[str, str]] = {
     "features_lost": ("features lost", "#00838f"),
     "joint_limit": ("joint limit", "#ad1457"),
 }
-#: units of the keys a sweep varies most, for the map's axes (README, "Scenario reference")
-UNITS = {"start.cMo": ("m", "m", "m", "deg", "deg", "deg"), "goal.cdMo": ("m", "m", "m", "deg", "deg", "deg"),
-         "control.gain": "1/s", "control.dt": "s", "control.depth_value": "m", "control.mu": "1/s",
-         "control.max_linear_speed": "m/s", "control.max_angular_speed_deg": "deg/s", "target.size": "m",
-         "noise.pixel_sigma": "px", "calibration.cx_offset": "px", "calibration.cy_offset": "px",
-         "camera.fx": "px", "camera.fy": "px", "camera.cx": "px", "camera.cy": "px"}
+#: the six elements of a pose key (``start.cMo``, ``goal.cdMo``: the target's pose in the camera frame,
+#: [tx, ty, tz] in m and the theta-u vector in deg), in words and with their units; a theta-u element is a
+#: rotation about that camera axis only while the other two are 0, so the words name the component too
+_POSE_ELEMENTS = (("x of the target in the camera frame", "m"), ("y of the target in the camera frame", "m"),
+                  ("distance z of the target in the camera frame", "m"),
+                  ("rotation about the camera's x axis, θu_x", "deg"),
+                  ("rotation about the camera's y axis, θu_y", "deg"),
+                  ("roll about the optical axis, θu_z", "deg"))
+#: what a key a sweep varies means, in words for a map's axis, and its unit (README, "Scenario reference"):
+#: the one table of them; a key not here is shown as written, with no unit
+KEY_WORDS: dict[str, tuple[str, str]] = {
+    **{f"start.cMo[{i}]": (f"start {words}", unit) for i, (words, unit) in enumerate(_POSE_ELEMENTS)},
+    **{f"goal.cdMo[{i}]": (f"goal {words}", unit) for i, (words, unit) in enumerate(_POSE_ELEMENTS)},
+    "control.gain": ("gain λ", "1/s"),
+    "control.dt": ("control period dt", "s"),
+    "control.depth_value": ("constant depth Z of L-hat", "m"),
+    "control.mu": ("decay rate μ of the continuous sequencing", "1/s"),
+    "control.max_linear_speed": ("linear speed limit", "m/s"),
+    "control.max_angular_speed_deg": ("angular speed limit", "deg/s"),
+    "target.size": ("side of the square target", "m"),
+    "noise.pixel_sigma": ("image noise σ", "px"),
+    "calibration.cx_offset": ("error of the believed principal point, cx", "px"),
+    "calibration.cy_offset": ("error of the believed principal point, cy", "px"),
+    "camera.fx": ("focal length fx", "px"), "camera.fy": ("focal length fy", "px"),
+    "camera.cx": ("principal point cx", "px"), "camera.cy": ("principal point cy", "px"),
+}
+#: the pose keys whose elements 3 to 5 are a theta-u vector (deg)
+POSE_KEYS = ("start.cMo", "goal.cdMo")
 _KEY = re.compile(r"^([A-Za-z_][\w]*(?:\.[A-Za-z_][\w]*)+)(?:\[(\d+)\])?$")
 
 
@@ -94,6 +123,8 @@ class Axis:
     (-180.0, -90.0, 0.0, 90.0, 180.0)
     >>> Axis("start.cMo[5]", -180, 180, 5).unit, Axis("control.gain", 0.1, 1, 10).label
     ('deg', 'control.gain (1/s)')
+    >>> Axis("start.cMo[2]", 0.5, 1.5, 3).words
+    'start distance z of the target in the camera frame (m)'
     """
 
     key: str
@@ -125,14 +156,26 @@ class Axis:
 
     @property
     def unit(self) -> str:
-        unit = UNITS.get(self.dotted, "")
-        if isinstance(unit, tuple):
-            return unit[self.index] if self.index is not None and self.index < len(unit) else ""
-        return unit
+        return KEY_WORDS.get(self.key, ("", ""))[1]
 
     @property
     def label(self) -> str:
+        """The key as written, with its unit: what the table and the command line call it."""
         return f"{self.key} ({self.unit})" if self.unit else self.key
+
+    @property
+    def words(self) -> str:
+        """What the key means, with its unit (``KEY_WORDS``), for a reader who does not know the keys; a key
+        without words is its ``label``."""
+        if self.key not in KEY_WORDS:
+            return self.label
+        words, unit = KEY_WORDS[self.key]
+        return f"{words} ({unit})" if unit else words
+
+    @property
+    def is_angle(self) -> bool:
+        """A theta-u element of a pose (deg)."""
+        return self.dotted in POSE_KEYS and self.index in (3, 4, 5)
 
 
 def parse_vary(text: str) -> Axis:
@@ -600,50 +643,206 @@ def check_output(path: str) -> None:
         raise SweepError(f"--out {path}: the table is written as .csv or .parquet")
 
 
+# --------------------------------------------------------------------------- the basin map
+
+
+#: the map's class for a pose run at both ends of a full turn that ended differently there (its label and a
+#: neutral grey): the map does not pick one of the two outcomes (``ends_are_one_pose``)
+TWO_OUTCOMES = "two_outcomes"
+MAP_OUTCOMES: dict[str, tuple[str, str]] = {**OUTCOMES, TWO_OUTCOMES: ("one pose, two outcomes (the turn's ends)",
+                                                                       "#9e9e9e")}
+#: a full turn of a theta-u element, deg
+FULL_TURN = 360.0
+#: the tick step of an angle axis that spans at least half a turn, deg
+ANGLE_TICK = 45.0
+#: the characters of a line of the map's title (the figure's width)
+TITLE_WIDTH = 90
+#: the minus sign of the map's texts, as matplotlib writes its ticks
+MINUS = "\N{MINUS SIGN}"
+
+
 def check_map(plan: Plan) -> None:
     """A basin map draws a grid of one or two keys."""
     if not plan.is_grid or len(plan.axes) > 2:
         raise SweepError("--map draws a grid of one or two --vary keys (without --random)")
 
 
-def draw_basin(table: SweepTable, path: str | Path) -> None:
-    """The basin picture: one cell per start, coloured by its outcome (``OUTCOMES``), a legend with the
-    fractions, the axes labelled with the keys and their units; written with matplotlib's Agg canvas."""
+def spans_full_turn(axis: Axis) -> bool:
+    """A theta-u element of a pose from START to STOP = START +- 360 deg, both ends on the grid."""
+    return axis.is_angle and axis.count >= 2 and math.isclose(abs(axis.stop - axis.start), FULL_TURN)
+
+
+def ends_are_one_pose(plan: Plan, axis: Axis) -> bool:
+    """True when the two ends of ``axis`` are one pose, which the map then draws once (at START): a full turn
+    of a theta-u element while the vector's other two elements are 0, in the scenario and on the grid.
+
+    Only then: theta-u (0, 0, c) and (0, 0, c + 360) are one rotation about z, but (a, b, c) and
+    (a, b, c + 360) with a or b not 0 are rotations of different angles about different axes (the
+    local-minimum lesson's start, theta-u (2, 51, 74) deg, swept in roll from -180 to +180: its two ends are
+    65 deg apart, and still 2.5 deg apart with the tilt 51 set to 0), so both ends stay on the map.
+
+    The two runs of one such pose may still end differently, because its two matrices are not quite one:
+    sin(pi) is 1.2e-16 in floating point, not 0, so +180 deg is a turn by pi - 1.2e-16 rad about +z and
+    -180 deg the same turn about -z, and a law that reads a half turn's sign back from the pose (theta-u or
+    Euler angles of a rotation by pi, whose sign is arbitrary) turns the camera the opposite ways from the
+    two (the hybrid-homography lesson at theta-u (0, 0, +-180) deg: wz = +-pi/2 rad/s at its first step,
+    out of view from -180, converged from +180). The map then draws that cell as ``TWO_OUTCOMES``.
+    """
+    if not spans_full_turn(axis):
+        return False
+    others = {3, 4, 5} - {axis.index}
+    pose = plan.scenario.start if axis.dotted == "start.cMo" else plan.scenario.goal
+    varied_too = any(a.dotted == axis.dotted and a.index in others for a in plan.axes)
+    return not varied_too and all(pose[i] == 0.0 for i in others)
+
+
+def base_value(scenario: Scenario, axis: Axis) -> float | None:
+    """The scenario's own value of the axis' key, before the sweep (the lesson's start for ``start.cMo``),
+    or None when it has no number there."""
+    if axis.dotted in POSE_KEYS:
+        pose = scenario.start if axis.dotted == "start.cMo" else scenario.goal
+        return float(pose[axis.index]) if axis.index is not None and axis.index < len(pose) else None
+    found, value = _raw_value(scenario, axis.dotted)
+    if not found:  # a key the file leaves at its default: the validated scenario's value, when it has one
+        value = scenario
+        for part in axis.dotted.split("."):
+            value = getattr(value, part, None)
+    if axis.index is not None:
+        value = value[axis.index] if isinstance(value, (list, tuple)) and axis.index < len(value) else None
+    return float(value) if _is_number(value) else None
+
+
+@dataclass(frozen=True)
+class BasinCells:
+    """What a basin map draws: cell ``i`` (one key) or ``(i, j)`` (two keys) at ``values[0][i]`` (and
+    ``values[1][j]``) in the colour of ``outcomes[i]`` (``outcomes[i, j]``), a ``MAP_OUTCOMES`` key."""
+
+    axes: tuple[Axis, ...]
+    #: the values drawn on each axis: its grid, without the STOP end when its two ends are one pose
+    values: tuple[np.ndarray, ...]
+    outcomes: np.ndarray
+    #: per axis: its two ends are one pose, drawn once at START (``ends_are_one_pose``)
+    one_pose_ends: tuple[bool, ...]
+    #: the base scenario's values of the varied keys (``base_value``)
+    base: tuple[float | None, ...]
+    #: where the base is drawn (a value of a full turn taken onto the turn drawn), or None: off the map
+    marker: tuple[float, ...] | None
+    #: the rows of the table (more than the cells when a full turn's ends were run twice)
+    runs: int
+
+    def fractions(self) -> dict[str, float]:
+        """Outcome -> its share of the cells drawn, in ``MAP_OUTCOMES`` order: only those that occur."""
+        counts = {name: int(np.count_nonzero(self.outcomes == name)) for name in MAP_OUTCOMES}
+        return {name: count / self.outcomes.size for name, count in counts.items() if count}
+
+
+def basin_cells(table: SweepTable) -> BasinCells:
+    """The cells of the table's basin map (``BasinCells``): one per start pose, a full turn's two ends as one."""
+    plan = table.plan
+    check_map(plan)
+    outcomes = table.outcome.astype(f"<U{max(map(len, MAP_OUTCOMES))}").reshape([a.count for a in plan.axes])
+    one_pose = tuple(ends_are_one_pose(plan, axis) for axis in plan.axes)
+    values = []
+    for k, axis in enumerate(plan.axes):
+        grid = np.array(axis.values)
+        if one_pose[k]:
+            outcomes, grid = _fold_ends(outcomes, k), grid[:-1]
+        values.append(grid)
+    base = tuple(base_value(plan.scenario, axis) for axis in plan.axes)
+    where = [_drawn_at(axis, one_pose[k], values[k], base[k]) for k, axis in enumerate(plan.axes)]
+    marker = None if any(w is None for w in where) else tuple(float(w) for w in where)  # type: ignore[arg-type]
+    return BasinCells(plan.axes, tuple(values), outcomes, one_pose, base, marker, len(table))
+
+
+def _fold_ends(outcomes: np.ndarray, k: int) -> np.ndarray:
+    """``outcomes`` without the last index along axis ``k``, its first one holding the pose's outcome when the
+    two ends agree and ``TWO_OUTCOMES`` when they do not."""
+    first, last = np.take(outcomes, 0, axis=k), np.take(outcomes, -1, axis=k)
+    folded = np.delete(outcomes, -1, axis=k)
+    at_start: list[Any] = [slice(None)] * folded.ndim
+    at_start[k] = 0
+    folded[tuple(at_start)] = np.where(first == last, first, TWO_OUTCOMES)
+    return folded
+
+
+def _drawn_at(axis: Axis, one_pose_ends: bool, values: np.ndarray, value: float | None) -> float | None:
+    """Where ``value`` of the axis stands on the map, or None when it is off it: within the grid's range, or
+    on a full turn drawn once, the same angle on the turn drawn (180 deg at -180 on a turn from -180)."""
+    if value is None:
+        return None
+    if one_pose_ends:  # the turn drawn runs from half a step before START to half a step before STOP
+        direction = 1.0 if axis.stop > axis.start else -1.0
+        half_step = 0.5 * abs(values[1] - values[0]) if len(values) > 1 else 0.0
+        along = ((value - axis.start) * direction + half_step) % FULL_TURN - half_step
+        if len(values) == 1 and not math.isclose(along, 0.0, abs_tol=1e-9):
+            return None  # a turn of two values is the one pose at START
+        return axis.start + direction * along
+    low, high = float(values.min()), float(values.max())
+    tolerance = 1e-9 * max(1.0, abs(high - low), abs(value))
+    return value if low - tolerance <= value <= high + tolerance else None
+
+
+def basin_figure(table: SweepTable) -> Any:
+    """The basin map as a matplotlib ``Figure`` (Agg canvas): one cell per start pose coloured by its
+    outcome (``MAP_OUTCOMES``), the axes in words with their units (``KEY_WORDS``), the legend with the
+    share of each outcome that occurs, a star at the scenario's own start when it is on the map, and a
+    note under an angle axis whose ends are one pose (drawn once) or, over a full turn, two poses."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    plan = table.plan
-    check_map(plan)
-    names = list(OUTCOMES)
-    codes = np.array([names.index(o) for o in table.outcome], dtype=float)
-    cmap = ListedColormap([colour for _, colour in OUTCOMES.values()])
+    cells = basin_cells(table)
+    scenario = table.plan.scenario
+    names = list(MAP_OUTCOMES)
+    codes = np.vectorize(names.index, otypes=[float])(cells.outcomes)
+    cmap = ListedColormap([colour for _, colour in MAP_OUTCOMES.values()])
     norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
-    figure = Figure(figsize=(7.5, 5.5), layout="constrained")
+    two_keys = len(cells.axes) == 2
+    figure = Figure(figsize=(8.5, 6.0) if two_keys else (8.5, 3.4), layout="constrained")
     FigureCanvasAgg(figure)
     ax = figure.add_subplot()
-    x_axis = plan.axes[0]
-    if len(plan.axes) == 2:
-        y_axis = plan.axes[1]
-        grid = codes.reshape(x_axis.count, y_axis.count).T
-        ax.pcolormesh(_edges(x_axis), _edges(y_axis), grid, cmap=cmap, norm=norm)
-        ax.set_ylabel(y_axis.label)
+    if two_keys:
+        mesh = ax.pcolormesh(_edges(cells.values[0]), _edges(cells.values[1]), codes.T, cmap=cmap, norm=norm)
     else:
-        ax.pcolormesh(_edges(x_axis), [0.0, 1.0], codes[None, :], cmap=cmap, norm=norm)
+        mesh = ax.pcolormesh(_edges(cells.values[0]), [0.0, 1.0], codes[None, :], cmap=cmap, norm=norm)
         ax.set_yticks([])
-    ax.set_xlabel(x_axis.label)
-    fractions = table.fractions()
-    ax.legend(handles=[Patch(color=OUTCOMES[k][1], label=f"{OUTCOMES[k][0]} ({v:.1%})") for k, v in fractions.items()],
-              loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    c = plan.scenario.control
-    ax.set_title(f"{plan.scenario.title}\n{len(table)} starts, law {c.law}, L-hat {c.interaction}", fontsize=10)
-    figure.savefig(str(path), dpi=120)
+    mesh.set_gid("basin-cells")
+    for k, axis in enumerate(cells.axes):
+        ruler = ax.xaxis if k == 0 else ax.yaxis
+        ruler.set_label_text("\n".join([axis.words, *_axis_notes(cells, k)]))
+        _angle_ticks(ruler, axis, cells.one_pose_ends[k])
+    handles = [Patch(color=MAP_OUTCOMES[name][1], label=f"{MAP_OUTCOMES[name][0]}: {_share(share)}")
+               for name, share in cells.fractions().items()]
+    start_words = _base_words(scenario, cells)
+    if cells.marker is not None:
+        x, y = cells.marker if two_keys else (cells.marker[0], 0.5)
+        (star,) = ax.plot([x], [y], linestyle="none", marker="*", markersize=17, markerfacecolor="white",
+                          markeredgecolor="black", markeredgewidth=1.2, label=start_words, gid="base-start",
+                          clip_on=False, zorder=5)  # whole, on a cell at the edge too
+        handles.append(star)
+    elif start_words:
+        handles.append(Line2D([], [], linestyle="none", marker="*", markersize=12, markerfacecolor="none",
+                              markeredgecolor="#777777", label=f"{start_words}: off this map"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, borderaxespad=0.0)
+    c = scenario.control
+    drawn = cells.outcomes.size
+    starts = f"{drawn} start poses (from {cells.runs} runs)" if drawn < cells.runs else f"{drawn} starts"
+    # over the whole figure (legend too), wrapped: the layout makes room for it, not for an overflowing axes title
+    figure.suptitle(f"{textwrap.fill(scenario.title, TITLE_WIDTH)}\n{starts}, law {c.law}, L-hat {c.interaction}",
+                    fontsize=10)
+    return figure
 
 
-def _edges(axis: Axis) -> np.ndarray:
-    """Cell edges around the axis' values (half a step beyond each end)."""
-    values = np.array(axis.values)
+def draw_basin(table: SweepTable, path: str | Path) -> None:
+    """The basin map (``basin_figure``) written as a PNG."""
+    basin_figure(table).savefig(str(path), dpi=120)
+
+
+def _edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges around the values drawn (half a step beyond each end)."""
+    values = np.asarray(values, dtype=float)
     if len(values) == 1:
         half = 0.5 * max(abs(values[0]) * 0.1, 1e-3)
         return np.array([values[0] - half, values[0] + half])
@@ -651,12 +850,71 @@ def _edges(axis: Axis) -> np.ndarray:
     return np.concatenate([[2 * values[0] - middle[0]], middle, [2 * values[-1] - middle[-1]]])
 
 
+def _number_text(value: float, signed: bool = False) -> str:
+    """A tick's or a note's number as matplotlib writes ticks: a true minus sign (and a plus when asked)."""
+    return (f"{value:+g}" if signed else f"{value:g}").replace("-", MINUS)
+
+
+def _axis_notes(cells: BasinCells, k: int) -> list[str]:
+    """The lines under an axis' words: what its two ends of a full turn are."""
+    axis = cells.axes[k]
+    if not spans_full_turn(axis):
+        return []
+    signed = min(axis.start, axis.stop) < 0
+    ends = f"{_number_text(axis.start, signed)}° and {_number_text(axis.stop, signed)}°"
+    if cells.one_pose_ends[k]:
+        return [f"{ends} are one pose, drawn once (at {_end_tick(axis)})"]
+    others = " or ".join(f"θu_{'xyz'[i - 3]}" for i in (3, 4, 5) if i != axis.index)
+    return [f"{ends} are two poses wherever {others} is not 0"]
+
+
+def _end_tick(axis: Axis) -> str:
+    """The tick of a full turn's two ends drawn as one: ±180, or 0/360."""
+    if axis.start == -axis.stop:
+        return f"±{abs(axis.start):g}"
+    return f"{_number_text(axis.start)}/{_number_text(axis.stop)}"
+
+
+def _angle_ticks(ruler: Any, axis: Axis, one_pose_ends: bool) -> None:
+    """Ticks every ``ANGLE_TICK`` on an angle axis of half a turn or more; a full turn's end drawn once is
+    ticked ``_end_tick``."""
+    from matplotlib.ticker import FuncFormatter, MultipleLocator
+
+    if not axis.is_angle or abs(axis.stop - axis.start) < FULL_TURN / 2:
+        return
+    ruler.set_major_locator(MultipleLocator(ANGLE_TICK))
+    if one_pose_ends:
+        ruler.set_major_formatter(FuncFormatter(
+            lambda value, _: _end_tick(axis) if math.isclose(value, axis.start, abs_tol=1e-9) else _number_text(value)))
+
+
+def _share(fraction: float) -> str:
+    """A share as a percentage that is never 0.0 % nor 100.0 % for an outcome that occurs but is not alone."""
+    if 0.0 < fraction < 0.0005:
+        return "<0.1%"
+    if 0.9995 <= fraction < 1.0:
+        return ">99.9%"
+    return f"{fraction:.1%}"
+
+
+def _base_words(scenario: Scenario, cells: BasinCells) -> str:
+    """The legend's words for the scenario's own values of the varied keys (``the lesson's start (180
+    deg)``), or "" when a key has none."""
+    if any(value is None for value in cells.base):
+        return ""
+    whose = "the lesson's" if scenario.lesson.summary or scenario.lesson.text else "the scenario's"
+    what = "start" if all(axis.dotted == "start.cMo" for axis in cells.axes) else "own setting"
+    values = ", ".join(f"{value:g} {axis.unit}".rstrip() for axis, value in zip(cells.axes, cells.base))
+    return f"{whose} {what} ({values})"
+
+
 class ProgressBar:
     """A progress bar on a terminal (``\\r``-redrawn at most 10 times a second); on anything else, a line
-    at every tenth of the way."""
+    at every tenth of the way. ``label`` opens each (the command whose bar it is), ``what`` names what it
+    counts."""
 
-    def __init__(self, total: int, stream: TextIO | None = None, what: str = "starts"):
-        self.total, self.done, self.what = max(0, total), 0, what
+    def __init__(self, total: int, stream: TextIO | None = None, what: str = "starts", label: str = "sweep"):
+        self.total, self.done, self.what, self.label = max(0, total), 0, what, label
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.started = self.last = time.monotonic()
@@ -669,15 +927,15 @@ class ProgressBar:
             if now - self.last >= 0.1 or self.done == self.total:
                 self.last = now
                 filled = int(30 * self.done / max(1, self.total))
-                self.stream.write(f"\rsweep [{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} "
+                self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} "
                                   f"{self.what}, {now - self.started:.1f} s")
                 self.stream.flush()
         else:
             tenth = int(10 * self.done / max(1, self.total))
             if tenth > self.tenth:
                 self.tenth = tenth
-                print(f"sweep: {self.done}/{self.total} {self.what} ({now - self.started:.1f} s)", file=self.stream,
-                      flush=True)
+                print(f"{self.label}: {self.done}/{self.total} {self.what} ({now - self.started:.1f} s)",
+                      file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.tty and self.total:

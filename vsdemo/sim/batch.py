@@ -185,6 +185,10 @@ def batch_refusal(scenario: Scenario) -> str | None:
         (not scenario.calibration.is_exact, "[calibration] (a calibration error)"),
         (scenario.measurement.source != "projection", f'measurement.source = "{scenario.measurement.source}"'),
         (scenario.measurement.pose != "true", f'measurement.pose = "{scenario.measurement.pose}"'),
+        (scenario.target_motion is not None, "[target_motion] (a moving target)"),
+        (c.tracking != "none", f'control.tracking = "{c.tracking}"'),
+        (scenario.planning is not None, "[planning] (a planned image path)"),
+        (c.depth not in ("true", "desired", "constant"), f'control.depth = "{c.depth}"'),
         (scenario.task_points is not None and len(scenario.task_points) < 3,
          "features.points (fewer than 3 points: L-hat has fewer rows than the 6 of the twist)"),
     )
@@ -192,7 +196,7 @@ def batch_refusal(scenario: Scenario) -> str | None:
         if refused:
             return (f"{setting}: not batched (the batched simulation runs law \"ibvs\" with features \"points\" "
                     'or "points_pixels" on a free pinhole camera, L-hat "current", "desired" or "mean", a '
-                    "constant gain, no noise, exact calibration)")
+                    "constant gain, no noise, exact calibration, a fixed target)")
     return None
 
 
