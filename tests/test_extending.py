@@ -20,6 +20,7 @@ from vsdemo.features import observe
 from vsdemo.features.registry import FEATURE_TYPES, FeatureType, registered
 from vsdemo.geometry import exp_se3
 from vsdemo.lessons import load_lesson
+from vsdemo.robots.base import PlatformBase
 
 #: the goal of every scenario here: the 20 cm square 0.75 m straight ahead
 GOAL = [0.0, 0.0, 0.75, 0.0, 0.0, 0.0]
@@ -41,7 +42,7 @@ def step_ratios(result):
 # --------------------------------------------------------------------------- a platform: a camera on a rail
 
 
-class Rail:
+class Rail(PlatformBase):
     """A camera on a linear rail along its optical axis: 1 dof, command = the rail speed (m/s).
 
     State: (cMo, the rail position in m, 0 at the start). J = (0, 0, 1, 0, 0, 0)^T maps the speed to the

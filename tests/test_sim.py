@@ -7,6 +7,7 @@ import pytest
 
 import vsdemo
 from vsdemo.geometry import pose_from_vector
+from vsdemo.lessons import load_lesson
 
 VISP = {  # ViSP's servoSimuFourPoints setup (README, "What it is": 419 iterations)
     "title": "ViSP four points",
@@ -281,3 +282,32 @@ def test_the_omnidirectional_lessons_image_paths_are_straight_and_its_camera_pat
     result = vsdemo.simulate(load_lesson("omnidirectional-camera"))
     assert image_line_deviation(result) < 0.02
     assert straight_line_deviation(result) > 0.05
+
+
+@pytest.mark.parametrize("lesson, moving, world", [
+    ("ibvs-four-points", "camera", "the target's frame"),
+    ("eye-to-hand", "target", "the target's frame at the goal (the fixed camera where the goal camera is)"),
+    ("pan-tilt", "camera", "the robot's base"),
+    ("tracking-moving-target", "camera and target", "the target's start frame"),
+    ("gaze-tracking", "camera and target", "the robot's base"),
+    ("stereo-seven-laws", "camera", "the target's frame"),
+])
+def test_a_result_says_where_the_camera_and_the_target_are(lesson, moving, world):
+    """wMc and wMo per measurement, in the platform's world: they agree with cMo (cMo = wMc^-1 wMo), the
+    part that does not move stays put, and the JSON carries both."""
+    from vsdemo.geometry import inverse_all
+
+    scenario = load_lesson(lesson)
+    r = vsdemo.simulate(scenario if scenario.stereo is not None else
+                        scenario.with_overrides({"control.max_iterations": 60}))
+    assert (r.moving, r.world) == (moving, world)
+    np.testing.assert_allclose(inverse_all(r.wMc) @ r.wMo, r.cMo, atol=1e-12)
+    steps_c = np.abs(np.diff(r.wMc, axis=0)).max()
+    steps_o = np.abs(np.diff(r.wMo, axis=0)).max()
+    assert (steps_c > 1e-6) == ("camera" in moving) and (steps_o > 1e-6) == ("target" in moving)
+    if scenario.robot is not None and moving == "camera":  # the base's world: the target where the lesson puts it
+        np.testing.assert_allclose(r.wMo[0], scenario.robot.wMo, atol=1e-12)
+    if lesson == "eye-to-hand":  # the camera where the goal camera is: the target reaches the origin at the goal
+        np.testing.assert_allclose(r.wMc[0], np.linalg.inv(scenario.cdMo), atol=1e-12)
+    trajectory = r.to_dict()["trajectory"]
+    assert np.array(trajectory["wMc"]).shape == np.array(trajectory["wMo"]).shape == (r.iterations + 1, 4, 4)

@@ -75,6 +75,8 @@ class InteractionEstimate:
     """The base of every L-hat strategy: a constant or recomputed matrix, no learning."""
 
     name = ""
+    #: True for a strategy that estimates L-hat from the motion (its error to the true L is then recorded)
+    learns = False
     #: a strategy that gives L-hat^+ itself (a learned pseudo-inverse) sets it, with its condition number
     fixed_inverse: Array | None = None
     fixed_condition: float = math.nan
@@ -127,6 +129,7 @@ class LearnedInteraction(InteractionEstimate):
     """A constant matrix learned off-line: L-hat = B A^+, or L-hat^+ = A B^+ used as it is."""
 
     name = "learned"
+    learns = True
 
     def __init__(self, learned: tuple[Array, Array], matrix: str = "pseudo_inverse"):
         L_learned, pinv_learned = learned
@@ -149,6 +152,7 @@ class BroydenInteraction(InteractionEstimate):
     """
 
     name = "broyden"
+    learns = True
 
     def __init__(self, task: Task, start: Array, alpha: float):
         self.task, self.alpha = task, alpha

@@ -46,7 +46,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..geometry import inverse, twist_transform
-from .base import Array
+from .base import Array, PlatformBase
 from .model import RobotModel
 
 #: damped least squares for the start configuration (inverse kinematics)
@@ -57,8 +57,10 @@ class UnreachableStart(ValueError):
     """The start pose the scenario asks for cannot be reached by the robot (the message says by how much)."""
 
 
-class _Arm:
+class _Arm(PlatformBase):
     """What both arms share: the camera on the flange, the fixed target, inverse kinematics, limits."""
+
+    world = "the robot's base"
 
     def __init__(self, robot: RobotModel, mounted: Array, fixed: Array, q_seed: Array | None = None, *,
                  eye_to_hand: bool = False):
@@ -66,6 +68,7 @@ class _Arm:
         self.robot = robot
         self.dof = robot.dof
         self.eye_to_hand = eye_to_hand
+        self.moving = "target" if eye_to_hand else "camera"
         self.mounted = np.asarray(mounted, dtype=float)
         self.fixed = np.asarray(fixed, dtype=float)
         self._mounted_inverse = inverse(self.mounted)  # cMe, or oMe
@@ -97,6 +100,13 @@ class _Arm:
             return cMe if self._mounted_is_identity else cMe @ self.mounted
         eMo = wMe.actInv(self._fixed_se3).homogeneous
         return eMo if self._mounted_is_identity else self._mounted_inverse @ eMo
+
+    def world_poses(self, states, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+        """In the robot's base: the fixed part where the scenario puts it (robot.wMo or robot.wMc), the
+        mounted one on the flange, wMe(q) times eMc (or eMo)."""
+        on_flange = np.array([self.robot.flange_pose(self.positions(state)) @ self.mounted for state in states])
+        fixed = np.broadcast_to(self.fixed, on_flange.shape).copy()
+        return (fixed, on_flange) if self.eye_to_hand else (on_flange, fixed)
 
     def jacobian(self, state) -> Array:  # type: ignore[no-untyped-def]
         q = self.positions(state)

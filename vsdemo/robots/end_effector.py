@@ -61,9 +61,17 @@ class TargetOnEndEffector(FreeFlyingPlatform):
     """
 
     command_name = "end-effector twist"
+    moving = "target"
+    world = "the target's frame at the goal (the fixed camera where the goal camera is)"
 
-    def __init__(self, extrinsic_error: Array):
+    def __init__(self, extrinsic_error: Array, wMc: Array | None = None):
         self.extrinsic_error = np.asarray(extrinsic_error, dtype=float)
+        #: where the fixed camera is in the world (build: cdMo^-1, so that the target ends at the origin)
+        self.wMc = np.eye(4) if wMc is None else np.asarray(wMc, dtype=float)
+
+    def world_poses(self, states, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+        """The camera stays at ``wMc``; the target is where the camera sees it: wMo = wMc cMo."""
+        return np.broadcast_to(self.wMc, cMo.shape).copy(), self.wMc @ cMo
 
     @staticmethod
     def camera_pose(state: Array) -> Array:

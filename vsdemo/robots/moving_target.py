@@ -29,7 +29,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..geometry import exp_se3, inverse, log_se3, twist_transform
-from .base import Array
+from .base import Array, PlatformBase
 
 MOTIONS = ("constant", "sinusoid", "circle")
 
@@ -74,7 +74,7 @@ class MovingState(NamedTuple):
     t: float
 
 
-class MovingTarget:
+class MovingTarget(PlatformBase):
     """A platform whose target moves (module docstring)."""
 
     holds_run = True
@@ -87,7 +87,9 @@ class MovingTarget:
         self.dof = platform.dof
         self.command_labels = platform.command_labels
         self.command_name = platform.command_name
-        self.limits = getattr(platform, "limits", None)
+        self.limits = platform.limits
+        self.moving = "target" if platform.moving == "target" else "camera and target"
+        self.world = platform.world if platform.world != PlatformBase.world else "the target's start frame"
         self.dt = 0.04  # set by initial_state's caller through step's dt; used for the recorded twist
 
     def __getattr__(self, name: str) -> Any:  # what the wrapped platform offers beside the protocol
@@ -127,8 +129,15 @@ class MovingTarget:
         return self.platform.joints(state.inner)
 
     def limit_violation(self, state: MovingState) -> str | None:
-        check = getattr(self.platform, "limit_violation", None)
-        return None if check is None else check(state.inner)
+        return self.platform.limit_violation(state.inner)
+
+    def world_poses(self, states, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+        """The wrapped platform's camera in its world (the target's start frame, or the robot's base), and
+        the target where its motion has taken it, wMo(t)."""
+        inner = [state.inner for state in states]
+        unmoved = np.array([self.platform.camera_pose(state) for state in inner])
+        wMc, _ = self.platform.world_poses(inner, unmoved)
+        return wMc, np.array([self.target_pose(state.t) for state in states])
 
     def record(self, state: MovingState) -> dict[str, Array]:
         """The target's pose wMo(t) in the world at this measurement (the app draws its path)."""

@@ -224,7 +224,9 @@ def _fixed_target_platform(scenario: Scenario) -> Platform:
     if scenario.robot is not None:
         return build_robot(scenario)
     if scenario.camera_mount == "eye_to_hand":
-        return TargetOnEndEffector(pose((0.0, 0.0, 0.0), np.radians(scenario.extrinsic_error_deg)))
+        # the world as the app draws it: the camera where the goal camera is, the target at the origin at the goal
+        return TargetOnEndEffector(pose((0.0, 0.0, 0.0), np.radians(scenario.extrinsic_error_deg)),
+                                   wMc=inverse(scenario.cdMo))
     return FreeFlyingCamera()
 
 

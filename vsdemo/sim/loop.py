@@ -84,11 +84,11 @@ class Simulation:
         secondary = law.secondary
         reference_moves = getattr(reference, "moves", True)  # a constant reference says it does not
         settled = getattr(reference, "settled", None)  # a planned reference says when it has arrived
-        holds_run = (secondary is not None and secondary.holds_run) or getattr(platform, "holds_run", False)
-        record = getattr(platform, "record", None)  # what a platform records per measurement (a target's path)
-        records: list[dict] = []  # type: ignore[type-arg]
+        holds_run = (secondary is not None and secondary.holds_run) or platform.holds_run
+        records: list[dict] = []  # type: ignore[type-arg]  # what the platform records per measurement
+        states: list = []  # type: ignore[type-arg]  # the platform's state at each measurement
         law_series: list[dict] = []  # type: ignore[type-arg]  # what the law reports per iteration
-        track_estimate = interaction.name in ("learned", "broyden")
+        track_estimate = interaction.learns
         law_error_differs = not task.regulates_measurement
         has_figures = task.has_series
         law_errors, spectra, figures = [], [], []
@@ -100,7 +100,6 @@ class Simulation:
         poses, values, errors, norms, conds = [], [], [], [], []
         velocities, commands, estimate_errors, joints, active = [], [], [], [], []
         has_joints = platform.joints(state) is not None
-        limit_violation = getattr(platform, "limit_violation", None)
         moved = None  # the camera twist (as the controller believes it) applied since the last measurement
         stop_reason = "max_iterations"
         k = 0
@@ -117,8 +116,8 @@ class Simulation:
             norms.append(norm)
             if has_joints:
                 joints.append(platform.joints(state))
-            if record is not None:
-                records.append(record(state))
+            states.append(state)
+            records.append(platform.record(state))
             if obs.lost is not None:
                 stop_reason, self.lost_reason = "features_lost", obs.lost
                 break
@@ -161,11 +160,10 @@ class Simulation:
                 stop_reason = "singular"
                 break
             next_state = platform.step(state, q, dt)
-            if limit_violation is not None:
-                self.limit_reason = limit_violation(next_state)
-                if self.limit_reason is not None:
-                    stop_reason = "joint_limit"
-                    break
+            self.limit_reason = platform.limit_violation(next_state)
+            if self.limit_reason is not None:
+                stop_reason = "joint_limit"
+                break
             velocities.append(platform.camera_twist(state, q))
             commands.append(q)
             moved = q if J is None else J @ q
@@ -187,6 +185,7 @@ class Simulation:
             if has_figures:
                 figures.append(task.series(s))
         cMo_all = np.array(poses)
+        wMc, wMo = platform.world_poses(states, cMo_all)
         velocity = np.array(velocities).reshape(-1, 6)
         command_series = np.array(commands).reshape(-1, platform.dof)
         series: dict[str, np.ndarray] = {"singular_values": _rows(spectra)}
@@ -211,7 +210,7 @@ class Simulation:
                                                  ("limit_reason", self.limit_reason)) if value},
             command_series=command_series, command_labels=platform.command_labels,
             command_name=platform.command_name, joints=np.array(joints) if has_joints else None, series=series,
-            reports=p.reports,
+            reports=p.reports, wMc=wMc, wMo=wMo, moving=platform.moving, world=platform.world,
         )
 
 

@@ -4,6 +4,9 @@ Arrays have one row per measured iteration k = 0..K (K = ``iterations``) and,
 for what was applied between measurements, one row per step (K rows):
 
 - ``cMo`` (K+1, 4, 4): the target in the camera frame (the platform's camera);
+- ``wMc``, ``wMo`` (K+1, 4, 4): the camera and the target in the platform's world (``world``, in words:
+  the target's frame, the robot's base, a moving target's start frame); ``moving`` says which of the two
+  the command moves;
 - ``features``, ``error`` (s - s*), ``error_norm``, ``condition`` (of the
   matrix the law inverts, L-hat J), ``in_view``;
 - ``velocity`` (K, 6): always the camera's twist relative to the target, in
@@ -66,6 +69,20 @@ class Result:
     #: what the run's parts add to its JSON: functions (result, trajectory) -> {key: value} (the stereo study's
     #: section)
     reports: tuple[Callable[["Result", bool], dict[str, Any]], ...] = ()
+    #: (K+1, 4, 4) the camera and the target in the world at each measurement (the platform's
+    #: ``world_poses``; for a Result made by hand, the target's frame: wMc = cMo^-1, wMo = I)
+    wMc: Array | None = None
+    wMo: Array | None = None
+    #: which part moves relative to the world ("camera", "target", "camera and target"), and what the world
+    #: is, in words ("the target's frame", "the robot's base", "the target's start frame")
+    moving: str = "camera"
+    world: str = "the target's frame"
+
+    def __post_init__(self) -> None:
+        if self.wMc is None:
+            self.wMc = inverse_all(self.cMo)
+        if self.wMo is None:
+            self.wMo = np.broadcast_to(np.eye(4), self.cMo.shape).copy()
 
     @property
     def command(self) -> Array:
@@ -90,9 +107,8 @@ class Result:
         return float(self.error_norm[-1])
 
     @property
-    def wMc(self) -> Array:
-        """(K+1, 4, 4) camera poses in the object frame (the world of a fixed target; with a moving target
-        the camera relative to the target: ``views/time_varying.py`` places it in the world)."""
+    def oMc(self) -> Array:
+        """(K+1, 4, 4) the camera in the target's frame (its pose relative to the target, whatever moves)."""
         return inverse_all(self.cMo)
 
     @cached_property
@@ -112,8 +128,8 @@ class Result:
 
     @property
     def camera_path(self) -> Array:
-        """(K+1, 3) camera origin in the object frame, m (see ``wMc``)."""
-        return self.wMc[:, :3, 3]
+        """(K+1, 3) camera origin in the target's frame, m (``oMc``): the path relative to the target."""
+        return self.oMc[:, :3, 3]
 
     @property
     def final_pose_error(self) -> tuple[float, float]:
@@ -165,6 +181,8 @@ class Result:
             "feature_labels": list(self.feature_labels),
             "desired_features": self.desired_features.tolist(),
             "notes": list(self.scenario.notes),
+            "world": self.world,
+            "moving": self.moving,
             **self.extra,
         }
         if trajectory:
@@ -172,6 +190,8 @@ class Result:
                 "t": self.t.tolist(),
                 "error_norm": self.error_norm.tolist(),
                 "cMo": self.cMo.tolist(),
+                "wMc": self.wMc.tolist(),
+                "wMo": self.wMo.tolist(),
                 "velocity": self.velocity.tolist(),
                 "features": self.features.tolist(),
                 "condition": self.condition.tolist(),
