@@ -197,7 +197,7 @@ def test_after_a_lesson_switch_the_tab_holds_every_node_where_the_server_put_it(
                 return wrong
 
             try:
-                wait_for(lambda: not mismatched(), timeout=5, what="the tab's poses")
+                wait_for(lambda: not mismatched(), timeout=60, what="the tab's poses")
             except AssertionError:
                 raise AssertionError(f"after opening {name}, the tab holds other poses for {mismatched()}")
     finally:
@@ -341,7 +341,7 @@ def test_playback_advances_at_the_frame_rate_and_stops_at_the_end(app):
     try:
         session.panel.lesson.value = ROTATION_TITLE  # 38 iterations: 0.76 s at 2x
         session.play()
-        wait_for(lambda: not session.playing, timeout=5, what="the end of the playback")
+        wait_for(lambda: not session.playing, timeout=60, what="the end of the playback")
         assert session.k == 38
         assert session.panel.timeline.value == 38
         assert "diverged after 38 iterations" in session.panel.status.content
@@ -355,15 +355,21 @@ def test_playback_advances_at_the_frame_rate_and_stops_at_the_end(app):
         tab.close()
 
 
-def play_tabs(app: App, tabs: list[LoadTab], seconds: float) -> tuple[list[float], list[float], float]:
-    """Press Play in every tab as a browser does; after ``seconds``, what reached each tab: the iterations
-    received and the last iteration seen, with the iteration the wall clock says is due."""
+def press_play(app: App, tabs: list[LoadTab]) -> float:
+    """Press Play in every tab as a browser does, once their pages are there; when it was pressed."""
     wait_for(lambda: len(app.sessions) == len(tabs) and all(s.runs for s in app.sessions.values())
              and all(t.timeline_uuid and t.uuid_of("Playback") for t in tabs), timeout=60, what="the tabs' pages")
-    sessions = list(app.sessions.values())
     pressed = time.monotonic()
     for tab in tabs:
         tab.press("Play")
+    return pressed
+
+
+def play_tabs(app: App, tabs: list[LoadTab], seconds: float) -> tuple[list[float], list[float], float]:
+    """Press Play in every tab as a browser does; after ``seconds``, what reached each tab: the iterations
+    received and the last iteration seen, with the iteration the wall clock says is due."""
+    pressed = press_play(app, tabs)
+    sessions = list(app.sessions.values())
     time.sleep(seconds)
     end = time.monotonic()
     run = sessions[0].runs[0]
@@ -380,11 +386,21 @@ def test_ten_tabs_play_at_once_each_in_its_own_session(app):
         sessions[0].panel.gain.value = 2.0
         assert [s.runs[0].result.iterations for s in sessions[1:]] == [419] * 9  # the others keep theirs
         sessions[0].panel.gain.value = 0.5
-        received, reached, due = play_tabs(app, tabs, 2.0)
-        # frames counted where they arrive: every tab moves, and keeps the wall clock (frames are dropped, the
-        # playback is not slowed); the rates themselves are in `vsdemo bench` (classroom)
-        assert min(received) >= 5, received
-        assert min(reached) >= 0.7 * due, (reached, due)
+        press_play(app, tabs)
+        # frames counted where they arrive: every tab moves (however many frames this machine can send it: the
+        # rates themselves are in `vsdemo bench`, classroom)
+        wait_for(lambda: all((t.last_value() or 0.0) > 0 for t in tabs), timeout=60, what="frames in every tab")
+        # and keeps the wall clock: a tab served late is shown the frame due then, the frames it missed are
+        # dropped, the playback is not slowed (checked on each tab's own clock, its lock held: the player waits)
+        for session in sessions:
+            with session.lock:
+                session.seek(0)
+                session.play()
+                anchored, _ = session._anchor
+                dt = session.runs[0].result.dt
+                assert session.play_frame(anchored + 20.5 * dt / session.speed)  # 20.5 frames' time later
+                assert session.k == 20  # not frame 1, the one after the last it showed
+                session.pause()
         assert not any(t.errors for t in tabs)
     finally:
         for tab in tabs:
@@ -400,7 +416,7 @@ def test_a_closed_tab_releases_its_session(app):
     assert session.play_frame(time.monotonic()) is False  # the player draws nothing more for it
     gone = weakref.ref(session)
     del session
-    wait_for(lambda: gc.collect() is not None and gone() is None, timeout=5, what="the session to be freed")
+    wait_for(lambda: gc.collect() is not None and gone() is None, timeout=60, what="the session to be freed")
     assert app.player.alive  # the server's player goes on for the other tabs
 
 
@@ -437,15 +453,19 @@ def test_an_error_while_playing_is_shown_in_the_tab_and_the_tab_recovers(app, mo
         monkeypatch.setattr(session.robots, "show_frame", show_frame)
         with caplog.at_level("ERROR", logger="vsdemo.app"):
             session.play()
-            wait_for(lambda: not session.playing, timeout=5, what="the playback to stop")
-        assert "a drawing bug" in session.panel.status.content
-        assert "this tab still works" in session.panel.status.content
+            wait_for(lambda: not session.playing, timeout=60, what="the playback to stop")
+            # the lock taken: the frame that raised has finished reporting (playing goes False before the status
+            # and the log are written; a slow machine shows the gap)
+            with session.lock:
+                assert "a drawing bug" in session.panel.status.content
+                assert "this tab still works" in session.panel.status.content
         assert any(f"tab {session.tab_id}" in r.getMessage() for r in caplog.records)
         assert app.player.alive
         broken["yes"] = False
         session.play()  # the next action plays again, and the message is gone
-        wait_for(lambda: session.k > 5, timeout=5, what="the playback to go on")
-        assert "a drawing bug" not in session.panel.status.content
+        wait_for(lambda: session.k > 5, timeout=60, what="the playback to go on")
+        with session.lock:  # the frame that set k has written its status too
+            assert "a drawing bug" not in session.panel.status.content
     finally:
         tab.close()
 

@@ -5,7 +5,7 @@ their basin, the maps shared by the tabs, the robot lessons' sentence."""
 from __future__ import annotations
 
 import sys
-import time
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,7 @@ from viser import _messages
 
 from vsdemo.app import App
 from vsdemo.app import basin_tab
-from vsdemo.app.basin_tab import BOARD_NAME, COUNT, MAPS, label_of
+from vsdemo.app.basin_tab import BOARD_NAME, COUNT, MAPS, SLOW_CHUNK, label_of
 from vsdemo.lessons import find_lesson, load_lesson
 from vsdemo.scenario import load_scenario
 from vsdemo.sweep import Axis, lesson_axes, plan_sweep, run_sweep
@@ -35,6 +35,40 @@ def app():
     app = App(find_lesson(None), port=free_port())
     yield app
     app.stop()
+
+
+class HeldSweeps:
+    """Sweeps held after each chunk they count, until ``go_on`` is set: what a tab shows while its sweep runs is
+    checked for as long as the test takes (the sweep cannot end meanwhile), on a slow machine as on a fast one.
+    A sweep that no tab wants any more is not held: it stops, as it would at its next chunk (and the chunks it
+    queued in the worker are dropped, not run before the sweep the test waits for).
+    ``counted``: (the sweep, its starts done) after each chunk, in the order they were counted."""
+
+    def __init__(self, monkeypatch):
+        self.counted: list[tuple[basin_tab.SweepJob, int]] = []
+        self.go_on = threading.Event()
+        count = basin_tab.SweepJob._progress
+
+        def progress(job: basin_tab.SweepJob, n: int) -> None:
+            count(job, n)
+            self.counted.append((job, job.done))
+            while job.wanted > 0 and not self.go_on.wait(0.05):
+                pass
+            count(job, 0)  # raises for a sweep nobody wants any more
+
+        monkeypatch.setattr(basin_tab.SweepJob, "_progress", progress)
+
+    def done(self, job: basin_tab.SweepJob) -> list[int]:
+        """The starts done after each of this sweep's chunks so far."""
+        return [done for counted, done in list(self.counted) if counted is job]
+
+
+@pytest.fixture
+def held_sweeps(monkeypatch):
+    held = HeldSweeps(monkeypatch)
+    MAPS.clear()  # a map already made would show without a sweep
+    yield held
+    held.go_on.set()
 
 
 def set_grid(basin, x: tuple[int, float, float, int], y: tuple[int, float, float, int] | None) -> None:
@@ -75,17 +109,24 @@ def test_the_basin_tab_exists_with_the_lessons_defaults(app):
         tab.close()
 
 
-def test_a_sweep_runs_in_the_background_and_shows_the_cores_map(app):
+def test_a_sweep_runs_in_the_background_and_shows_the_cores_map(app, held_sweeps):
     tab, session = open_tab(app)
     try:
         session.panel.lesson.value = LOCAL_MINIMUM
         basin = session.basin
         set_grid(basin, (4, 0.0, 80.0, 5), (5, 54.0, 94.0, 5))
         basin.run()
-        assert basin.running or basin.table is not None
-        # the page stays responsive: the session's lock is free while the sweep runs
-        assert session.lock.acquire(timeout=1.0)
-        session.lock.release()
+        job = basin.job
+        assert job is not None and basin.running
+        # the page stays responsive: while the sweep runs (held after its one chunk: it cannot end meanwhile),
+        # the session's lock is free but for a progress update's moment (the timeout only ends a broken run)
+        wait_for(lambda: held_sweeps.done(job) == [25], timeout=300, what="the sweep's chunk")
+        assert session.lock.acquire(timeout=60), "the session's lock stayed held while the sweep ran"
+        try:
+            assert basin.running and not job.finished.is_set() and basin.table is None
+        finally:
+            session.lock.release()
+        held_sweeps.go_on.set()
         wait_for(lambda: finished(session), timeout=60, what="the sweep")
         with session.lock:
             assert basin.image.visible and basin.legend.visible and not basin.progress.visible
@@ -181,22 +222,26 @@ def test_switching_lesson_leaves_no_stale_map(app):
         tab.close()
 
 
-def test_a_scenario_the_batch_cannot_run_still_sweeps_with_its_progress(app):
+def test_a_scenario_the_batch_cannot_run_still_sweeps_with_its_progress(app, held_sweeps):
+    """One start at a time, in chunks of ``SLOW_CHUNK``: the sweep counts its starts chunk by chunk, and the tab
+    shows the count between the sweep's start and its end (checked with the sweep held after its first chunk)."""
     tab, session = open_tab(app)
     try:
         session.panel.noise.value = 0.5  # pixel noise: the batch refuses, one start at a time
         basin = session.basin
         set_grid(basin, (5, 40.0, 60.0, 4), (2, 0.9, 1.1, 4))
         basin.run()
-        assert basin.progress.visible
-        seen, progress = set(), set()
-        while basin.running:
-            seen.add(basin.done)
-            progress.add(basin.progress.value)
-            time.sleep(0.005)
+        job = basin.job
+        assert basin.progress.visible and basin.progress.value == 0.0
+        assert job.chunk == SLOW_CHUNK == 8 and job.total == 16
+        wait_for(lambda: held_sweeps.done(job) == [8], timeout=300, what="the sweep's first chunk")
+        wait_for(lambda: basin.progress.value == 50.0 and "running: 8 / 16 starts" in basin.status.content,
+                 timeout=60, what="the bar and the status at the first chunk")
+        assert basin.running and basin.done == 8 and basin.table is None
+        held_sweeps.go_on.set()
+        wait_for(lambda: finished(session), timeout=60, what="the sweep")
+        assert held_sweeps.done(job) == [8, 16]  # counted chunk by chunk, to the end
         assert basin.table is not None and len(basin.table) == 16 and basin.image.visible
-        assert 8 in seen  # the first chunk of 8 starts counted before the end
-        assert any(0.0 < p < 100.0 for p in progress), progress
         assert not basin.progress.visible
     finally:
         tab.close()

@@ -1,85 +1,195 @@
 """The server's one player (``vsdemo/app/player.py``) and the fix to viser's message events (``viser_fixes.py``),
-without a browser: fake tabs that take time to draw, an event loop in a thread."""
+without a browser.
+
+The player's decisions (which tabs a tick reaches, at which pace, which it skips) are checked tick by tick on
+a clock of the test's own, which fake tabs advance by what they cost to draw: the same decisions whatever the
+speed of the machine running the tests. One test runs the real thread, and waits for what it must do, not for
+how much of it gets done in a given time."""
 
 from __future__ import annotations
 
 import asyncio
 import collections
+import sys
 import threading
 import time
+from pathlib import Path
 
-from vsdemo.app import player as player_module
-from vsdemo.app.player import BUSY, CALM, Player
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from vsdemo.app.player import BACKLOG, BUSY, BUSY_SHARE, CALM, PERIOD, REST_SHARE, Player, play_tick, rest
 from vsdemo.app.viser_fixes import LoopEvent
+
+from test_app import wait_for  # noqa: E402
+
+
+class FakeClock:
+    """The player's clock for a test: it moves when a fake tab draws, when the test's tick loop sleeps, and by
+    ``step`` at each reading (0: reading it takes no time)."""
+
+    def __init__(self, now: float = 100.0, step: float = 0.0):
+        self.now = now  # not 0: a tab never served has served_at 0, older than any tab the clock has seen
+        self.step = step
+
+    def __call__(self) -> float:
+        now = self.now
+        self.now += self.step
+        return now
 
 
 class FakeTab:
-    """What the player needs of a session: ``playing``, ``served_at``, ``backlog()`` and ``play_frame``."""
+    """What the player needs of a session: ``playing``, ``served_at``, ``backlog()`` and ``play_frame``.
+    Drawing costs ``cost`` s of the clock and writes the tab's name in ``drawn`` (shared by the tabs of a test:
+    the order in which the player drew them)."""
 
-    def __init__(self, name: str, draw_seconds: float, backlog: int = 0, fails: bool = False):
-        self.name, self.draw_seconds, self._backlog, self.fails = name, draw_seconds, backlog, fails
+    def __init__(self, name: str, clock: FakeClock, drawn: list[str], cost: float = 0.0, backlog: int = 0,
+                 fails: bool = False):
+        self.tab_id, self.clock, self.drawn, self.cost = name, clock, drawn, cost
+        self._backlog, self.fails = backlog, fails
         self.playing = True
         self.served_at = 0.0
-        self.frames = 0
+        self.frames = self.attempts = 0
         self.paces: list = []
 
     def backlog(self) -> int:
         return self._backlog
 
     def play_frame(self, now: float, pace=CALM) -> bool:
+        self.attempts += 1
         if self.fails:
-            raise RuntimeError(f"{self.name} cannot draw")
+            raise RuntimeError(f"{self.tab_id} cannot draw")
         self.served_at = now
         self.paces.append(pace)
-        time.sleep(self.draw_seconds)
+        self.clock.now += self.cost
+        self.drawn.append(self.tab_id)
         self.frames += 1
         return True
 
 
-def run_player(tabs: list[FakeTab], seconds: float) -> Player:
-    player = Player(lambda: list(tabs))
-    player.wake()
-    time.sleep(seconds)
-    player.stop()
-    return player
+def tabs_of(count: int, clock: FakeClock, drawn: list[str], cost: float) -> list[FakeTab]:
+    return [FakeTab(f"tab {i}", clock, drawn, cost) for i in range(count)]
 
 
-def test_a_busy_player_serves_every_tab_in_turn_and_says_it_is_busy():
-    # 12 tabs of 8 ms: a 40 ms tick draws about 3 of them; each tab gets its turn, none starves
-    tabs = [FakeTab(f"tab {i}", 0.008) for i in range(12)]
-    player = run_player(tabs, 1.5)
-    frames = [t.frames for t in tabs]
-    assert min(frames) >= 3, frames
-    assert max(frames) - min(frames) <= 2, frames  # oldest served first: turns stay even
-    assert player.busy
-    assert any(pace is BUSY for t in tabs for pace in t.paces)  # busy: images at a lower rate
+def play_ticks(tabs: list[FakeTab], clock: FakeClock, drawn: list[str], count: int, busy: bool = False):
+    """``count`` ticks as the player's thread runs them (each after the rest that follows the last one), on
+    the test's clock: each tick's result and the names of the tabs it drew, in order."""
+    ticks, orders = [], []
+    for _ in range(count):
+        drawn.clear()
+        tick = play_tick([t for t in tabs if t.playing], busy, clock)
+        ticks.append(tick)
+        orders.append(list(drawn))
+        busy = tick.busy
+        clock.now += rest(clock.now - tick.started)
+    return ticks, orders
 
 
-def test_a_calm_player_serves_every_tab_each_tick_at_the_calm_pace():
-    tabs = [FakeTab(f"tab {i}", 0.0005) for i in range(3)]
-    run_player(tabs, 0.6)
-    paces = [pace for t in tabs for pace in t.paces]
-    # three quick tabs fit in every tick: the calm pace (a tick of a loaded machine may overrun, rarely)
-    assert sum(pace is CALM for pace in paces) >= 0.9 * len(paces)
-    frames = [t.frames for t in tabs]
-    assert max(frames) - min(frames) <= 1, frames
+def names(*indices: int) -> list[str]:
+    return [f"tab {i}" for i in indices]
 
 
-def test_a_tab_whose_connection_is_behind_is_skipped_and_the_others_go_on():
-    slow = FakeTab("behind", 0.001, backlog=player_module.BACKLOG + 1)
-    others = [FakeTab(f"tab {i}", 0.001) for i in range(3)]
-    run_player([slow, *others], 0.5)
-    assert slow.frames == 0
-    assert all(t.frames >= 5 for t in others), [t.frames for t in others]
+def test_a_busy_tick_draws_for_its_share_of_the_period_and_the_next_starts_with_the_tabs_left_out():
+    # a tick may draw for 24 ms: four tabs of 7 ms (the fourth starts at 21 ms, a fifth would at 28 ms)
+    assert BUSY_SHARE * PERIOD == pytest.approx(0.024)
+    clock, drawn = FakeClock(), []
+    tabs = tabs_of(12, clock, drawn, cost=0.007)
+    ticks, orders = play_ticks(tabs, clock, drawn, 12)
+    # oldest served first: three ticks go round the twelve tabs, in turn, and again
+    assert orders[:4] == [names(0, 1, 2, 3), names(4, 5, 6, 7), names(8, 9, 10, 11), names(0, 1, 2, 3)]
+    assert [t.frames for t in tabs] == [4] * 12
+    assert all(t.reached == 4 and t.frames == 4 and t.busy for t in ticks)
+    # the first tick draws at the calm pace (nothing said the server was busy), every later one at the busy pace
+    assert [t.pace for t in ticks] == [CALM] + [BUSY] * 11
+    assert tabs[0].paces == [CALM, BUSY, BUSY, BUSY] and tabs[4].paces == [BUSY] * 4
+    # a tick of 28 ms rests 12 ms: one tick every period
+    starts = [t.started for t in ticks]
+    assert [b - a for a, b in zip(starts, starts[1:])] == pytest.approx([PERIOD] * 11)
 
 
-def test_a_tab_that_raises_does_not_stop_the_player(caplog):
-    broken = FakeTab("broken", 0.0, fails=True)
-    fine = FakeTab("fine", 0.001)
+def test_a_tab_slower_than_a_whole_tick_is_still_drawn_and_viser_still_gets_its_rest():
+    clock, drawn = FakeClock(), []
+    tabs = tabs_of(2, clock, drawn, cost=0.050)  # longer than the period
+    ticks, orders = play_ticks(tabs, clock, drawn, 4)
+    assert orders == [names(0), names(1), names(0), names(1)]  # one tab per tick, in turn: none starves
+    assert all(t.busy for t in ticks) and [t.pace for t in ticks] == [CALM, BUSY, BUSY, BUSY]
+    # a late tick (50 ms) is followed by the least rest, not by none
+    starts = [t.started for t in ticks]
+    assert [b - a for a, b in zip(starts, starts[1:])] == pytest.approx([0.050 + REST_SHARE * PERIOD] * 3)
+
+
+def test_a_tick_that_is_late_before_its_first_tab_still_draws_that_tab():
+    clock, drawn = FakeClock(step=0.030), []  # each reading of the clock 30 ms later: a stalled process
+    tabs = tabs_of(3, clock, drawn, cost=0.0)
+    tick = play_tick(tabs, False, clock)
+    assert drawn == names(0) and tick.reached == tick.frames == 1 and tick.busy  # one tab moves, every tick
+
+
+def test_a_calm_tick_draws_every_tab_at_the_calm_pace():
+    clock, drawn = FakeClock(), []
+    tabs = tabs_of(3, clock, drawn, cost=0.0005)
+    ticks, orders = play_ticks(tabs, clock, drawn, 10)
+    assert orders == [names(0, 1, 2)] * 10
+    assert all(t.reached == 3 and not t.busy and t.pace is CALM for t in ticks)
+    assert all(t.paces == [CALM] * 10 for t in tabs)
+
+
+def test_the_pace_follows_the_last_tick_busy_after_one_that_left_tabs_out_calm_after_one_that_did_not():
+    clock, drawn = FakeClock(), []
+    tabs = tabs_of(12, clock, drawn, cost=0.007)
+    ticks, _ = play_ticks(tabs, clock, drawn, 2)
+    assert ticks[-1].busy
+    for tab in tabs[2:]:  # ten tabs pause: two are left, and they fit in a tick
+        tab.playing = False
+    ticks, orders = play_ticks(tabs, clock, drawn, 2, busy=ticks[-1].busy)
+    assert orders == [names(0, 1)] * 2
+    assert [t.busy for t in ticks] == [False, False]
+    assert [t.pace for t in ticks] == [BUSY, CALM]  # one tick at the busy pace still: the last one left tabs out
+
+
+def test_a_tab_whose_connection_is_behind_is_skipped_and_goes_first_once_it_has_caught_up():
+    clock, drawn = FakeClock(), []
+    behind = FakeTab("behind", clock, drawn, cost=0.001, backlog=BACKLOG + 1)
+    others = tabs_of(3, clock, drawn, cost=0.001)
+    ticks, orders = play_ticks([behind, *others], clock, drawn, 5)
+    assert behind.attempts == 0  # never asked for a frame
+    assert orders == [names(0, 1, 2)] * 5  # the others are drawn every tick, not slowed by it
+    # it was reached (and skipped): the tick reached every tab, so the server is not busy
+    assert all(t.reached == 4 and t.behind == 1 and t.frames == 3 and not t.busy for t in ticks)
+    behind._backlog = BACKLOG  # its buffer has room again
+    ticks, orders = play_ticks([behind, *others], clock, drawn, 1)
+    assert orders == [["behind", *names(0, 1, 2)]]  # served longest ago: first
+    assert ticks[0].behind == 0 and ticks[0].frames == 4
+
+
+def test_a_tab_that_raises_does_not_stop_the_tick(caplog):
+    clock, drawn = FakeClock(), []
+    broken = FakeTab("broken", clock, drawn, fails=True)
+    fine = FakeTab("fine", clock, drawn, cost=0.001)
     with caplog.at_level("ERROR", logger="vsdemo.app"):
-        run_player([broken, fine], 0.4)
-    assert fine.frames >= 5  # the player went on after the broken tab's error
-    assert any("could not draw a frame" in r.getMessage() for r in caplog.records)
+        tick = play_tick([broken, fine], False, clock)
+    assert broken.attempts == 1 and drawn == ["fine"]  # the tick went on to the next tab
+    assert tick.reached == 2 and tick.frames == 1
+    assert any("tab broken: the player could not draw a frame" in r.getMessage() for r in caplog.records)
+
+
+def test_the_players_thread_plays_on_after_a_tab_raises_and_stops(caplog):
+    """The real thread: it keeps ticking after an error (the tabs are asked again and again), and stops. It
+    waits for the frames it must draw, whatever time they take."""
+    clock, drawn = FakeClock(), []  # the thread keeps its own clock: this one only takes the tabs' costs
+    broken = FakeTab("broken", clock, drawn, fails=True)
+    fine = FakeTab("fine", clock, drawn)
+    with caplog.at_level("ERROR", logger="vsdemo.app"):
+        player = Player(lambda: [broken, fine])
+        try:
+            player.wake()
+            wait_for(lambda: broken.attempts >= 3 and fine.frames >= 3, timeout=60, what="ticks after the error")
+            assert player.alive and player.frames >= 3
+        finally:
+            player.stop()
+    wait_for(lambda: not player.alive, timeout=60, what="the player to stop")
+    assert any("tab broken: the player could not draw a frame" in r.getMessage() for r in caplog.records)
 
 
 # ---------------------------------------------------------------------------------------------- viser's events

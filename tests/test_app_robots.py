@@ -112,7 +112,6 @@ def test_a_robot_lesson_draws_its_robot_moves_it_with_the_frame_and_plays_to_the
         camera = matrix_from_wxyz_position(np.array(session.scene.cameras[0].wxyz),
                                            np.array(session.scene.cameras[0].position))
         np.testing.assert_allclose(scene_pose(session, flange_node(session)) @ eMc, camera, atol=NODE_ATOL)
-        assert len(session.robots.update_seconds()) > 5  # the robot moved during the playback
 
         # the plots: one command curve per joint, named and with units; one position curve per joint
         command = [s["label"] for s in session.plots.velocity.series[1:]]
@@ -128,6 +127,23 @@ def test_a_robot_lesson_draws_its_robot_moves_it_with_the_frame_and_plays_to_the
         lower, upper = drawing.shown_limits
         np.testing.assert_allclose([data[1 + n][0], data[2 + n][0]], [lower[0], upper[0]])
         assert "✖" not in session.panel.status.content
+
+        # the robot moves during the playback, not only at its end: the frame due halfway through, drawn at the
+        # time it is due on the playback's clock (held: the server's player waits, and draws nothing meanwhile)
+        half = run.result.iterations // 2
+        assert not np.allclose(drawing.joints[half], drawing.joints[0])
+        assert not np.allclose(drawing.joints[half], drawing.joints[-1])
+        with session.lock:
+            session.play()  # from the start again: the playback's clock starts now
+            anchored, _ = session._anchor
+            assert session.play_frame(anchored + (half + 0.5) * run.result.dt / session.speed)
+            assert session.k == half
+            np.testing.assert_allclose(session.robots.views[0].shown, drawing.joints[half])
+            np.testing.assert_allclose(scene_pose(session, flange_node(session)) @ eMc,
+                                       matrix_from_wxyz_position(np.array(session.scene.cameras[0].wxyz),
+                                                                 np.array(session.scene.cameras[0].position)),
+                                       atol=NODE_ATOL)
+            session.pause()
     finally:
         tab.close()
 
@@ -332,7 +348,7 @@ def test_dragging_the_start_in_a_robot_lesson_replaces_the_start_joints_or_says_
         assert session.error is None, session.error
         run = session.runs[0]
         assert run.scenario.robot.q_start is None and "q_start" not in run.scenario.raw["robot"]
-        np.testing.assert_allclose(run.result.wMc[0], moved, atol=NODE_ATOL)
+        np.testing.assert_allclose(run.result.oMc[0], moved, atol=NODE_ATOL)  # the camera relative to the target
         assert abs(np.degrees(run.result.joints[0, 0] - kept.joints[0, 0])) == pytest.approx(5.0, abs=1e-3)
         assert run.result.converged
 

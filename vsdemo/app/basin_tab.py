@@ -604,10 +604,10 @@ class BasinTab:
                 f'margin-right:6px;vertical-align:middle"></span>{html.escape(OUTCOMES[k][0])}: {v:.1%}</div>'
                 for k, v in table.fractions().items()]
         x = axes[0]
-        where = [f"X (left to right): {html.escape(x.label)} from {x.start:g} to {x.stop:g}, {x.count} values"]
+        where = [f"X (left to right): {html.escape(x.words)} from {x.start:g} to {x.stop:g}, {x.count} values"]
         if len(axes) == 2:
             y = axes[1]
-            where.append(f"Y (bottom to top): {html.escape(y.label)} from {y.start:g} to {y.stop:g}, "
+            where.append(f"Y (bottom to top): {html.escape(y.words)} from {y.start:g} to {y.stop:g}, "
                          f"{y.count} values")
         return ('<div style="margin:0 12px;font-size:0.92em">' + "".join(rows) +
                 "".join(f'<div style="color:#666">{w}</div>' for w in where) + "</div>")

@@ -17,6 +17,11 @@ slowed by it.
 A frame that raises is logged with the tab's id and shown in that tab's status
 (``Session.play_frame`` stops its playback); the player goes on with the other
 tabs, and the tab plays again at its next Play.
+
+What a tick decides (which tabs it reaches, at which pace, which it skips) is
+``play_tick``, on a clock it is given: the thread gives it the monotonic
+clock, a test a clock of its own that its fake tabs advance as they draw, so
+that the decisions are checked whatever the speed of the machine.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Iterable
+from typing import TYPE_CHECKING, Callable, Iterable, Sequence
 
 if TYPE_CHECKING:
     from .session import Session
@@ -38,6 +43,10 @@ FRAME_RATE = 25.0
 BUSY_SHARE = 0.6
 #: a tab with more messages than this waiting in its viser buffer is skipped until it catches up
 BACKLOG = 400
+#: one tick (s)
+PERIOD = 1.0 / FRAME_RATE
+#: the least share of a tick left to viser's event loop after it, even after a tick that overran its period
+REST_SHARE = 0.2
 
 
 @dataclass(frozen=True)
@@ -52,6 +61,52 @@ class Pace:
 #: the pace when every playing tab was served in the last tick, and when not (the server is busy)
 CALM = Pace(images=0.0, plots=3 / FRAME_RATE, processing=6 / FRAME_RATE)
 BUSY = Pace(images=0.3, plots=1.0, processing=2.0)
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one tick did: when it started (on its clock), the pace it drew at, how many playing tabs it reached
+    (the oldest served first), how many of those it skipped because their connection is behind, the frames
+    drawn. Counts only: a tick keeps no tab alive."""
+
+    started: float
+    pace: Pace
+    reached: int
+    behind: int
+    frames: int
+    #: it could not reach every playing tab: the next tick draws at the ``BUSY`` pace
+    busy: bool
+
+
+def play_tick(playing: Sequence["Session"], busy: bool, clock: Callable[[], float] = time.monotonic) -> Tick:
+    """One tick: each playing tab, the oldest served first, is asked for the frame due at the clock's time,
+    until ``BUSY_SHARE`` of the period is spent. The first is asked however late it is (every tick moves one
+    tab at least); a tab whose buffer holds more than ``BACKLOG`` messages is reached but not drawn (it goes
+    first at the next tick, having waited longest). ``busy``: the last tick could not reach every tab, so this
+    one draws at the ``BUSY`` pace (one tick late: the pace follows what the last tick managed)."""
+    started = clock()
+    pace = BUSY if busy else CALM
+    reached = behind = frames = 0
+    for session in sorted(playing, key=lambda s: s.served_at):
+        now = clock()
+        if reached and now - started > BUSY_SHARE * PERIOD:
+            break
+        reached += 1
+        if session.backlog() > BACKLOG:  # its connection is behind: let it catch up
+            behind += 1
+            continue
+        try:
+            if session.play_frame(now, pace):
+                frames += 1
+        except Exception:  # play_frame shows its own errors; this is a last line of defence
+            LOG.exception("tab %s: the player could not draw a frame", getattr(session, "tab_id", "?"))
+    return Tick(started, pace, reached, behind, frames, busy=reached < len(playing))
+
+
+def rest(elapsed: float) -> float:
+    """How long the player sleeps after a tick that took ``elapsed`` s: the rest of the period, and never less
+    than ``REST_SHARE`` of it, so that viser's event loop gets a moment to send even after a late tick."""
+    return max(PERIOD - elapsed, REST_SHARE * PERIOD)
 
 
 class Player:
@@ -81,7 +136,6 @@ class Player:
             self._thread.join(timeout=3.0)
 
     def _run(self) -> None:
-        period = 1.0 / FRAME_RATE
         while not self._stop.is_set():
             try:
                 playing = [s for s in self._sessions() if s.playing]
@@ -93,23 +147,9 @@ class Player:
                 self._wake.wait(0.25)
                 self._wake.clear()
                 continue
-            started = time.monotonic()
+            tick = play_tick(playing, self.busy)
+            del playing  # a closed tab's session must not live on in this frame
             self.ticks += 1
-            pace = BUSY if self.busy else CALM
-            served = 0
-            for session in sorted(playing, key=lambda s: s.served_at):
-                now = time.monotonic()
-                if served and now - started > BUSY_SHARE * period:
-                    break
-                served += 1
-                if session.backlog() > BACKLOG:  # its connection is behind: let it catch up
-                    continue
-                try:
-                    if session.play_frame(now, pace):
-                        self.frames += 1
-                except Exception:  # play_frame shows its own errors; this is a last line of defence
-                    LOG.exception("tab %s: the player could not draw a frame", getattr(session, "tab_id", "?"))
-            self.busy = served < len(playing)
-            del playing, session  # a closed tab's session must not live on in this frame
-            # sleep out the tick; always leave the event loop a moment, even when late
-            self._stop.wait(max(period - (time.monotonic() - started), 0.2 * period))
+            self.frames += tick.frames
+            self.busy = tick.busy
+            self._stop.wait(rest(time.monotonic() - tick.started))
