@@ -28,6 +28,18 @@ def wait_for_value(page, label: str, condition: str, timeout: float = 15_000) ->
     return input_value(page, label)
 
 
+def settled_value(page, label: str, still: float = 1.0, timeout: float = 30.0) -> str:
+    """The value of the input labelled ``label`` once it has not changed for ``still`` s (what arrives after a
+    pause was drawn before it)."""
+    value, since, deadline = input_value(page, label), time.monotonic(), time.monotonic() + timeout
+    while time.monotonic() - since < still and time.monotonic() < deadline:
+        time.sleep(0.1)
+        now = input_value(page, label)
+        if now != value:
+            value, since = now, time.monotonic()
+    return value
+
+
 def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
     _require_chromium()
     port = free_port()
@@ -38,17 +50,11 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         page.get_by_text("Start here").first.wait_for(timeout=30_000)
         page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=30_000)
         page.screenshot(path=str(tmp_path / "1-first-visit.png"))
-
-        # a link: its lesson, its gain
-        query = "?lesson=rotation-180&set=" + quote("control.gain=0.8")
-        page.goto(f"http://127.0.0.1:{port}/{query}&fixedDpr=1")
-        page.wait_for_function(f"(t) => ({INPUT_VALUE_JS})('Lesson') === t", arg=ROTATION_TITLE, timeout=30_000)
-        assert wait_for_value(page, "Gain λ (1/s)", "Number(v) === 0.8") == "0.8"
-        assert "control.gain%3D0.8" in input_value(page, "Link")
         for close in page.locator(".mantine-Notification-closeButton").all():
             close.click()
 
-        # the keys (the focus on the page, not in an input; a click in the 3D view could pick a basin cell)
+        # the keys, on the default lesson's 419 iterations: long enough that the pause comes before the end on
+        # any machine (the focus on the page, not in an input; a click in the 3D view could pick a basin cell)
         page.evaluate("() => document.activeElement && document.activeElement.blur()")
         page.keyboard.press("?")
         page.wait_for_function("() => getComputedStyle(document.querySelector('#vs-keys')).display === 'block'")
@@ -64,9 +70,25 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         wait_for_value(page, "Iteration", "Number(v) >= 5")
         page.keyboard.press(" ")  # pause
         page.wait_for_function("() => document.querySelector('#vs-status')?.dataset.playing === '0'")
-        paused = input_value(page, "Iteration")
+        # the frames drawn before the pause may still be on their way: the box settles on the paused frame
+        paused = settled_value(page, "Iteration")
+        assert 5 <= int(paused) < 419, paused  # paused on the way, not stopped at the end
         time.sleep(0.6)
         assert input_value(page, "Iteration") == paused
+        page.keyboard.press("r")
+        wait_for_value(page, "Iteration", "v === '0'")
+
+        # a link: its lesson, its gain
+        query = "?lesson=rotation-180&set=" + quote("control.gain=0.8")
+        page.goto(f"http://127.0.0.1:{port}/{query}&fixedDpr=1")
+        page.wait_for_function(f"(t) => ({INPUT_VALUE_JS})('Lesson') === t", arg=ROTATION_TITLE, timeout=30_000)
+        assert wait_for_value(page, "Gain λ (1/s)", "Number(v) === 0.8") == "0.8"
+        assert "control.gain%3D0.8" in input_value(page, "Link")
+        for close in page.locator(".mantine-Notification-closeButton").all():
+            close.click()
+
+        page.keyboard.press("ArrowRight")
+        wait_for_value(page, "Iteration", "v === '1'")
         page.keyboard.press("r")
         wait_for_value(page, "Iteration", "v === '0'")
         assert "iteration 0 of 25" in page.evaluate(STATUS_JS)  # the link's run (gain 0.8), from its own start

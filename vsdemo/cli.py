@@ -315,7 +315,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             result = simulate(scenario, progress=progress.iteration)
         except ScenarioError as error:  # features undefined at the goal, found when the run is built
             return _fail(str(error))
-        data = {**result.to_dict(), "variant": args.variant} if args.json else None
+        data = None
+        if args.json:  # the Result's JSON (vsdemo.export writes the same), and the variant the run started from
+            data = {**result.to_dict(), **({"variant": args.variant} if args.variant else {})}
         if args.json == "-":
             progress.doing("writing the JSON result")
             sys.stdout.writelines(_json_chunks(data))
