@@ -250,16 +250,16 @@ def _load(args: argparse.Namespace) -> tuple[Scenario, str | None]:
     on top; and the variant it is in words, for the summary line (None for a scenario without variants).
     Raises ValueError (ScenarioError) for what the user typed wrong."""
     overrides = _overrides(args.set)
-    for key in getattr(args, "unset", []):
+    for key in args.unset:
         if not key or any(not part for part in key.split(".")):
             raise ValueError(f"--unset {key!r}: expected section.key, each part named (e.g. control.adaptive_gain)")
         if key in overrides:
             raise ValueError(f"--unset {key} and --set {key}=...: keep one")
     base = load_scenario(args.file)
-    variant = getattr(args, "variant", None)
+    variant = args.variant
     chosen = base.variant(variant) if variant is not None else base
     present = _dotted_keys(chosen.raw)
-    for key in getattr(args, "unset", []):
+    for key in args.unset:
         if key not in present:
             close = difflib.get_close_matches(key, present, n=1)
             hint = f" (did you mean {close[0]}?)" if close else ""
