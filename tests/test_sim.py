@@ -311,3 +311,12 @@ def test_a_result_says_where_the_camera_and_the_target_are(lesson, moving, world
         np.testing.assert_allclose(r.wMc[0], np.linalg.inv(scenario.cdMo), atol=1e-12)
     trajectory = r.to_dict()["trajectory"]
     assert np.array(trajectory["wMc"]).shape == np.array(trajectory["wMo"]).shape == (r.iterations + 1, 4, 4)
+
+
+@pytest.mark.parametrize("lesson, units", [
+    ("ibvs-four-points", ("",) * 8), ("pbvs-vs-ibvs", ("m",) * 3 + ("rad",) * 3),
+    ("polar-points", ("", "rad") * 4), ("stereo-seven-laws", ("px",) * 4)])
+def test_a_result_names_the_unit_of_each_error_component_and_its_json_too(lesson, units):
+    result = vsdemo.simulate(load_lesson(lesson).with_overrides({"control.max_iterations": 400}))
+    assert result.error_units == units and len(units) == result.error.shape[1]
+    assert result.to_dict(trajectory=False)["error_units"] == list(units)

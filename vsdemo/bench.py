@@ -94,8 +94,7 @@ def step_seconds(scenario: Any, calls: int = 2000, repeats: int = 5, t: float = 
     L-hat, solve, integrate."""
     parts = Simulation(scenario).parts
     sensor, task, reference, law, platform = parts.sensor, parts.task, parts.reference, parts.law, parts.platform
-    interaction, dt, state = law.interaction, parts.dt, parts.start_state
-    moves = getattr(reference, "moves", True)
+    interaction, dt, state, moves = law.interaction, parts.dt, parts.start_state, reference.moves
 
     def step() -> None:  # the loop's own calls, in its order (vsdemo/sim/loop.py)
         obs = sensor.observe(platform.camera_pose(state))

@@ -47,7 +47,7 @@ class PinholeCamera:
         points_c = np.asarray(points_c, dtype=float)
         if self.xi == 0.0:
             return points_c[..., 2]
-        return points_c[..., 2] + self.xi * np.linalg.norm(points_c, axis=-1)
+        return points_c[..., 2] + self.xi * norms(points_c)
 
     def project_normalized(self, points_c: ArrayLike) -> Array:
         """(..., 2) normalised image coordinates of (..., 3) camera-frame points (NaN where not seen)."""
@@ -94,6 +94,13 @@ class PinholeCamera:
     def pixel_scaling(self, n_points: int) -> Array:
         """The (2N,) factors (fx, fy, fx, fy, ...) that turn L_x rows into pixel L rows."""
         return np.tile((self.fx, self.fy), n_points)
+
+
+def norms(points: ArrayLike) -> Array:
+    """||X|| of each of (..., 3) points, as ``np.linalg.norm(points, axis=-1)`` computes it, without its
+    checks (a control step asks several times)."""
+    points = np.asarray(points, dtype=float)
+    return np.sqrt(np.add.reduce(points * points, axis=-1))
 
 
 def transform_points(cMo: ArrayLike, points_o: ArrayLike) -> Array:

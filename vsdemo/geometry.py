@@ -62,15 +62,24 @@ def rotation_from_thetau(thetau: ArrayLike) -> Array:
     return np.array(_rodrigues(wx, wy, wz))
 
 
+def _exp_coefficients(theta2: float) -> tuple[float, float, float]:
+    """sin(t)/t, (1 - cos t)/t^2 and (t - sin t)/t^3 for t^2 = theta2 (their Taylor expansions below
+    SMALL_ANGLE)."""
+    if theta2 < SMALL_ANGLE * SMALL_ANGLE:
+        return 1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0, 1.0 / 6.0 - theta2 / 120.0
+    theta = math.sqrt(theta2)
+    sin_t = math.sin(theta)
+    return sin_t / theta, (1.0 - math.cos(theta)) / theta2, (theta - sin_t) / (theta2 * theta)
+
+
 def _rodrigues(wx: float, wy: float, wz: float) -> list[list[float]]:
     """Rotation matrix of the rotation vector (wx, wy, wz), as nested lists."""
-    theta2 = wx * wx + wy * wy + wz * wz
-    if theta2 < SMALL_ANGLE * SMALL_ANGLE:
-        a, b = 1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0  # sin(t)/t, (1-cos t)/t^2
-    else:
-        theta = math.sqrt(theta2)
-        a = math.sin(theta) / theta
-        b = (1.0 - math.cos(theta)) / theta2
+    a, b, _ = _exp_coefficients(wx * wx + wy * wy + wz * wz)
+    return _rotation_rows(wx, wy, wz, a, b)
+
+
+def _rotation_rows(wx: float, wy: float, wz: float, a: float, b: float) -> list[list[float]]:
+    """I + a [w]x + b [w]x^2 (Rodrigues' formula with a = sin(t)/t, b = (1 - cos t)/t^2), as nested lists."""
     return [
         [1.0 - b * (wy * wy + wz * wz), -a * wz + b * wx * wy, a * wy + b * wx * wz],
         [a * wz + b * wx * wy, 1.0 - b * (wx * wx + wz * wz), -a * wx + b * wy * wz],
@@ -135,14 +144,8 @@ def exp_se3(twist: ArrayLike) -> Array:
 
 def exp_se3_rows(vx: float, vy: float, vz: float, wx: float, wy: float, wz: float) -> list[list[float]]:
     """``exp_se3`` on six scalars, as nested lists: the form the servo loop uses at every step."""
-    theta2 = wx * wx + wy * wy + wz * wz
-    R = _rodrigues(wx, wy, wz)
-    if theta2 < SMALL_ANGLE * SMALL_ANGLE:
-        b, c = 0.5 - theta2 / 24.0, 1.0 / 6.0 - theta2 / 120.0
-    else:
-        theta = math.sqrt(theta2)
-        b = (1.0 - math.cos(theta)) / theta2
-        c = (theta - math.sin(theta)) / (theta2 * theta)
+    a, b, c = _exp_coefficients(wx * wx + wy * wy + wz * wz)
+    R = _rotation_rows(wx, wy, wz, a, b)
     # J v = v + b (w x v) + c (w x (w x v))
     cx, cy, cz = wy * vz - wz * vy, wz * vx - wx * vz, wx * vy - wy * vx
     ccx, ccy, ccz = wy * cz - wz * cy, wz * cx - wx * cz, wx * cy - wy * cx

@@ -13,8 +13,9 @@ from .gains import AdaptiveGain, ConstantGain
 from .interaction import (BroydenInteraction, CurrentInteraction, Depths, DesiredInteraction, LearnedInteraction,
                           MeanInteraction)
 from .laws import ContinuousSequencing, ProportionalLaw, Saturation, SecondaryTask, saturate, solve_least_squares
-from .reference import ConstantReference
+from .reference import ConstantReference, ReferenceBase
 
 __all__ = ["AdaptiveGain", "BroydenInteraction", "ConstantGain", "ConstantReference", "ContinuousSequencing",
            "CurrentInteraction", "Depths", "DesiredInteraction", "LearnedInteraction", "MeanInteraction",
-           "ProportionalLaw", "Saturation", "SecondaryTask", "saturate", "solve_least_squares"]
+           "ProportionalLaw", "ReferenceBase", "Saturation", "SecondaryTask", "saturate",
+           "solve_least_squares"]

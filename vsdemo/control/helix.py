@@ -43,6 +43,7 @@ import numpy as np
 from ..features.base import Array
 from ..geometry import rotation_from_thetau, skew, thetau_from_rotation
 from ..vision.homography import reference_homography
+from .reference import ReferenceBase
 
 MODIFICATIONS = ("none", "mirror", "reverse", "mirror+reverse", "auto")
 _IDENTITY = np.eye(3)
@@ -112,7 +113,7 @@ class HelixPlan:
         U = skew(u)
         object.__setattr__(self, "_U", U)
         object.__setattr__(self, "_U2", U @ U)
-        object.__setattr__(self, "_n_row", np.asarray(self.normal_i, dtype=float)[None, :])
+        object.__setattr__(self, "_theta_U", theta * U)  # dR_d/ds = theta [u] R_d
 
     def _helix(self, s: float) -> Array:
         """The scaled helix (eq. 29) in frame i, before the mirror."""
@@ -135,9 +136,9 @@ class HelixPlan:
         if self.radius == 0.0:
             d = np.asarray(self.ts_if, dtype=float).copy()
         else:
-            phi = self.angle * s
-            d = self.frame @ (self.angle * np.array([-self.radius * math.sin(phi), self.radius * math.cos(phi),
-                                                     self.pitch / (2.0 * math.pi)]))
+            phi, k = self.angle * s, self.angle  # d phi / ds
+            d = self.frame @ np.array([k * (-self.radius * math.sin(phi)), k * (self.radius * math.cos(phi)),
+                                       k * (self.pitch / (2.0 * math.pi))])
         if self.mirror and self.bulge is not None:
             d = d - 2.0 * (d @ self.bulge) * self.bulge
         return d
@@ -156,15 +157,18 @@ class HelixPlan:
         mapped = np.column_stack([m_i, np.ones(len(m_i))]) @ self.homography(s).T
         return (mapped[:, :2] / mapped[:, 2:3]).reshape(-1)
 
-    def features_and_rate(self, s: float, m_h: Array) -> tuple[Array, Array]:
-        """x_d(s) and dx_d/ds for the homogeneous initial points m_h (N, 3), from dH_d/ds =
-        dR_d^T/ds (I - ts n^T) - R_d^T (dts/ds) n^T with dR_d/ds = theta [u] R_d."""
-        R, ts, n_row = self.rotation(s), self.translation(s), self._n_row
-        A = _IDENTITY - ts[:, None] * n_row
-        Rt = R.T
-        H = Rt @ A
-        dH = (self.angle * (self._U @ R)).T @ A - Rt @ (self.translation_rate(s)[:, None] * n_row)
-        mapped, dmapped = m_h @ H.T, m_h @ dH.T
+    def features_and_rate(self, s: float, m_h: Array, m_n: Array) -> tuple[Array, Array]:
+        """x_d(s) and dx_d/ds for the homogeneous initial points m_h (N, 3), given m_n = m_h n_i (N, 1).
+
+        The points mapped by H_d = R_d^T A, A = I - ts n^T, are the rows m^T A^T R_d = p^T R_d with
+        p = m - (n . m) ts; from dH_d/ds = dR_d^T/ds A - R_d^T (dts/ds) n^T and dR_d/ds = theta [u] R_d,
+        their rates are m^T dH_d^T/ds = theta p^T [u] R_d - (n . m) (dts/ds)^T R_d (products of N x 3
+        rows with 3 x 3 matrices: fewer small products than forming H_d and dH_d/ds).
+        """
+        R = self.rotation(s)
+        p = m_h - m_n * self.translation(s)
+        mapped = p @ R
+        dmapped = p @ (self._theta_U @ R) - m_n * (self.translation_rate(s) @ R)
         w = mapped[:, 2:3]
         x = mapped[:, :2] / w
         return x.reshape(-1), ((dmapped[:, :2] - x * dmapped[:, 2:3]) / w).reshape(-1)
@@ -175,7 +179,7 @@ class HelixPlan:
         return self.bulge is not None and float(self.bulge @ self.normal_i) > 0.0
 
 
-class HelixReference:
+class HelixReference(ReferenceBase):
     """s*(t) = x_d(s(t)) and ds*/dt on the plan, for ``duration`` s (``Reference`` protocol)."""
 
     def __init__(self, plan: HelixPlan, m_i: Array, duration: float, modification: str = "none",
@@ -184,6 +188,7 @@ class HelixReference:
         #: the modification the plan uses, and whether its image path stays in view (``choose_plan``)
         self.modification, self.in_view = modification, in_view
         self._m_h = np.column_stack([self.m_i, np.ones(len(self.m_i))])
+        self._m_n = (self._m_h @ np.asarray(plan.normal_i, dtype=float))[:, None]  # n_i . m, per point
         self.goal = plan.features(1.0, self.m_i)
         self._zero = np.zeros_like(self.goal)
 
@@ -197,7 +202,7 @@ class HelixReference:
         if tau >= 1.0:
             return self.goal, self._zero
         s, ds_dtau = quintic(tau)
-        x_d, slope = self.plan.features_and_rate(s, self._m_h)
+        x_d, slope = self.plan.features_and_rate(s, self._m_h, self._m_n)
         return x_d, slope * (ds_dtau / self.duration)
 
 

@@ -80,6 +80,8 @@ class InteractionEstimate:
     #: a strategy that gives L-hat^+ itself (a learned pseudo-inverse) sets it, with its condition number
     fixed_inverse: Array | None = None
     fixed_condition: float = math.nan
+    #: the depths Z-hat a strategy estimates on line, which the run records (None: it estimates none)
+    depth_estimate: Array | None = None
 
     def estimate(self, s: Array, params: list[Array]) -> Array:
         raise NotImplementedError

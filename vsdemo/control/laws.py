@@ -87,11 +87,11 @@ def least_squares_and_spectrum(L: Array, e: Array, rank: int | None = None) -> t
         lwork = _workspace[(m, n)] = int(_gelss_lwork(m, n, 1)[0].real)
     if m < n:  # gelss wants room for the n-vector solution in b
         e = np.concatenate([e, np.zeros(n - m)])
-    _, x, S, rank_found, _, info = _gelss(L, e, cond=RCOND, lwork=lwork)
-    if info != 0 or not math.isfinite(S[0]) or S[0] == 0.0:
+    _, x, S, rank_found, _, info = _gelss(L, e, RCOND, lwork)  # cond, lwork: f2py's keywords cost 0.5 us
+    largest = float(S[0])
+    if info != 0 or not math.isfinite(largest) or largest == 0.0:
         return np.zeros(n), math.inf, S
-    cond = math.inf if rank_found < full else float(S[0] / S[full - 1])
-    return x[:n], cond, S
+    return x[:n], math.inf if rank_found < full else largest / float(S[full - 1]), S
 
 
 def truncated_pseudo_inverse(L: Array, rank: int | None = None) -> tuple[Array, float, Array]:
@@ -236,7 +236,10 @@ class ProportionalLaw:
         self.continuous = continuous
         self.saturation = saturation
         self.secondary = secondary
-
+        #: whether a moving reference's rate goes into the one solve W^+ (e - (ds*/dt) / lambda): a constant
+        #: scalar gain and nothing else that uses W^+ e (whether a secondary task acts is decided per iteration)
+        self._rate_in_solve = (not self.gain_varies and self.gain_matrix is None
+                               and interaction.fixed_inverse is None and continuous is None)
 
     def command(self, e: Array, L_hat: Array, J: Array | None, t: float, k: int, dt: float,
                 state: object = None, reference_rate: Array | None = None) -> Command:
@@ -245,13 +248,12 @@ class ProportionalLaw:
         helix paper's eq. 18)."""
         W = L_hat if J is None else L_hat @ J
         e_raw = e
-        moving = reference_rate is not None and reference_rate.any()
-        feed_forward_in_solve = (moving and not self.gain_varies and self.gain_matrix is None
-                                 and self.interaction.fixed_inverse is None and self.continuous is None and not (
-                                     self.secondary is not None and self.secondary.active(k)))
+        # any() on the list of a few floats costs less than numpy's reduction (ds*/dt is zero at a plan's ends)
+        moving = reference_rate is not None and any(reference_rate.tolist())
+        secondary = self.secondary is not None and self.secondary.active(k)
+        feed_forward_in_solve = moving and self._rate_in_solve and not secondary
         if self.gain_matrix is not None:
             e = self.gain_matrix * e
-        secondary = self.secondary is not None and self.secondary.active(k)
         fixed = self.interaction.fixed_inverse
         S = None
         if fixed is not None:  # a learned pseudo-inverse is used as it is
@@ -283,7 +285,7 @@ class ProportionalLaw:
             q = q + self.secondary(W_pinv, W, k, dt, state)
         if self.tracking is not None:
             self.tracking.moved(q if J is None else J @ q)
-        depth = getattr(self.interaction, "depth_estimate", None)
+        depth = self.interaction.depth_estimate
         if depth is not None:
             figures = {**(figures or {}), "depth_estimate": depth}
         return Command(q, cond, S, secondary, figures)

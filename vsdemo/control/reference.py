@@ -4,13 +4,15 @@ A reference is asked at each measurement for ``at(t) -> (s*, ds*/dt)``; the
 error the law regulates is then ``e = s - s*(t)``. Every run so far regulates
 to a constant reference (``ConstantReference``); a planned image path (the
 helix of seed 003) and a moving target are other references with the same
-call, and a feed-forward law uses ds*/dt.
+call, and a feed-forward law uses ds*/dt. ``ReferenceBase`` gives the
+protocol's defaults (a reference that moves and never says it has settled):
+a reference states only what differs.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 
@@ -18,14 +20,26 @@ from ..features.base import Array
 
 
 class Reference(Protocol):
-    """s*(t) and ds*/dt for the task's features (a reference with ``moves = False`` has ds*/dt = 0 always,
-    and the loop then gives the law no rate to feed forward)."""
+    """s*(t) and ds*/dt for the task's features."""
+
+    #: False when ds*/dt is zero always (the loop then gives the law no rate to feed forward)
+    moves: bool
+    #: ``settled(t)``: has a planned reference arrived at time t? (a run cannot converge before); None when
+    #: the reference says nothing of it
+    settled: Callable[[float], bool] | None
 
     def at(self, t: float) -> tuple[Array, Array]: ...
 
 
+class ReferenceBase:
+    """The defaults of the Reference protocol: a reference that moves and never says it has settled."""
+
+    moves = True
+    settled: Callable[[float], bool] | None = None
+
+
 @dataclass(frozen=True, eq=False)
-class ConstantReference:
+class ConstantReference(ReferenceBase):
     """s*(t) = s*, ds*/dt = 0.
 
     >>> s_star, rate = ConstantReference(np.array([0.1, -0.2])).at(3.0)

@@ -70,6 +70,8 @@ class Feature(Protocol):
 
     #: one short label per component, e.g. ("x1", "y1", ...), for plots and JSON
     labels: tuple[str, ...]
+    # optional ``units``: the unit of each component ("px", "m", "rad"); a feature without it is
+    # dimensionless ("" each: normalised image coordinates, ratios, logarithms)
     #: True when the value is measured in the image (pixel noise and calibration error apply)
     uses_image: bool
     #: True when ``params`` are depths Z that a law may replace by desired or constant ones
@@ -84,6 +86,16 @@ class Feature(Protocol):
     def error(self, s: Array, s_star: Array) -> Array: ...
 
 
+def units_by_name(labels: tuple[str, ...], units: dict[str, str]) -> tuple[str, ...]:
+    """The unit of each component labelled ``labels``, by the label's name without its number (``units``:
+    name -> unit; "" for a name it does not hold).
+
+    >>> units_by_name(("rho1", "theta1"), {"theta": "rad"})
+    ('', 'rad')
+    """
+    return tuple(units.get(label.rstrip("0123456789"), "") for label in labels)
+
+
 class Task:
     """A stack of features: ``s = (s_1, ..., s_n)``, ``L = [L_1; ...; L_n]`` (ViSP's vpServo)."""
 
@@ -93,6 +105,8 @@ class Task:
         self.features = tuple(features)
         self.labels = tuple(label for f in self.features for label in f.labels)
         self.dim = len(self.labels)
+        #: the unit of each component of s and e (the features' ``units``; "" for a dimensionless one)
+        self.units = tuple(unit for f in self.features for unit in getattr(f, "units", ("",) * len(f.labels)))
         self.uses_image = any(f.uses_image for f in self.features)
         self.has_depths = any(f.params_are_depths for f in self.features)
         #: the rank of L by design when a feature declares it (a sphere's ellipse: 3), else None (full rank);
@@ -126,6 +140,8 @@ class Task:
         return np.concatenate([f.value(obs) for f in self.features])
 
     def params(self, obs: Observation) -> list[Array]:
+        if self._single is not None:
+            return [self._single.params(obs)]
         return [f.params(obs) for f in self.features]
 
     def interaction(self, s: Array, params: list[Array]) -> Array:
@@ -163,18 +179,24 @@ def observe(cMo: Array, cdMo: Array, points_o: Array, camera: PinholeCamera,
     ``pixel_noise`` is an (N + 1, 2) array added to the pixels of the N target
     points and of the object origin.
     """
-    points_c = points_o @ cMo[:3, :3].T + cMo[:3, 3]
+    return observe_points(cMo, cdMo, points_o @ cMo[:3, :3].T + cMo[:3, 3], camera, believed, pixel_noise)
+
+
+def observe_points(cMo: Array, cdMo: Array, points_c: Array, camera: PinholeCamera,
+                   believed: PinholeCamera | None = None, pixel_noise: Array | None = None) -> Observation:
+    """``observe`` given the target points in the camera frame, ``points_c`` (N, 3) (a sensor transforms
+    them at once from homogeneous coordinates)."""
+    origin = None  # the object origin's image: a pinhole camera's observation computes it when asked
     if camera.xi == 0.0:
         xy = points_c[:, :2] / points_c[:, 2:3]
-    else:  # the unified model
-        xy = camera.project_normalized(points_c)
+    else:  # the unified model: the points and the origin in one projection
+        projected = camera.project_normalized(np.vstack([points_c, cMo[:3, 3]]))
+        xy, origin = projected[:-1], projected[-1]
     if believed is None and pixel_noise is None:
-        obs = Observation(cMo, cdMo, points_c, xy)
-        if camera.xi != 0.0:
-            obs._origin_xy = camera.project_normalized(cMo[:3, 3])
-        return obs
+        return Observation(cMo, cdMo, points_c, xy, origin)
     believed = camera if believed is None else believed
-    origin = camera.project_normalized(cMo[:3, 3])
+    if origin is None:
+        origin = camera.project_normalized(cMo[:3, 3])
     uv = np.vstack([xy, origin]) * (camera.fx, camera.fy) + (camera.cx, camera.cy)
     if pixel_noise is not None:
         uv = uv + pixel_noise

@@ -174,6 +174,7 @@ class HomographyRotationError:
     labels: tuple[str, ...] = field(init=False)
     uses_image = True
     params_are_depths = False
+    units = ("rad", "rad", "rad")
 
     def __post_init__(self) -> None:
         if self.rotation not in HYBRID_ROTATIONS:

@@ -27,22 +27,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .base import Array, Observation
+from .base import Array, Observation, units_by_name
 from .points import wrap_angle
 
 
 def line_interaction(rho: Array, theta: Array, A: Array, B: Array, C: Array) -> Array:
     """The (2N, 6) interaction matrix of N image lines (rows rho1, theta1, ...) with their plane parameters."""
-    c, s = np.cos(theta), np.sin(theta)
-    l_r = -(A * rho * c + B * rho * s + C)
-    l_t = B * c - A * s
-    r2 = 1.0 + rho * rho
-    L = np.zeros((np.size(rho), 2, 6))
-    L[:, 0, 0], L[:, 0, 1], L[:, 0, 2] = l_r * c, l_r * s, -l_r * rho
-    L[:, 0, 3], L[:, 0, 4] = r2 * s, -r2 * c
-    L[:, 1, 0], L[:, 1, 1], L[:, 1, 2] = l_t * c, l_t * s, -l_t * rho
-    L[:, 1, 3], L[:, 1, 4], L[:, 1, 5] = -rho * c, -rho * s, -1.0
-    return L.reshape(-1, 6)
+    # the cosines by numpy, the rows on Python floats, two rows a line (as ``point_interaction``)
+    rows: list[float] = []
+    for r, c, s, a, b, k in zip(rho.tolist(), np.cos(theta).tolist(), np.sin(theta).tolist(), A.tolist(),
+                                B.tolist(), C.tolist()):
+        l_r = -(a * r * c + b * r * s + k)
+        l_t = b * c - a * s
+        r2 = 1.0 + r * r
+        rows += (l_r * c, l_r * s, -l_r * r, r2 * s, -r2 * c, 0.0,
+                 l_t * c, l_t * s, -l_t * r, -r * c, -r * s, -1.0)
+    return np.array(rows).reshape(-1, 6)
 
 
 def image_lines(normals: Array) -> Array:
@@ -52,9 +52,10 @@ def image_lines(normals: Array) -> Array:
 
 
 def _cross(a: Array, b: Array) -> Array:
-    """Row-wise cross products of (N, 3) arrays (np.cross costs ten times more on small arrays)."""
-    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
+    """Row-wise cross products of (N, 3) arrays, on Python floats (np.cross costs ten times more on the few
+    rows of a target, and so do nine column operations)."""
+    return np.array([[a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]
+                     for (a0, a1, a2), (b0, b1, b2) in zip(a.tolist(), b.tolist())])
 
 
 def _labels(n: int) -> tuple[str, ...]:
@@ -70,6 +71,11 @@ class Lines:
     labels: tuple[str, ...] = field(init=False)
     uses_image = False
     params_are_depths = False
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """rho normalised, theta in radians."""
+        return units_by_name(self.labels, {"theta": "rad"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "labels", _labels(len(self.points_o)))
@@ -107,6 +113,7 @@ class CylinderLimbs:
     direction_o: Array
     radius: float
     labels: tuple[str, ...] = ("rho1", "theta1", "rho2", "theta2")
+    units = ("", "rad", "", "rad")
     uses_image = False
     params_are_depths = False
 

@@ -35,7 +35,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.special import comb
 
-from .base import Array, Observation
+from .base import Array, Observation, units_by_name
 
 _EMPTY = np.empty(0)
 #: below this relative size, an invariant that should be positive counts as zero (symmetric region)
@@ -64,16 +64,16 @@ def polygon_moments(xy: Array, order: int) -> Array:
     >>> float(M[0, 0]), float(M[1, 0]), float(M[0, 1]), float(M[2, 0])
     (2.0, 2.0, 1.0, 2.6666666666666665)
     """
-    weights, pairs = _polygon_weights(order)
+    weights, pairs, px_rows, py_rows = _polygon_weights(order)
     x0, y0 = xy[:, 0], xy[:, 1]
     x1, y1 = np.concatenate((x0[1:], x0[:1])), np.concatenate((y0[1:], y0[:1]))
     cross = x0 * y1 - x1 * y0
     exponents = np.arange(order + 1)[:, None]
-    # products x0^a x1^b y0^c y1^d for every edge, as a (order+1)^4 x edges table
-    px = (x0 ** exponents)[:, None, :] * (x1 ** exponents)[None, :, :]
-    py = (y0 ** exponents)[:, None, :] * (y1 ** exponents)[None, :, :]
-    table = (px.reshape(-1, 1, xy.shape[0]) * py.reshape(1, -1, xy.shape[0])).reshape(-1, xy.shape[0])
-    values = weights @ (table @ cross)
+    # products x0^a x1^b and y0^c y1^d for every edge, (order+1)^2 x edges each
+    px = ((x0 ** exponents)[:, None, :] * (x1 ** exponents)[None, :, :]).reshape(-1, xy.shape[0])
+    py = ((y0 ** exponents)[:, None, :] * (y1 ** exponents)[None, :, :]).reshape(-1, xy.shape[0])
+    # the monomials x0^a x1^b y0^c y1^d the formula weighs (a + b = p, c + d = q), summed over the edges
+    values = weights @ ((px[px_rows] * py[py_rows]) @ cross)
     M = np.zeros((order + 1, order + 1))
     M[pairs[:, 0], pairs[:, 1]] = values
     if M[0, 0] < 0:
@@ -82,8 +82,11 @@ def polygon_moments(xy: Array, order: int) -> Array:
 
 
 @lru_cache(maxsize=8)
-def _polygon_weights(order: int) -> tuple[Array, Array]:
-    """The coefficients of Steger's formula as a (moments x monomials) matrix, computed once per order."""
+def _polygon_weights(order: int) -> tuple[Array, Array, Array, Array]:
+    """The coefficients of Steger's formula as a (moments x monomials) matrix, computed once per order, with
+    the (p, q) of each moment and, for each monomial x0^a x1^b y0^c y1^d it weighs, the row (a, b) of the
+    x products and the row (c, d) of the y products (only 70 of the (order+1)^4 monomials of order 4 are
+    weighed: a + b = p and c + d = q)."""
     n = order + 1
     pairs = [(p, q) for p in range(n) for q in range(n - p)]
     W = np.zeros((len(pairs), n, n, n, n))  # [moment, a = x0 power, b = x1 power, c = y0 power, d = y1 power]
@@ -92,7 +95,9 @@ def _polygon_weights(order: int) -> tuple[Array, Array]:
         for i in range(p + 1):
             for j in range(q + 1):
                 W[row, p - i, i, q - j, j] += scale * comb(i + j, i) * comb(p + q - i - j, q - j)
-    return W.reshape(len(pairs), -1), np.array(pairs)
+    W = W.reshape(len(pairs), -1)
+    weighed = np.flatnonzero(W.any(axis=0))  # the monomial (a, b, c, d) is column ((a n + b) n + c) n + d
+    return W[:, weighed], np.array(pairs), weighed // (n * n), weighed % (n * n)
 
 
 def raw_from_centred(mu: Array, xg: float, yg: float, order: int) -> Array:
@@ -139,9 +144,9 @@ SECOND_ORDER = ((2, 0), (1, 1), (0, 2))
 UP_TO_THIRD = SECOND_ORDER + ((3, 0), (2, 1), (1, 2), (0, 3))
 
 
-def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, B: float, C: float,
-                         pairs: tuple[tuple[int, int], ...] | None = None) -> Array:
-    """The interaction rows of every centred moment mu_ij of order <= ``order``, as a (order+1, order+1, 6) array.
+def centred_interactions(mu: list[list[float]], xg: float, yg: float, A: float, B: float, C: float,
+                         pairs: tuple[tuple[int, int], ...]) -> list[list[float]]:
+    """The interaction rows of the centred moments mu_ij, (i, j) in ``pairs``, six floats each.
 
     For a planar object 1/Z = A x + B y + C (Chaumette 2004, "Image moments: a
     general and useful set of features for visual servoing"), with
@@ -154,35 +159,33 @@ def centred_interactions(mu: Array, order: int, xg: float, yg: float, A: float, 
         mu_wy = -(i+j+3) mu_i+1,j - (2i+j+3) xg mu_ij - j yg mu_i+1,j-1 + 4i n20 mu_i-1,j + 4j n11 mu_i,j-1
         mu_wz = i mu_i-1,j+1 - j mu_i+1,j-1
 
-    ``mu`` must hold the centred moments up to order ``order + 1``; ``pairs``
-    restricts the rows computed (the others stay zero).
+    ``mu`` holds the centred moments as nested lists (mu[i][j] = mu_ij) up to
+    one order above the rows asked for: for a few dozen moments, scalar
+    arithmetic on Python floats beats numpy's call overhead.
     """
-    size = mu.shape[0]
-    # Python floats, padded by one zero on every side (P[i + 1][j + 1] = mu_ij): for a few dozen
-    # moments, scalar arithmetic beats numpy's call overhead
-    P = [[0.0] * (size + 2)] + [[0.0] + row + [0.0] for row in mu.tolist()] + [[0.0] * (size + 2)]
+    size = len(mu)
+    P = [[0.0] * (size + 2)] + [[0.0] + row + [0.0] for row in mu] + [[0.0] * (size + 2)]  # P[i+1][j+1] = mu_ij
     a = P[1][1]
     n20, n11, n02 = P[3][1] / a, P[2][2] / a, P[1][3] / a
-    out = np.zeros((order + 1, order + 1, 6))
-    if pairs is None:
-        pairs = tuple((i, j) for i in range(order + 1) for j in range(order + 1 - i))
+    rows = []
     for i, j in pairs:  # a loop over moments, not over image points
         r, c = i + 1, j + 1
         m0, k = P[r][c], i + j + 3
         up, down, left, right = P[r - 1][c + 1], P[r + 1][c - 1], P[r - 1][c], P[r][c - 1]
         wx = k * P[r][c + 1] + i * xg * up + (i + 2 * j + 3) * yg * m0 - 4 * i * n11 * left - 4 * j * n02 * right
         wy = -k * P[r + 1][c] - (2 * i + j + 3) * xg * m0 - j * yg * down + 4 * i * n20 * left + 4 * j * n11 * right
-        out[i, j] = (-(i + 1) * A * m0 - i * B * up,
+        rows.append([-(i + 1) * A * m0 - i * B * up,
                      -j * A * down - (j + 1) * B * m0,
                      -A * wy + B * wx + (i + j + 2) * C * m0,
                      wx, wy,
-                     i * up - j * down)
-    return out
+                     i * up - j * down])
+    return rows
 
 
-def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float, B: float, C: float
-                 ) -> tuple[Array, Array]:
-    """The rows of the centred moments, and of (a, xg, yg), given the centred moments.
+def _region_rows(a: float, xg: float, yg: float, mu: list[list[float]], order: int, A: float, B: float, C: float
+                 ) -> list[list[float]]:
+    """The interaction rows of a, xg, yg, mu20, mu11, mu02 (and, at order 3, mu30, mu21, mu12, mu03), given
+    the centred moments as nested lists (mu[i][j] = mu_ij, to order + 1), and the plane (A, B, C).
 
     The rows of a, xg, yg are the course's ("Area, Center of gravity"):
 
@@ -192,56 +195,52 @@ def _region_rows(a: float, xg: float, yg: float, mu: Array, order: int, A: float
 
     with 1/Zg = A xg + B yg + C, e1 = 4 (A n20 + B n11), e2 = 4 (A n11 + B n02).
     """
-    rows = centred_interactions(mu, order, xg, yg, A, B, C, SECOND_ORDER if order == 2 else UP_TO_THIRD)
-    n20, n11, n02 = mu[2, 0] / a, mu[1, 1] / a, mu[0, 2] / a
+    n20, n11, n02 = mu[2][0] / a, mu[1][1] / a, mu[0][2] / a
     inv_zg = A * xg + B * yg + C
     e1, e2 = 4 * (A * n20 + B * n11), 4 * (A * n11 + B * n02)
-    base = np.array([
+    return [
         [-a * A, -a * B, a * (3 * inv_zg - C), 3 * a * yg, -3 * a * xg, 0.0],
         [-inv_zg, 0.0, xg * inv_zg + e1, xg * yg + 4 * n11, -(1 + xg * xg + 4 * n20), yg],
         [0.0, -inv_zg, yg * inv_zg + e2, 1 + yg * yg + 4 * n02, -xg * yg - 4 * n11, -xg],
-    ])
-    return rows, base
+    ] + centred_interactions(mu, xg, yg, A, B, C, SECOND_ORDER if order == 2 else UP_TO_THIRD)
 
 
-def _orientation(mu: Array) -> tuple[float, Array | None]:
-    """alpha = atan2(2 mu11, mu20 - mu02) / 2 and its gradient with respect to (mu20, mu11, mu02).
+def _orientation(mu: list[list[float]]) -> tuple[float, list[float] | None]:
+    """alpha = atan2(2 mu11, mu20 - mu02) / 2 and its gradient with respect to (mu20, mu11, mu02), from the
+    centred moments as nested lists (mu[i][j] = mu_ij).
 
     d alpha = (d mu11 (mu20 - mu02) - mu11 (d mu20 - d mu02)) / ((mu20 - mu02)^2 + 4 mu11^2);
     NaN and None for an isotropic region (no principal axis).
     """
-    d, s2 = mu[2, 0] - mu[0, 2], 2 * mu[1, 1]
-    spread = mu[2, 0] + mu[0, 2]
+    d, s2 = mu[2][0] - mu[0][2], 2 * mu[1][1]
+    spread = mu[2][0] + mu[0][2]
     denominator = d * d + s2 * s2
     if denominator <= UNDEFINED * spread * spread:
         return math.nan, None
-    m11 = mu[1, 1]
-    return 0.5 * math.atan2(s2, d), np.array([-m11, d, m11]) / denominator
+    m11 = mu[1][1]
+    return 0.5 * math.atan2(s2, d), [-m11 / denominator, d / denominator, m11 / denominator]
 
 
-#: the (i, j) of (mu20, mu11, mu02, mu30, mu21, mu12, mu03), the order of the gradients below
-_MU_I, _MU_J = np.array([2, 1, 0, 3, 2, 1, 0]), np.array([0, 1, 2, 0, 1, 2, 3])
-
-
-def _invariants(mu: Array) -> tuple[Array, Array]:
-    """I1..I4 (rotation invariants of the centred moments) and their gradients (4, 7).
+def _invariants(mu: list[list[float]]) -> tuple[list[float], list[list[float]]]:
+    """I1..I4 (rotation invariants of the centred moments, given as nested lists: mu[i][j] = mu_ij) and
+    their gradients (4 x 7).
 
     I1 = mu20 mu02 - mu11^2, I2 = (mu20 - mu02)^2 + 4 mu11^2,
     I3 = |c30|^2 = (mu30 - 3 mu12)^2 + (3 mu21 - mu03)^2,
     I4 = |c21|^2 = (mu30 + mu12)^2 + (mu21 + mu03)^2;
     the gradients are with respect to (mu20, mu11, mu02, mu30, mu21, mu12, mu03).
     """
-    m20, m11, m02 = mu[2, 0], mu[1, 1], mu[0, 2]
-    m30, m21, m12, m03 = mu[3, 0], mu[2, 1], mu[1, 2], mu[0, 3]
+    m20, m11, m02 = mu[2][0], mu[1][1], mu[0][2]
+    m30, m21, m12, m03 = mu[3][0], mu[2][1], mu[1][2], mu[0][3]
     p3, q3 = m30 - 3 * m12, 3 * m21 - m03
     p4, q4 = m30 + m12, m21 + m03
-    values = np.array([m20 * m02 - m11 * m11, (m20 - m02) ** 2 + 4 * m11 * m11, p3 * p3 + q3 * q3, p4 * p4 + q4 * q4])
-    gradient = np.array([
-        [m02, -2 * m11, m20, 0, 0, 0, 0],
-        [2 * (m20 - m02), 8 * m11, -2 * (m20 - m02), 0, 0, 0, 0],
-        [0, 0, 0, 2 * p3, 6 * q3, -6 * p3, -2 * q3],
-        [0, 0, 0, 2 * p4, 2 * q4, 2 * p4, 2 * q4],
-    ])
+    values = [m20 * m02 - m11 * m11, (m20 - m02) ** 2 + 4 * m11 * m11, p3 * p3 + q3 * q3, p4 * p4 + q4 * q4]
+    gradient = [
+        [m02, -2 * m11, m20, 0.0, 0.0, 0.0, 0.0],
+        [2 * (m20 - m02), 8 * m11, -2 * (m20 - m02), 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 2 * p3, 6 * q3, -6 * p3, -2 * q3],
+        [0.0, 0.0, 0.0, 2 * p4, 2 * q4, 2 * p4, 2 * q4],
+    ]
     return values, gradient
 
 
@@ -284,6 +283,11 @@ class PolygonMoments:
     uses_image = True
     params_are_depths = True
 
+    @property
+    def units(self) -> tuple[str, ...]:
+        """The normalised area and centre in metres (Z* scales them), alpha in radians, the rest dimensionless."""
+        return units_by_name(self.labels, {"xn": "m", "yn": "m", "an": "m", "alpha": "rad"})
+
     def __post_init__(self) -> None:
         labels = ("xn", "yn", "an", "r1", "r2", "alpha") if self.kind == "moments" else ("xg", "yg", "a", "alpha")
         object.__setattr__(self, "labels", labels)
@@ -294,10 +298,11 @@ class PolygonMoments:
 
     def moments(self, obs: Observation) -> Array:
         """Centred moments mu_ij of the image polygon (to order 4 or 3)."""
-        return self._moments_of(obs.xy)[3]
+        return np.array(self._moments_of(obs.xy)[3])
 
-    def _moments_of(self, xy: Array) -> Array:
-        """(a, xg, yg, centred moments) of the image polygon, remembered for the last vertices seen.
+    def _moments_of(self, xy: Array) -> tuple[float, float, float, list[list[float]]]:
+        """(a, xg, yg, centred moments as nested lists: mu[i][j] = mu_ij) of the image polygon, remembered
+        for the last vertices seen.
 
         A control step asks for them twice (the value, then L from the same
         measurement); the memo halves the cost.
@@ -305,15 +310,19 @@ class PolygonMoments:
         key = xy.tobytes()
         memo = self.__dict__.setdefault("_memo", {})
         if memo.get("key") != key:
-            # area and centroid by the shoelace formulas, then the centred moments as the moments of
-            # the polygon moved to its centroid (exact, and cheaper than the binomial shift)
-            x0, y0 = xy[:, 0], xy[:, 1]
-            x1, y1 = np.concatenate((x0[1:], x0[:1])), np.concatenate((y0[1:], y0[:1]))
-            cross = x0 * y1 - x1 * y0
-            signed = 0.5 * float(cross.sum())
-            xg = float(((x0 + x1) * cross).sum()) / (6.0 * signed)
-            yg = float(((y0 + y1) * cross).sum()) / (6.0 * signed)
-            mu = polygon_moments(xy - (xg, yg), self.order + 1)
+            # area and centroid by the shoelace formulas (Python floats: a few vertices), then the centred
+            # moments as the moments of the polygon moved to its centroid (exact, cheaper than the binomial
+            # shift)
+            vertices = xy.tolist()
+            twice_area = x_sum = y_sum = 0.0
+            for (x0, y0), (x1, y1) in zip(vertices, vertices[1:] + vertices[:1]):
+                cross = x0 * y1 - x1 * y0
+                twice_area += cross
+                x_sum += (x0 + x1) * cross
+                y_sum += (y0 + y1) * cross
+            signed = 0.5 * twice_area
+            xg, yg = x_sum / (6.0 * signed), y_sum / (6.0 * signed)
+            mu = polygon_moments(xy - (xg, yg), self.order + 1).tolist()
             memo["key"], memo["region"] = key, (abs(signed), xg, yg, mu)
         return memo["region"]
 
@@ -329,48 +338,47 @@ class PolygonMoments:
         return np.concatenate([[0.0, 0.0, 1.0 / depth], params[3:]])
 
     def interaction(self, s: Array, params: Array) -> Array:
-        A, B, C = params[:3]
+        A, B, C = params[:3].tolist()
         return self._features(self._moments_of(params[3:].reshape(-1, 2)), A, B, C)[1]
 
     def _features(self, region: tuple, A: float, B: float, C: float, rates: bool = True
                   ) -> tuple[Array, Array | None]:
         """(s, L): L is one product W R, with R the rows of (a, xg, yg) and of the centred moments
-        and W the chain-rule coefficients of each feature (its gradient)."""
+        and W the chain-rule coefficients of each feature (its gradient); without ``rates``, L is None."""
         a, xg, yg, mu = region
-        rows, base = _region_rows(a, xg, yg, mu, self.order, A, B, C) if rates else (None, None)
         alpha, d_alpha = _orientation(mu)
         if self.kind != "moments":
             value = np.array([xg, yg, a, alpha])
-            if rows is None:
+            if not rates:
                 return value, None
             if d_alpha is None:
                 return value, np.full((4, 6), np.nan)
-            R = np.vstack([base, rows[_MU_I[:3], _MU_J[:3]]])
-            W = np.zeros((4, 6))
-            W[0, 1] = W[1, 2] = W[2, 0] = 1.0
-            W[3, 3:] = d_alpha
+            R = np.array(_region_rows(a, xg, yg, mu, 2, A, B, C))  # rows of a, xg, yg, mu20, mu11, mu02
+            W = np.array([[0.0, 1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+                          [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, *d_alpha]])
             return value, W @ R
-        invariants, gradient = _invariants(mu)
-        spread = mu[2, 0] + mu[0, 2]
-        I1, I2, I3, I4 = invariants
+        (I1, I2, I3, I4), gradient = _invariants(mu)
+        spread = mu[2][0] + mu[0][2]
         if d_alpha is None or min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED:
             # a symmetric region: I2 or the odd-order moments vanish, r1, r2 (and alpha) are undefined
-            return np.full(6, np.nan), None if rows is None else np.full((6, 6), np.nan)
+            return np.full(6, np.nan), np.full((6, 6), np.nan) if rates else None
         # r1 = ln(I1 / I2), r2 = ln(I3 / I4): logarithms, so that both rows are relative changes of similar size
         an = self.desired_depth * math.sqrt(self.desired_area / a)
         value = np.array([an * xg, an * yg, an, math.log(I1 / I2), math.log(I3 / I4), alpha])
-        if rows is None:
+        if not rates:
             return value, None
+        # rows of a, xg, yg, mu20, mu11, mu02, mu30, mu21, mu12, mu03
+        R = np.array(_region_rows(a, xg, yg, mu, 3, A, B, C))
         # d an = -an / (2 a) d a;  d xn = xg d an + an d xg;  d r1 = dI1 / I1 - dI2 / I2 ...
-        R = np.vstack([base, rows[_MU_I, _MU_J]])  # rows of a, xg, yg, mu20, mu11, mu02, mu30, mu21, mu12, mu03
-        W = np.zeros((6, 10))
         k = -0.5 * an / a
-        W[0, 0], W[0, 1] = k * xg, an
-        W[1, 0], W[1, 2] = k * yg, an
-        W[2, 0] = k
-        W[3, 3:] = gradient[0] / I1 - gradient[1] / I2
-        W[4, 3:] = gradient[2] / I3 - gradient[3] / I4
-        W[5, 3:6] = d_alpha
+        W = np.array([
+            [k * xg, an, 0.0] + [0.0] * 7,
+            [k * yg, 0.0, an] + [0.0] * 7,
+            [k, 0.0, 0.0] + [0.0] * 7,
+            [0.0, 0.0, 0.0] + [g1 / I1 - g2 / I2 for g1, g2 in zip(gradient[0], gradient[1])],
+            [0.0, 0.0, 0.0] + [g3 / I3 - g4 / I4 for g3, g4 in zip(gradient[2], gradient[3])],
+            [0.0, 0.0, 0.0] + d_alpha + [0.0] * 4,
+        ])
         return value, W @ R
 
     def error(self, s: Array, s_star: Array) -> Array:
@@ -476,13 +484,13 @@ class EllipseMoments:
         return np.array(self.plane(obs.cMo))
 
     def interaction(self, s: Array, params: Array) -> Array:
-        xg, yg, n20, n11, n02 = s
+        xg, yg, n20, n11, n02 = s.tolist()
         area = math.pi * 4.0 * math.sqrt(max(n20 * n02 - n11 * n11, 0.0))  # pi / sqrt(det M), M = Sigma^-1 / 4
-        mu = np.zeros((4, 4))
-        mu[0, 0], mu[2, 0], mu[1, 1], mu[0, 2] = area, area * n20, area * n11, area * n02
-        rows, base = _region_rows(area, xg, yg, mu, 2, *params)  # an ellipse's centred moments are known
-        n_rows = (rows[2, 0] - n20 * base[0], rows[1, 1] - n11 * base[0], rows[0, 2] - n02 * base[0])
-        return np.vstack([base[1], base[2], *(row / area for row in n_rows)])
+        mu = [[area, 0.0, area * n02, 0.0], [0.0, area * n11, 0.0, 0.0], [area * n20, 0.0, 0.0, 0.0], [0.0] * 4]
+        # an ellipse's centred moments are known: the rows of a, xg, yg, mu20, mu11, mu02, and n_ij = mu_ij / a
+        L_a, L_xg, L_yg, L_20, L_11, L_02 = _region_rows(area, xg, yg, mu, 2, *params.tolist())
+        return np.array([L_xg, L_yg, *([(m - n * l_a) / area for m, l_a in zip(L_mu, L_a)]
+                                       for n, L_mu in ((n20, L_20), (n11, L_11), (n02, L_02)))])
 
     def error(self, s: Array, s_star: Array) -> Array:
         return s - s_star

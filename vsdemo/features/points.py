@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..camera import PinholeCamera
-from .base import Array, Observation
+from ..camera import PinholeCamera, norms
+from .base import Array, Observation, units_by_name
 
 
 def point_interaction(xy: Array, Z: Array) -> Array:
@@ -28,23 +28,14 @@ def point_interaction(xy: Array, Z: Array) -> Array:
     array([[-0.5,  0. ,  0. ,  0. , -1. ,  0. ],
            [ 0. , -0.5,  0. ,  1. ,  0. ,  0. ]])
     """
-    x, y = xy[:, 0], xy[:, 1]
-    inv_z = 1.0 / Z
-    xy_prod = x * y
-    L = np.empty((xy.shape[0], 2, 6))
-    L[:, 0, 0] = -inv_z
-    L[:, 0, 1] = 0.0
-    L[:, 0, 2] = x * inv_z
-    L[:, 0, 3] = xy_prod
-    L[:, 0, 4] = -1.0 - x * x
-    L[:, 0, 5] = y
-    L[:, 1, 0] = 0.0
-    L[:, 1, 1] = -inv_z
-    L[:, 1, 2] = y * inv_z
-    L[:, 1, 3] = 1.0 + y * y
-    L[:, 1, 4] = -xy_prod
-    L[:, 1, 5] = -x
-    return L.reshape(-1, 6)
+    # Python floats, the two rows of a point at a time: for the few points of a target, one array made
+    # from a list costs less than numpy's overhead on a dozen column assignments (1 / Z by numpy: a zero
+    # depth gives inf, not an exception)
+    rows: list[float] = []
+    for (x, y), inv_z in zip(xy.tolist(), (1.0 / Z).tolist()):
+        rows += (-inv_z, 0.0, x * inv_z, x * y, -1.0 - x * x, y,
+                 0.0, -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x)
+    return np.array(rows).reshape(-1, 6)
 
 
 def _point_labels(n: int, first: str, second: str) -> tuple[str, ...]:
@@ -96,6 +87,11 @@ class PixelPoints:
     labels: tuple[str, ...] = field(init=False)
     uses_image = True
     params_are_depths = True
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """Pixels, every component."""
+        return ("px",) * len(self.labels)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "labels", _point_labels(self.n_points, "u", "v"))
@@ -158,6 +154,11 @@ class PolarPoints:
     uses_image = True
     params_are_depths = True
 
+    @property
+    def units(self) -> tuple[str, ...]:
+        """rho normalised, theta in radians."""
+        return units_by_name(self.labels, {"theta": "rad"})
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "labels", _point_labels(self.n_points, "rho", "theta"))
 
@@ -209,10 +210,10 @@ class SphericalPoints:
 
     def value(self, obs: Observation) -> Array:
         rays = np.column_stack([obs.xy, np.ones(obs.xy.shape[0])])
-        return (rays / np.linalg.norm(rays, axis=1, keepdims=True)).reshape(-1)
+        return (rays / norms(rays)[:, None]).reshape(-1)
 
     def params(self, obs: Observation) -> Array:
-        return np.linalg.norm(obs.points_c, axis=1)
+        return norms(obs.points_c)
 
     def interaction(self, s: Array, params: Array) -> Array:
         xs = s.reshape(-1, 3)
@@ -236,8 +237,8 @@ def lift_to_sphere(xy: Array, xi: float) -> Array:
     eta = (xi + sqrt(1 + (1 - xi^2)(x^2 + y^2))) / (x^2 + y^2 + 1).
     """
     r2 = (xy * xy).sum(axis=1)
-    eta = (xi + np.sqrt(1.0 + (1.0 - xi * xi) * r2)) / (r2 + 1.0)
-    return np.column_stack([eta * xy[:, 0], eta * xy[:, 1], eta - xi])
+    eta = ((xi + np.sqrt(1.0 + (1.0 - xi * xi) * r2)) / (r2 + 1.0))[:, None]
+    return np.concatenate([eta * xy, eta - xi], axis=1)
 
 
 def unified_point_interaction(xy: Array, rho: Array, xi: float) -> Array:
@@ -253,18 +254,14 @@ def unified_point_interaction(xy: Array, rho: Array, xi: float) -> Array:
     D = X[:, 2] + xi * rho
     dD = xi * X / rho[:, None]
     dD[:, 2] += 1.0
-    n = xy.shape[0]
-    J = np.zeros((n, 2, 3))
-    J[:, 0, 0] = J[:, 1, 1] = 1.0
-    J -= xy[:, :, None] * dD[:, None, :]
-    J /= D[:, None, None]
-    point_rows = np.zeros((n, 3, 6))  # dX/dt = [-I3  [X]x] v
-    point_rows[:, 0, 0] = point_rows[:, 1, 1] = point_rows[:, 2, 2] = -1.0
-    x, y, z = X[:, 0], X[:, 1], X[:, 2]
-    point_rows[:, 0, 4], point_rows[:, 0, 5] = -z, y
-    point_rows[:, 1, 3], point_rows[:, 1, 5] = z, -x
-    point_rows[:, 2, 3], point_rows[:, 2, 4] = -y, x
+    J = (_I2_0 - xy[:, :, None] * dD[:, None, :]) / D[:, None, None]
+    point_rows = np.array([[[-1.0, 0.0, 0.0, 0.0, -z, y], [0.0, -1.0, 0.0, z, 0.0, -x], [0.0, 0.0, -1.0, -y, x, 0.0]]
+                           for x, y, z in X.tolist()]).reshape(-1, 3, 6)  # dX/dt = [-I3  [X]x] v
     return (J @ point_rows).reshape(-1, 6)
+
+
+#: [I2 | 0]
+_I2_0 = np.eye(2, 3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -278,7 +275,7 @@ class UnifiedPoints(ImagePoints):
     xi: float = 0.0
 
     def params(self, obs: Observation) -> Array:
-        return np.linalg.norm(obs.points_c, axis=1)
+        return norms(obs.points_c)
 
     def interaction(self, s: Array, params: Array) -> Array:
         return unified_point_interaction(s.reshape(-1, 2), params, self.xi)

@@ -55,6 +55,7 @@ class ThetaU:
 
     rotation: str = "cdRc"
     labels: tuple[str, ...] = ("tux", "tuy", "tuz")
+    units = ("rad", "rad", "rad")
     uses_image = False
     params_are_depths = False
 
@@ -84,6 +85,11 @@ class Translation:
     labels: tuple[str, ...] = field(init=False)
     uses_image = False
     params_are_depths = False
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """Metres, every component."""
+        return ("m",) * len(self.labels)
 
     def __post_init__(self) -> None:
         if self.which not in ("cdtc", "cto"):
@@ -134,6 +140,11 @@ class Points3D:
     labels: tuple[str, ...] = field(init=False)
     uses_image = False
     params_are_depths = False
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """Metres, every component."""
+        return ("m",) * len(self.labels)
 
     def __post_init__(self) -> None:
         labels = tuple(f"{c}{i}" for i in range(1, self.n_points + 1) for c in "XYZ")

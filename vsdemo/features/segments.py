@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .base import Array, Observation
+from .base import Array, Observation, units_by_name
 from .points import point_interaction, wrap_angle
 
 
@@ -30,6 +30,11 @@ class Segments:
     labels: tuple[str, ...] = field(init=False)
     uses_image = True
     params_are_depths = True
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """The orientation alpha in radians, the rest normalised."""
+        return units_by_name(self.labels, {"alpha": "rad"})
 
     def __post_init__(self) -> None:
         names = ("xm/l", "ym/l", "1/l", "alpha") if self.normalized else ("xm", "ym", "l", "alpha")
@@ -61,7 +66,7 @@ class Segments:
     def params(self, obs: Observation) -> Array:
         """The end points as measured and their depths: (x1, y1, x2, y2, Z1, Z2) per segment."""
         i, j = self._ends
-        return np.column_stack([obs.xy[i], obs.xy[j], obs.points_c[i, 2], obs.points_c[j, 2]]).reshape(-1)
+        return np.concatenate([obs.xy[i], obs.xy[j], obs.points_c[i, 2:], obs.points_c[j, 2:]], axis=1).reshape(-1)
 
     def params_for_depth(self, params: Array, depth: float) -> Array:
         p = params.reshape(-1, 6).copy()
@@ -71,22 +76,21 @@ class Segments:
     def interaction(self, s: Array, params: Array) -> Array:
         p = params.reshape(-1, 6)
         n = p.shape[0]
-        # both end points of every segment in one call: rows (x1, y1, x2, y2) per segment
-        ends = point_interaction(p[:, :4].reshape(-1, 2), p[:, 4:].reshape(-1)).reshape(n, 4, 6)
+        # both end points of every segment in one call: the rows (x, y) of each end, (n, 2, 2, 6)
+        ends = point_interaction(p[:, :4].reshape(-1, 2), p[:, 4:].reshape(-1)).reshape(n, 2, 2, 6)
+        L1, L2 = ends[:, 0], ends[:, 1]
         delta = p[:, 0:2] - p[:, 2:4]
         l2 = (delta * delta).sum(axis=1)[:, None]
         inv_length = 1.0 / np.sqrt(l2)
-        L1x, L1y, L2x, L2y = ends[:, 0], ends[:, 1], ends[:, 2], ends[:, 3]
-        Ldx, Ldy = L1x - L2x, L1y - L2y
+        Ld = L1 - L2  # the rows of (dx, dy), and those of the middle (xm, ym):
+        Lm = 0.5 * (L1 + L2)
         dx, dy = delta[:, 0:1], delta[:, 1:2]
-        Lxm, Lym = 0.5 * (L1x + L2x), 0.5 * (L1y + L2y)
-        Ll = (dx * Ldx + dy * Ldy) * inv_length
-        Lalpha = (dx * Ldy - dy * Ldx) / l2
+        Ll = (dx * Ld[:, 0] + dy * Ld[:, 1]) * inv_length
+        Lalpha = (dx * Ld[:, 1] - dy * Ld[:, 0]) / l2
         if self.normalized:
             middle_over_l2 = 0.5 * (p[:, 0:2] + p[:, 2:4]) / l2
-            Lxm, Lym, Ll = (Lxm * inv_length - middle_over_l2[:, 0:1] * Ll,
-                            Lym * inv_length - middle_over_l2[:, 1:2] * Ll, -Ll / l2)
-        return np.stack([Lxm, Lym, Ll, Lalpha], axis=1).reshape(-1, 6)
+            Lm, Ll = Lm * inv_length[:, :, None] - middle_over_l2[:, :, None] * Ll[:, None, :], -Ll / l2
+        return np.concatenate([Lm, Ll[:, None], Lalpha[:, None]], axis=1).reshape(-1, 6)
 
     def error(self, s: Array, s_star: Array) -> Array:
         e = s - s_star

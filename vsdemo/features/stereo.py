@@ -44,6 +44,7 @@ class StereoLawFeature:
     """One of the seven laws on the nominal rig ``rig``: s = the raw pixels, e = f(s) - f(s*), L = the law's."""
 
     labels = STEREO_LABELS
+    units = ("px",) * len(STEREO_LABELS)
     uses_image = True
     params_are_depths = False
 

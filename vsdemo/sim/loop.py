@@ -58,9 +58,9 @@ class Simulation:
     platform = property(lambda self: self.parts.platform)
     params_star = property(lambda self: self.parts.params_star)
     s_star = property(lambda self: self.parts.reference.at(0.0)[0], doc="s* at t = 0")
-    target = property(lambda self: getattr(self.parts.sensor, "target", None))
-    points_o = property(lambda self: getattr(self.parts.sensor, "points_o", None))
-    camera = property(lambda self: getattr(self.parts.sensor, "camera", None))
+    target = property(lambda self: self.parts.sensor.target)
+    points_o = property(lambda self: self.parts.sensor.points_o)
+    camera = property(lambda self: self.parts.sensor.camera)
 
     def observe(self, cMo, noisy: bool = True):  # type: ignore[no-untyped-def]
         """What the controller measures at pose cMo (``CameraSensor.observe``)."""
@@ -82,8 +82,7 @@ class Simulation:
         dt, tolerance, max_iterations, max_condition = p.dt, p.tolerance, p.max_iterations, p.max_condition
         stop_out_of_view, n_points = p.stop_out_of_view, sensor.n_points
         secondary = law.secondary
-        reference_moves = getattr(reference, "moves", True)  # a constant reference says it does not
-        settled = getattr(reference, "settled", None)  # a planned reference says when it has arrived
+        reference_moves, settled = reference.moves, reference.settled
         holds_run = (secondary is not None and secondary.holds_run) or platform.holds_run
         records: list[dict] = []  # type: ignore[type-arg]  # what the platform records per measurement
         states: list = []  # type: ignore[type-arg]  # the platform's state at each measurement
@@ -124,8 +123,8 @@ class Simulation:
             if sensor.min_depth(obs) <= MIN_DEPTH:
                 stop_reason = "behind_camera"
                 break
-            centroid_c = cMo @ centroid_h
-            distance = math.sqrt(centroid_c[0] ** 2 + centroid_c[1] ** 2 + centroid_c[2] ** 2)
+            x, y, z, _ = (cMo @ centroid_h).tolist()
+            distance = math.sqrt(x ** 2 + y ** 2 + z ** 2)
             if not (distance <= max_distance and math.isfinite(norm)):
                 stop_reason = "diverged"
                 break
@@ -156,7 +155,7 @@ class Simulation:
                 stop_reason = "max_iterations"
                 break
             q = command.value
-            if not (command.condition <= max_condition and np.isfinite(q).all()):
+            if not (command.condition <= max_condition and all(map(math.isfinite, q.tolist()))):
                 stop_reason = "singular"
                 break
             next_state = platform.step(state, q, dt)
@@ -211,6 +210,7 @@ class Simulation:
             command_series=command_series, command_labels=platform.command_labels,
             command_name=platform.command_name, joints=np.array(joints) if has_joints else None, series=series,
             reports=p.reports, wMc=wMc, wMo=wMo, moving=platform.moving, world=platform.world,
+            error_units=task.units,
         )
 
 

@@ -15,13 +15,14 @@ hybrid scheme: law 2.5D with ``measurement.pose = "goal_homography"``).
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
 
 from ..camera import PinholeCamera
-from ..features import Observation, observe
-from ..features.base import Array
+from ..features import Observation
+from ..features.base import Array, observe_points
 from ..targets import Target
 
 
@@ -30,6 +31,11 @@ class Sensor(Protocol):
 
     #: how many target points a full view holds
     n_points: int
+    #: the target, its points in the object frame and the true camera that sees them (None for a sensor
+    #: without a single camera and target: the stereo rig and its one point)
+    target: Target | None
+    points_o: Array | None
+    camera: PinholeCamera | None
 
     def observe(self, cMo: Array, noisy: bool = True) -> Observation: ...
 
@@ -50,6 +56,8 @@ class CameraSensor:
         self.target = target
         self.points_o = target.points
         self.n_points = int(target.points.shape[0])
+        #: the points in homogeneous coordinates: one product (points_h @ cMo[:3].T) gives R X + t
+        self._points_h = np.column_stack([target.points, np.ones(self.n_points)])
         self.cdMo = cdMo
         self.pixel_sigma = pixel_sigma
         self.from_image = from_image
@@ -79,7 +87,7 @@ class CameraSensor:
         if self.from_image:
             obs = self.observe_image(cMo, noisy)
         else:
-            obs = observe(cMo, self.cdMo, self.points_o, self.camera, self.believed, noise)
+            obs = observe_points(cMo, self.cdMo, self._points_h @ cMo[:3].T, self.camera, self.believed, noise)
         if self.pose_method is not None and obs.lost is None:
             self._estimate_pose(obs)
         if self.desired_xy is not None and obs.lost is None:
@@ -87,7 +95,10 @@ class CameraSensor:
         return obs
 
     def min_depth(self, obs: Observation) -> float:
-        return float(obs.points_c[:, 2].min() if self._unified is None else self._unified(obs.points_c).min())
+        """The smallest projection depth of the target points, NaN when one is NaN (as numpy's min gives:
+        Python's min on the list of a few depths is the cheaper call)."""
+        depths = (obs.points_c[:, 2] if self._unified is None else self._unified(obs.points_c)).tolist()
+        return math.nan if any(map(math.isnan, depths)) else min(depths)
 
     def render(self, cMo: Array, noisy: bool = True) -> np.ndarray:
         """The camera image at pose cMo (vsdemo/vision/render.py), with the scenario's image noise and blur."""
@@ -182,6 +193,7 @@ class StereoSensor:
     """
 
     n_points = 1
+    target = points_o = camera = None
 
     def __init__(self, true_rig, point_o: Array, *, pixel_sigma: float = 0.0, seed: int = 0):  # type: ignore[no-untyped-def]
         from ..features.stereo import StereoObservation
