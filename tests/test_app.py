@@ -853,7 +853,7 @@ def test_an_eye_to_hand_lesson_keeps_the_camera_still_and_moves_the_target(app):
     try:
         session.panel.lesson.value = load_lesson("eye-to-hand").title
         scene, run = session.scene, session.runs[0]
-        assert scene.moving_target
+        assert scene.fixed_camera
         session.seek(0)
         camera_at_start, target_at_start = np.array(scene.cameras[0].position), np.array(scene.target_frame.position)
         session.seek(session.last)

@@ -148,7 +148,7 @@ def test_the_tracking_lesson_moves_the_target_along_its_path_and_the_camera_foll
     open_lesson(session, TRACKING)
     run, scene = session.runs[0], session.scene
     wMo = run.result.series["target_pose"]  # the target's pose in the world (its start frame)
-    assert scene.tracking and not scene.moving_target
+    assert scene.tracking and not scene.fixed_camera
     session.seek(0)
     target_0, camera_0, goal_0 = node_pose(scene.target_frame), node_pose(scene.cameras[0]), node_pose(scene.goal)
     np.testing.assert_allclose(target_0, np.eye(4), atol=NODE_ATOL)

@@ -384,7 +384,7 @@ def test_an_eye_to_hand_robot_carries_the_moving_target_and_the_camera_stays(app
     try:
         with session.lock:
             session._open(scenario, session.lesson_path)
-        assert session.error is None and session.scene.moving_target
+        assert session.error is None and session.scene.fixed_camera
         np.testing.assert_allclose(scene_pose(session, "/robot/0"), drawing.base_pose, atol=1e-9)
         for k in (0, session.last // 2, session.last):
             session.seek(k)

@@ -16,6 +16,7 @@ import vsdemo
 from vsdemo import Simulation, load_scenario
 from vsdemo.camera import PinholeCamera
 from vsdemo.control.laws import Command, solve_least_squares
+from vsdemo.control.reference import ReferenceBase
 from vsdemo.features import observe
 from vsdemo.features.registry import FEATURE_TYPES, FeatureType, registered
 from vsdemo.geometry import exp_se3
@@ -216,7 +217,7 @@ def test_a_law_of_ones_own_with_twice_the_gain_halves_the_lessons_419_iterations
 # --------------------------------------------------------------------------- a reference of one's own
 
 
-class Ramp:
+class Ramp(ReferenceBase):
     """s*(t) moving linearly from s_from (at time t0, s) to s_to (at t0 + duration), constant outside."""
 
     def __init__(self, s_from, s_to, duration, t0=0.0):

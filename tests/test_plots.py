@@ -18,7 +18,7 @@ import vsdemo
 from vsdemo.features.registry import FEATURE_TYPES
 from vsdemo.lessons import catalogue, load_lesson
 from vsdemo.scenario import STEREO_FEATURES, ScenarioError, load_scenario
-from vsdemo.views.plots import (ERROR_UNITS, LOG_FLOOR, MAX_TICKS, ROTATION_FLOOR, TRANSLATION_FLOOR, AxisTicks,
+from vsdemo.views.plots import (LOG_FLOOR, MAX_TICKS, ROTATION_FLOOR, TRANSLATION_FLOOR, AxisTicks,
                                 condition_plot, error_plot, error_unit, estimate_plot, feature_error_plot,
                                 feature_name, linear_ticks, log_ticks, twist_plots)
 
@@ -88,11 +88,11 @@ def test_a_log_axis_of_one_decade_is_ticked_1_2_5_and_of_a_few_decades_at_each()
 # ---------------------------------------------------------------------------------------------- names and units
 
 
-def test_every_feature_type_has_a_unit_and_a_human_name():
+def test_every_feature_type_has_a_human_name_and_an_error_names_its_units():
     for name in (*FEATURE_TYPES, *STEREO_FEATURES, "pbvs", "2.5d"):
-        assert name in ERROR_UNITS, name
         assert not INTERNAL_NAMES.search(feature_name(name)), name
-    assert error_unit("points_pixels") == "px" and error_unit("points_3d") == "m" and error_unit("pbvs") == "m, rad"
+    assert error_unit(("px", "px")) == "px" and error_unit(("m",) * 3) == "m" and \
+        error_unit(("m",) * 3 + ("rad",) * 3) == "m, rad" and error_unit(("", "rad") * 2) == "unitless, rad"
     assert feature_name("points_pixels") == FEATURE_TYPES["points_pixels"].label
 
 
@@ -110,7 +110,8 @@ def test_no_plot_of_any_lesson_shows_an_internal_name_and_every_axis_has_a_unit_
             plots.extend(twist_plots([result], ["run"]))
         for plot in plots:
             assert not INTERNAL_NAMES.search(plot.title), (entry.path.name, plot.title)
-            assert re.search(r"\((m/s|rad/s|px|m|m, rad|unitless|unitless, rad)\)$", plot.axis_label), (
+            units = r"m/s|rad/s|px|m|m, rad|m, unitless, rad|unitless|unitless, rad"
+            assert re.search(rf"\(({units})\)$", plot.axis_label), (
                 entry.path.name, plot.axis_label)
             assert_readable(plot.ticks)
 

@@ -520,3 +520,30 @@ def test_gaze_tracking_lesson_numbers():
         assert f"‖e‖ up to {worst[name]:.2g}** ({pixels:.2g} pixels" in text, name
         assert np.ptp(run.joints[:, 1]) < 1e-9   # the tilt joint does not move
     assert f"{worst['P'] / worst['feedforward']:.0f} times less" in text
+
+
+@pytest.mark.parametrize("lesson, kind, moves", [
+    ("ibvs-four-points", "free camera", "camera"), ("eye-to-hand", "target on a free flange", "target"),
+    ("stereo-seven-laws", "stereo rig", "camera"), ("scara-four-schemes", "arm", "camera"),
+    ("tracking-moving-target", "free camera", "camera and target"), ("gaze-tracking", "arm", "camera and target")])
+def test_the_registry_names_each_lesson_s_platform_and_builds_what_the_run_moves(lesson, kind, moves):
+    from vsdemo.lessons import load_lesson
+    from vsdemo.robots.registry import build_platform, moving, platform_kind
+
+    scenario = load_lesson(lesson)
+    assert platform_kind(scenario).name == kind and moving(scenario) == moves
+    platform = build_platform(scenario)
+    assert platform.moving == moves and Simulation(scenario).platform.moving == moves
+
+
+def test_a_platform_kind_s_gizmo_is_what_it_moves_and_gives_back_the_start():
+    from vsdemo.lessons import load_lesson
+    from vsdemo.robots.registry import platform_kind
+
+    for lesson in ("ibvs-four-points", "eye-to-hand"):
+        scenario = load_lesson(lesson)
+        kind = platform_kind(scenario)
+        wMc, wMo = kind.world_poses_of(scenario, scenario.cMo[None])
+        gizmo = kind.gizmo_pose(scenario, scenario.cMo)
+        np.testing.assert_allclose(gizmo, (wMc if kind.moves == "camera" else wMo)[0])
+        np.testing.assert_allclose(kind.start_from_gizmo(scenario, gizmo), scenario.cMo, atol=1e-12)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .robots.registry import rig_setup
 from .sim import Result
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
@@ -129,8 +130,7 @@ def levelling_slowdown(result: Result, k: int) -> float | None:
     """How many times slower ||e|| falls over the last ``LEVELLING_WINDOW`` steps than over the fastest such
     window so far (a rate in log scale: an exponential decay keeps it at 1); None before two windows, for a
     reference or a target that moves (the error is then a tracking error), or when the error never fell."""
-    scenario = result.scenario
-    if k < 2 * LEVELLING_WINDOW or scenario.target_motion is not None or scenario.planning is not None:
+    if k < 2 * LEVELLING_WINDOW or _tracking_error(result):
         return None
     e = np.asarray(result.error_norm[:k + 1], dtype=float)
     if not np.all(np.isfinite(e)) or np.any(e <= 0.0):
@@ -150,8 +150,14 @@ def levelling(result: Result, k: int) -> bool:
                 and result.error_norm[k] > 10 * result.scenario.control.tolerance)
 
 
-def eye_to_hand(result: Result) -> bool:
-    return result.scenario.camera_mount == "eye_to_hand"
+def _tracking_error(result: Result) -> bool:
+    """Is e a tracking error: a target that moves on its own, or a planned reference s*(t)?"""
+    return result.tracking or "planning" in result.sections
+
+
+def fixed_camera(result: Result) -> bool:
+    """Does the run move the target before a fixed camera (eye-to-hand: ``Result.moving`` is "target")?"""
+    return result.moving == "target"
 
 
 def camera_twist(result: Result, i: int) -> np.ndarray:
@@ -172,10 +178,10 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
     if i is not None and describe_motion:
         v = camera_twist(result, i)
         motion = motion_along_optical_axis(v)
-        if eye_to_hand(result) and motion == "retreating":
+        if fixed_camera(result) and motion == "retreating":
             out.append(f"the target moves away along the optical axis (as a camera retreating at vz = "
                        f"{v[2]:+.3g} m/s, no rotation)")
-        elif eye_to_hand(result) and motion == "advancing":
+        elif fixed_camera(result) and motion == "advancing":
             out.append(f"the target moves into the camera along the optical axis (as a camera advancing at "
                        f"vz = {v[2]:+.3g} m/s, no rotation)")
         elif motion == "retreating":
@@ -202,8 +208,8 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
 
 
 def _rig(result: Result) -> bool:
-    """Is it a stereo rig's run (its error in pixels, its own symptoms)?"""
-    return result.scenario.stereo is not None
+    """Is it a stereo rig's run (its error in pixels, its own symptoms: its JSON's "stereo" section)?"""
+    return "stereo" in result.sections
 
 
 def turning_about_optical_axis(result: Result, k: int) -> str | None:
@@ -254,7 +260,8 @@ def error_words(result: Result, norm: float) -> str:
 
 def _stereo_at_rest(result: Result, norm: float, when: str = "") -> str:
     """The words of a stereo rig that stopped short of its goal, with the cause when the rig is miscalibrated."""
-    miscalibrated = result.scenario.stereo is not None and result.scenario.stereo.miscalibrated
+    setup = rig_setup(result.scenario)
+    miscalibrated = setup is not None and setup.miscalibrated
     cause = ": the true rig cannot reach the desired pair (its calibration error)" if miscalibrated else ""
     return f"at rest{when} with {error_words(result, norm)}{cause}"
 
@@ -267,7 +274,7 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "converged":
         return "converged", f"converged {after}", "ok"
     if reason == "diverged":
-        runaway = "the target ran away from the camera" if eye_to_hand(result) else \
+        runaway = "the target ran away from the camera" if fixed_camera(result) else \
             "the camera ran away from the target"
         return "diverged", f"diverged {after}: {runaway}", "failure"
     if reason == "behind_camera":
@@ -283,11 +290,11 @@ def _final(result: Result) -> tuple[str, str, str]:
     if reason == "joint_limit":
         why = result.extra.get("limit_reason", "a joint at its limit")
         return "joint_limit", f"stopped at a joint limit {after}: the next step would put {why}", "failure"
-    stereo_run = _rig(result)
+    rig_run = _rig(result)
     if "secondary_active" in result.series and reason == "max_iterations":
         return ("completed", f"ran its {n} iterations ({_secondary_words(result)[1]}; t = {t:.2f} s): "
                 f"{error_words(result, result.final_error_norm)}", "ok")
-    if stereo_run and result.local_minimum:
+    if rig_run and result.local_minimum:
         return "local_minimum", _stereo_at_rest(result, result.final_error_norm, f" {after}"), "warning"
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
@@ -375,7 +382,7 @@ def virtual_link_words(result: Result) -> str | None:
     if hasattr(result, "_virtual_link"):
         return result._virtual_link  # type: ignore[attr-defined,no-any-return]
     words = None
-    if result.scenario.stereo is None:
+    if not _rig(result):
         from .features.virtual_links import goal_virtual_link
         from .scenario import ScenarioError
 

@@ -68,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vsdemo.camera import PinholeCamera
 from vsdemo.geometry import inverse, pose, skew, twist_transform
+from vsdemo.robots.registry import rig_setup
 from vsdemo.vision.epipolar import essential_from_pose, fundamental_from_essential
 
 Array = NDArray[np.float64]
@@ -671,7 +672,7 @@ def study_figures(velocity: Array, phase: Array, image_error: Array, last: int =
 def camera_poses(result) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
     """(lMo, rMo), (K + 1, 4, 4) each: the point's frame in the true left and right cameras along a stereo
     run (``result.cMo`` is it in the rig frame)."""
-    true = result.scenario.stereo.true_rig
+    true = rig_setup(result.scenario).true_rig
     eMo = np.asarray(true.eMrig) @ result.cMo
     return true.lMe @ eMo, true.rMe @ eMo
 
@@ -696,7 +697,7 @@ def json_section(result, trajectory: bool) -> dict:  # type: ignore[no-untyped-d
     section = {
         "law": law.name, "law_title": law.title, "equations": law.equations, "twist_frame": law.twist_frame,
         "inverse": scenario.control.inverse, "design_rank": law.design_rank,
-        "secondary": scenario.stereo.secondary.kind, **figures(result),
+        "secondary": rig_setup(scenario).secondary.kind, **figures(result),
         "final_left_cMo": lMo[-1].tolist(), "final_right_cMo": rMo[-1].tolist(),
     }
     if trajectory:

@@ -56,6 +56,7 @@ import numpy as np
 from .camera import transform_points
 from .geometry import inverse, pose_from_vector, pose_to_vector
 from .limits import MIN_DEPTH
+from .robots.registry import platform_kind
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sim.batch import DEFAULT_CHUNK, STOP_REASONS, batch_refusal, pose_error, simulate_batch
 
@@ -472,7 +473,8 @@ def _single_row(scenario: Scenario, start: np.ndarray) -> tuple:
 
     vector = [float(v) for v in start]
     cMo = pose_from_vector(vector)
-    if scenario.stereo is None and scenario.robot is None and (
+    kind = platform_kind(scenario)
+    if kind.rig(scenario) is None and kind.robot(scenario) is None and (
             scenario.camera.projection_depth(transform_points(cMo, scenario.target.build().points)) <= MIN_DEPTH).any():
         return ("behind_camera", 0, math.nan, *pose_error(scenario.cdMo, cMo), 0.0, False, 0.0)
     try:

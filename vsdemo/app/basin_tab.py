@@ -48,6 +48,7 @@ import numpy as np
 import viser
 
 from .. import views
+from ..robots.registry import platform_kind
 from ..scenario import Scenario, ScenarioError
 from ..sim.batch import batch_refusal
 from ..sweep import (OUTCOMES, Axis, Plan, SweepError, SweepTable, centred_range, lesson_axes, plan_sweep,
@@ -92,9 +93,10 @@ def index_of(label: str) -> int | None:
 
 def robot_refusal(scenario: Scenario) -> str | None:
     """Why a lesson has no basin map (its camera rides on a robot), as one sentence; None when it has one."""
-    if scenario.robot is None:
+    config = platform_kind(scenario).robot(scenario)
+    if config is None:
         return None
-    return (f"No basin map for this lesson: its camera rides on a robot ({scenario.robot.model}), and the sweep "
+    return (f"No basin map for this lesson: its camera rides on a robot ({config.model}), and the sweep "
             "moves a free camera's start pose (start.cMo) to poses that are mostly out of the robot's reach; "
             "sweeps of a robot's starts are not built yet.")
 

@@ -46,6 +46,7 @@ import numpy as np
 import viser
 import viser.uplot as up
 
+from ..control.registry import LAW_KINDS
 from ..features.registry import FEATURE_TYPES
 from ..sim import Result
 from ..views import DepthErrors
@@ -62,9 +63,11 @@ VELOCITY_LABELS = TRANSLATION_NAMES
 #: what uPlot leaves undrawn after a run's end (it draws NaN as a plunge; +inf maps off the canvas)
 GAP = math.inf
 #: feature types whose components are one quantity each (not per point or per line): one colour per component;
-#: the registry's types drawn as one ellipse or one region (their overlay), and the 3D features of PBVS and 2.5D
+#: the registry's types drawn as one ellipse or one region (their overlay), and the laws that regulate features of
+#: their own (PBVS's and 2.5D's 3D features, ``control/registry.py``)
 WHOLE_IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items()
-                             if entry.overlay in ("ellipse", "moments")) + ("pbvs", "2.5d")
+                             if entry.overlay in ("ellipse", "moments")) + tuple(
+    name for name, kind in LAW_KINDS.items() if kind.regulates is not None)
 #: the command plot's title for a robot's commands, by ``Result.command_name``
 COMMAND_TITLES = {"joint velocities": "Joint velocities q̇", "joint torques": "Joint torques u"}
 #: the joint plot's axes: revolute joints in degrees (left), prismatic ones in metres (right)
@@ -395,8 +398,8 @@ class Plots:
             if not inside:
                 continue
             low, high = float(lower[inside].min()), float(upper[inside].max())
-            values = [self.robots[r].shown_joints[:, j] for r in self.joint_runs for j in inside  # type: ignore[union-attr]
-                      if j < self.robots[r].dof]  # type: ignore[union-attr]
+            drawn = [self.robots[r] for r in self.joint_runs]
+            values = [d.shown_joints[:, j] for d in drawn for j in inside if j < d.dof]  # type: ignore[union-attr]
             if values:  # a run pushed past its limit (it stops there): keep its curve on the plot
                 seen = np.concatenate(values)
                 seen = seen[np.isfinite(seen)]

@@ -42,7 +42,7 @@ class RobotView:
     def __init__(self, client: viser.ClientHandle, drawing: RobotDrawing, name: str,
                  color: palette.RGB | None = None):
         self.name = name
-        self.key = robot_key(drawing, color)
+        self.key = drawing_key(drawing, color)
         wxyz, position = wxyz_position(drawing.base_pose)
         self.base = client.scene.add_frame(name, show_axes=False, wxyz=wxyz, position=position)
         override = None if color is None else (*(c / 255.0 for c in color), palette.COMPARED_ROBOT_OPACITY)
@@ -57,7 +57,7 @@ class RobotView:
         frames = list(getattr(self.urdf, "_joint_frames", ()))
         joints = [getattr(j, "name", None) for j in getattr(self.urdf, "_joint_map_values", ())]
         self.frames = frames if joints == list(drawing.urdf_joint_names) and len(frames) == len(joints) else None
-        if color is not None:  # a compared run's robot: its base link stands where the first one's does
+        if color is not None:  # a compared run's arm: its base link stands where the first one's does
             for mesh in getattr(self.urdf, "_meshes", ()):
                 if mesh.name.rsplit("/", 1)[0] == f"{name}/visual":  # a mesh of the root link: it never moves
                     mesh.visible = False
@@ -106,7 +106,7 @@ class RobotView:
             self.base.remove()
 
 
-def robot_key(drawing: RobotDrawing, color: palette.RGB | None) -> tuple:
+def drawing_key(drawing: RobotDrawing, color: palette.RGB | None) -> tuple:
     """What a drawn robot depends on: its URDF, its base pose and its colour (not its joints)."""
     return (str(drawing.urdf_path), np.round(drawing.base_pose, 12).tobytes(), color)
 
@@ -137,7 +137,7 @@ class Robots:
                 kept.append(None)
                 continue
             color = None if r == 0 else palette.RUN_COLORS[r % len(palette.RUN_COLORS)]
-            if old is not None and old.key == robot_key(drawing, color):
+            if old is not None and old.key == drawing_key(drawing, color):
                 old.set_run(drawing)
                 kept.append(old)
                 continue

@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from .. import views
+from ..robots.registry import rig_setup
 from ..scenario import Scenario, ScenarioError
 from ..views.robots import RobotDrawing, robot_drawing
 from ..sim import Result
@@ -104,7 +105,7 @@ class Run:
         #: a two-camera run: the right image's track and the right camera in the left one's frame (else None)
         self.right_track, self.lMr = drawing.right_track, drawing.lMr
         #: the rig whose two images are drawn (a stereo lesson's ``StereoSetup``), else None
-        self.rig = scenario.stereo
+        self.rig = rig_setup(scenario)
         self._rig_frames: dict[int, views.StereoFrame] = {}
         self._epipolar: tuple[int, views.EpipolarView] | None = None
         self.wxyz, self.positions = wxyz_positions(self.wMc)
@@ -185,7 +186,7 @@ class Run:
             found, drawing = LINKS.get(key)
             if not found:
                 drawing = None
-                if self.scenario.stereo is None:
+                if self.rig is None:
                     try:
                         drawing = views.goal_virtual_link_drawing(self.scenario)
                     except (ValueError, ArithmeticError, np.linalg.LinAlgError, ScenarioError):
@@ -253,9 +254,9 @@ LINKS = RenderCache(64)
 def _link_key(scenario: Scenario) -> tuple:
     """What a scenario's goal virtual link depends on: its file's tables without the start (and the text)."""
     raw = {key: value for key, value in scenario.raw.items() if key not in ("start", "lesson")}
-    robot = raw.get("robot")
-    if isinstance(robot, dict):
-        raw["robot"] = {key: value for key, value in robot.items() if key != "q_start"}
+    table = raw.get("robot")  # without its start joints either
+    if isinstance(table, dict):
+        raw["robot"] = {key: value for key, value in table.items() if key != "q_start"}
     return (repr(sorted(raw.items(), key=lambda item: item[0])),)
 
 

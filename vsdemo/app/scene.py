@@ -136,7 +136,7 @@ class SceneView:
         self.start: viser.TransformControlsHandle | None = None
         self.target_frame: viser.FrameHandle | None = None
         self.world_floor: viser.GridHandle | None = None
-        self.moving_target = False
+        self.fixed_camera = False
         self.geometry: SceneGeometry | None = None
         self.compare_targets: list[viser.FrameHandle] = []
         self.triangulated: list[viser.IcosphereHandle] = []
@@ -165,13 +165,13 @@ class SceneView:
     # ------------------------------------------------------------------ static parts
 
     def build(self, geometry: SceneGeometry, camera_fov: float, camera_aspect: float, wMc_goal: np.ndarray,
-              wMc_start: np.ndarray, rig: StereoRig | None = None, moving_target: bool = False,
+              wMc_start: np.ndarray, rig: StereoRig | None = None, fixed_camera: bool = False,
               tracking: bool = False) -> None:
         """The lesson's scene from scratch: world, target, goal and start cameras.
 
         With ``rig`` (a nominal stereo rig: its eMl, eMr, lMr), ``wMc_goal`` is the goal rig's left
         camera and ``wMc_start`` the start end-effector frame: both get the two frustums.
-        With ``moving_target`` (eye-to-hand) the camera is fixed at ``wMc_goal``, the target moves
+        With ``fixed_camera`` (eye-to-hand) the camera stays at ``wMc_goal``, the target moves
         (``show_frame``'s ``target_pose``), its goal is drawn at the world origin, and the start
         gizmo (``wMc_start``) is the target's start pose. With ``tracking`` (a target that moves in the
         world, eye-in-hand) the scene is the target's start frame: the target and the goal camera move
@@ -184,21 +184,21 @@ class SceneView:
         # a stereo rig's cameras are a baseline apart (the study's: 118 mm): smaller frustums keep them apart
         self.frustum_scale = FRUSTUM_SCALE if rig is None else STEREO_FRUSTUM_SCALE
         scene.add_frame("/world", axes_length=0.1, axes_radius=0.004, origin_radius=0.008)
-        world = "world = the target at the goal" if moving_target else \
+        world = "world = the target at the goal" if fixed_camera else \
             "world = the target's start frame" if tracking else "world = target frame"
         scene.add_label("/world/label", world, position=(0.0, 0.02, 0.0), anchor="top-left", font_screen_scale=0.8)
         #: hidden when a robot stands on its own floor (``robot_view.Robots``)
         self.world_floor = scene.add_grid("/world/floor", width=2.0, height=2.0, plane="xz", position=(0.0, 0.3, -0.5),
                        cell_size=0.1, section_size=0.5, cell_color=(225, 225, 225), section_color=(180, 180, 180))
         # the target hangs from its own frame: still (eye-in-hand) or carried by the end-effector (eye-to-hand)
-        self.target_frame = scene.add_frame("/target", show_axes=moving_target or tracking, axes_length=0.06,
+        self.target_frame = scene.add_frame("/target", show_axes=fixed_camera or tracking, axes_length=0.06,
                                             axes_radius=0.002, wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0))
         self._target(geometry)
-        self.moving_target, self.tracking, self.geometry = moving_target, tracking, geometry
+        self.fixed_camera, self.tracking, self.geometry = fixed_camera, tracking, geometry
         self.compare_targets: list[viser.FrameHandle | None] = []
 
         wxyz, position = wxyz_position(wMc_goal)
-        if moving_target:  # the camera does not move: its place is the goal camera's; the target has a goal
+        if fixed_camera:  # the camera does not move: its place is the goal camera's; the target has a goal
             self._goal_target()
         else:
             self.goal = scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect,
@@ -215,13 +215,13 @@ class SceneView:
         self.start = scene.add_transform_controls("/start", scale=0.15, line_width=2.0, wxyz=wxyz,
                                                   position=position, depth_test=False)
         # the gizmo is the camera, the end-effector carrying a rig's two cameras (eMl, eMr), or the target
-        offsets = {} if moving_target else {"frustum": np.eye(4)} if rig is None else \
+        offsets = {} if fixed_camera else {"frustum": np.eye(4)} if rig is None else \
             {"frustum": rig.eMl, "frustum_right": rig.eMr}
         for name, offset in offsets.items():
             wxyz, position = wxyz_position(offset)
             scene.add_camera_frustum(f"/start/{name}", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                      color=palette.START_CAMERA, thickness=0.002, wxyz=wxyz, position=position)
-        scene.add_label("/start/label", "target start (drag me)" if moving_target else "start (drag me)",
+        scene.add_label("/start/label", "target start (drag me)" if fixed_camera else "start (drag me)",
                         position=(0.0, -0.06, 0.0), anchor="bottom-center")
 
         @self.start.on_update
@@ -295,7 +295,7 @@ class SceneView:
                 if handle is not None:
                     handle.remove()
         self.right_cameras, self.rays, self.compare_targets = [], [], []
-        if self.moving_target:  # eye-to-hand: each further run moves its own copy of the target, in its colour
+        if self.fixed_camera:  # each further run moves its own copy of the target, in its colour
             for r in range(1, len(paths)):
                 self.compare_targets.append(self._target_copy(f"/compare_target/{r}", palette.RUN_COLORS[r]))
         for handles in (self.axes, self.cameras, self.done_paths, self.predicted_paths):  # children first

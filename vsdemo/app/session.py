@@ -54,6 +54,7 @@ import viser
 from ..geometry import pose_from_vector, pose_to_vector
 from ..lessons import DEFAULT_LESSON, LessonEntry, catalogue
 from ..limits import APP_MAX_ITERATIONS
+from ..robots.registry import moving, rig_setup
 from ..scenario import Scenario, ScenarioError, load_scenario
 from .. import export, views
 from ..status import describe, error_words, format_condition
@@ -94,7 +95,7 @@ CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "sc
 def _scene_keys(scenario: Scenario) -> tuple:
     """What the static scene of ``SceneView.build`` depends on (a variant that keeps these keeps the scene)."""
     return (tuple(scenario.start), tuple(scenario.goal), repr(scenario.target), repr(scenario.camera),
-            scenario.camera_mount, repr(scenario.stereo), scenario.target_motion is not None)
+            moving(scenario), repr(rig_setup(scenario)))
 
 
 def _guarded(doing: str) -> Callable[[Callable[..., None]], Callable[..., None]]:
@@ -296,11 +297,11 @@ class Session:
         camera = scenario.camera
         wMc_goal = views.goal_camera_pose(scenario)  # for a rig, its left camera
         start = scenario.cMo if self.start is None else pose_from_vector(self.start)  # a start dragged before
+        moves = moving(scenario)  # the platform's registry says what the run moves
         self.scene.build(views.scene_geometry(scenario.target.build(), viewer=wMc_goal[:3, 3]),
                          camera.vertical_fov, camera.aspect, wMc_goal,
                          views.start_gizmo_pose(scenario, start), rig=two_views.rig(scenario),
-                         moving_target=scenario.camera_mount == "eye_to_hand",
-                         tracking=scenario.target_motion is not None and scenario.camera_mount != "eye_to_hand")
+                         fixed_camera=moves == "target", tracking=moves == "camera and target")
         self.robots.forget()  # the reset took the robots with it
         self._scene_built_for = _scene_keys(scenario)[1:]  # what the scene depends on, but the start (dragged)
 
@@ -335,8 +336,9 @@ class Session:
         with self.lock:
             run = self.runs[0] if self.runs else None
             scenario = scenario if scenario is not None else run.scenario if run is not None else self.base
-            if run is not None and run.robot is not None and preset == "whole":
-                position, look_at, up = robot_viewpoint(run.scenario, run.robot)
+            drawing = run.robot if run is not None else None  # a robot run's URDF and joints
+            if drawing is not None and preset == "whole":
+                position, look_at, up = robot_viewpoint(run.scenario, drawing)
             else:
                 path = also = direction = None
                 if run is not None:
@@ -345,7 +347,7 @@ class Session:
                               if p is not None]
                     also = np.vstack(others) if others else None
                     direction = run.planned.view_direction if run.planned is not None else None
-                up = run.robot.up if run is not None and run.robot is not None else None
+                up = drawing.up if drawing is not None else None
                 position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction)
             camera = self.client.camera
             camera.up_direction = tuple(float(v) for v in up)
@@ -700,8 +702,9 @@ class Session:
         else:
             camera_images, panel = [None] * len(self.runs), None
         right_images, rays = two_views.scene_extras(self.runs, frames)
-        moving = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
-            if self.scene.moving_target or first.moves_target else None
+        moved = self.scene.fixed_camera or first.moves_target  # the targets' poses are drawn frame by frame
+        targets = [(run.target_wxyz[f], run.target_positions[f]) for run, f in zip(self.runs, frames)] \
+            if moved else None
         goal = (first.goal_wxyz[f0], first.goal_positions[f0]) if first.goal_wxyz is not None else None
         plans = [(run.plan_wxyz[min(f, len(run.plan_wxyz) - 1)], run.plan_positions[min(f, len(run.plan_wxyz) - 1)])
                  if run.plan_wxyz is not None else None for run, f in zip(self.runs, frames)]
@@ -709,7 +712,7 @@ class Session:
             self.scene.show_frame(frames, [(run.wxyz[f], run.positions[f]) for run, f in zip(self.runs, frames)],
                                   [float(run.result.cMo[f][2, 3]) for run, f in zip(self.runs, frames)],
                                   camera_images, right_images=right_images if images else None, rays=rays,
-                                  target_poses=moving, goal_pose=goal, plan_poses=plans)
+                                  target_poses=targets, goal_pose=goal, plan_poses=plans)
             self.robots.show_frame(frames)
             if panel is not None:
                 self.image.image = panel

@@ -15,6 +15,7 @@ import numpy as np
 import viser
 
 from .. import views
+from ..robots.registry import rig_setup
 from ..scenario import LESSON_VIEWS
 from . import image_view, palette
 from .scene import SceneView
@@ -49,12 +50,13 @@ def omega_z(run: Run, f: int) -> float:
 
 def rig(scenario):  # type: ignore[no-untyped-def]
     """The nominal rig the scene draws both cameras of (a stereo lesson), else None."""
-    return None if scenario.stereo is None else scenario.stereo.rig
+    setup = rig_setup(scenario)
+    return None if setup is None else setup.rig
 
 
 def has_readout(scenario) -> bool:  # type: ignore[no-untyped-def]
     """Does the lesson print a two-view readout under the image (a rig, or ``[lesson] show``)?"""
-    return scenario.stereo is not None or any(v in LESSON_VIEWS for v in scenario.lesson.show)
+    return rig_setup(scenario) is not None or any(v in LESSON_VIEWS for v in scenario.lesson.show)
 
 
 def scene_extras(runs: list[Run], frames: list[int]) -> tuple[list | None, list | None]:

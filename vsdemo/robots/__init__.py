@@ -4,7 +4,8 @@
 - ``end_effector.py``: a free-flying flange carrying the camera or a stereo rig
   (eye-in-hand), or carrying the target in front of a fixed camera (eye-to-hand).
 
-Pan-tilt, SCARA and arms come with their lessons.
+Pan-tilt, SCARA and arms come with their lessons; ``registry.py`` holds the platform
+kinds a scenario selects (and the moving-target wrapper): what builds a run's platform.
 """
 
 from .base import Platform

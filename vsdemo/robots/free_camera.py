@@ -25,7 +25,8 @@ class FreeFlyingCamera(FreeFlyingPlatform):
         >>> float(FreeFlyingCamera.move(cMo, np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.2)[2, 3])
         0.9
         """
-        return np.array(exp_se3_rows(*(v * -dt).tolist())) @ cMo
+        # -v dt on the six Python floats exp_se3_rows takes (cheaper than a numpy product, then tolist)
+        return np.array(exp_se3_rows(*[-dt * c for c in v.tolist()])) @ cMo
 
     step = move
 

@@ -2,7 +2,8 @@
 
 ``build(scenario)`` returns ``Parts``: the sensor, the task (the stacked
 features), the reference s*(t), the law (gain, L-hat strategy, sequencing,
-saturation, secondary task) and the platform with its start state. The loop
+saturation, secondary task) and the platform with its start state: the one of
+the scenario's kind (``robots/registry.py``, a stereo rig's too). The loop
 (``loop.py``) knows nothing else.
 """
 
@@ -19,23 +20,22 @@ from ..control.gains import AdaptiveGain, ConstantGain
 from ..control.interaction import (AdaptiveDepthInteraction, BroydenInteraction, CurrentInteraction, Depths, DesiredInteraction,
                                    InteractionEstimate, LearnedInteraction, MeanInteraction)
 from ..control.laws import ContinuousSequencing, ProportionalLaw, Saturation, SecondaryTask, joint_limit_gradient
+from ..control.registry import law_kind
 from ..control.reference import ConstantReference, Reference
-from ..features import LogDepth, Observation, OriginPoint, Task, ThetaU, Translation, observe
+from ..features import Observation, Task, observe
 from ..camera import transform_points
-from ..features.homography_hybrid import hybrid_features
-from ..features.pose import rotation_feature
-from ..features.registry import FEATURE_TYPES, BuildContext, feature_type
+from ..features.registry import FEATURE_TYPES
 from ..features.stereo import StereoLawFeature
-from ..geometry import inverse, pose, pose_from_vector
+from ..geometry import inverse, pose_from_vector
 from .. import stereo
 from ..control.torque import PDGravityLaw
 from ..control.helix import HelixReference, choose_plan
 from ..control.tracking import build_tracking
-from ..robots.moving_target import MovingTarget
-from ..robots import CameraOnEndEffector, FreeFlyingCamera, Platform, TargetOnEndEffector
+from ..robots import Platform
+from ..robots.registry import build_platform, platform_kind
 from ..robots.arm import TorqueArm, UnreachableStart, VelocityArm, robot_report
 from ..robots.model import RobotError, RobotModel
-from ..scenario import Scenario, ScenarioError
+from ..scenario import Scenario, ScenarioError, StereoSetup
 from ..targets import Target
 from ..stereo import secondary_velocity
 from .measure import CameraSensor, Sensor, StereoSensor
@@ -43,23 +43,9 @@ from .measure import CameraSensor, Sensor, StereoSensor
 Array = np.ndarray
 
 def build_task(scenario: Scenario, target: Target) -> Task:
-    """The features a scenario's law regulates (README, "Laws and their features"): PBVS's and 2.5D's own,
-    or the feature type ``features.type`` names, built by its registry entry (``features/registry.py``).
-    2.5D measured by the goal homography is the notes' hybrid scheme (``features/homography_hybrid.py``)."""
-    control = scenario.control
-    if control.law == "pbvs":
-        return Task([Translation(control.pbvs_translation), rotation_feature(control.pbvs_rotation)])
-    if control.law == "2.5d" and scenario.measurement.pose == "goal_homography":
-        return Task(hybrid_features(target.points, scenario.camera,
-                                    None if scenario.calibration.is_exact else scenario.believed_camera,
-                                    scenario.cdMo, point=control.hybrid_point - 1, rotation=control.hybrid_rotation,
-                                    desired_depth=control.hybrid_desired_depth, as_printed=control.as_printed))
-    if control.law == "2.5d":
-        return Task([OriginPoint(), LogDepth(), ThetaU("cdRc")])
-    context = BuildContext(target=target, camera=scenario.camera, cdMo=scenario.cdMo,
-                           believed=None if scenario.calibration.is_exact else scenario.believed_camera,
-                           points=scenario.task_points)
-    return Task(feature_type(scenario.features).build(context))
+    """The features a scenario's law regulates (README, "Laws and their features"): its entry of
+    ``control/registry.py`` builds them (IBVS: the feature type ``features.type`` names)."""
+    return law_kind(scenario.control.law).build_task(scenario, target)
 
 
 def undefined_at_goal(features: str) -> str:
@@ -210,26 +196,6 @@ def build_robot(scenario: Scenario) -> Platform:
     return platform
 
 
-def build_platform(scenario: Scenario) -> Platform:
-    """The free-flying camera, or for ``camera.mount = "eye_to_hand"`` the target on a free flange; the robot
-    of ``[robot]`` when there is one; wrapped in ``MovingTarget`` when ``[target_motion]`` moves the target."""
-    platform = _fixed_target_platform(scenario)
-    if scenario.target_motion is not None:
-        wMo = scenario.robot.wMo if scenario.robot is not None and scenario.robot.wMo is not None else None
-        return MovingTarget(platform, scenario.target_motion, wMo)
-    return platform
-
-
-def _fixed_target_platform(scenario: Scenario) -> Platform:
-    if scenario.robot is not None:
-        return build_robot(scenario)
-    if scenario.camera_mount == "eye_to_hand":
-        # the world as the app draws it: the camera where the goal camera is, the target at the origin at the goal
-        return TargetOnEndEffector(pose((0.0, 0.0, 0.0), np.radians(scenario.extrinsic_error_deg)),
-                                   wMc=inverse(scenario.cdMo))
-    return FreeFlyingCamera()
-
-
 def build_sensor(scenario: Scenario, target: Target, task: Task) -> CameraSensor:
     """The camera as ``[measurement]`` says; pixel noise acts on what is measured from image points (the
     task's image features, or the image points a pose is estimated from), and the rendered image has its
@@ -262,10 +228,12 @@ def desired_observation(scenario: Scenario, sensor: CameraSensor) -> Observation
 
 
 def build(scenario: Scenario, platform: Platform | None = None) -> Parts:
-    """The parts of a run; ``platform`` replaces the one the scenario describes."""
-    if scenario.stereo is not None:
-        return build_rig(scenario, platform)
+    """The parts of a run, on the platform of the scenario's kind (``robots/registry.py``: a stereo rig's
+    run is ``rig_parts``); ``platform`` replaces the one the scenario describes."""
     platform = platform or build_platform(scenario)
+    setup = platform_kind(scenario).rig(scenario)
+    if setup is not None:
+        return rig_parts(scenario, setup, platform)
     target = scenario.target.build()
     task = build_task(scenario, target)
     sensor = build_sensor(scenario, target, task)
@@ -343,17 +311,17 @@ def planning_report(reference: HelixReference):  # type: ignore[no-untyped-def]
     return report
 
 
-def build_rig(scenario: Scenario, platform: Platform | None = None) -> Parts:
-    """``camera.model = "stereo"``: the stereo study's run (vsdemo/stereo.py) on the one loop.
+def rig_parts(scenario: Scenario, setup: StereoSetup, platform: Platform) -> Parts:
+    """``build``'s parts of a stereo rig's run (``camera.model = "stereo"``): the stereo study's run
+    (vsdemo/stereo.py) on the one loop.
 
-    The rig rides on a free-flying end-effector (``start.cMo`` is the point's frame in e); the true rig
-    forms the images; the law is the proportional one on the chosen stereo feature (its f and L on the
-    nominal rig), with the study's circle as the secondary task; s* is the goal point projected through the
-    nominal rig. ``max_condition`` does not act (README).
+    The rig rides on ``platform``, a free-flying end-effector (``start.cMo`` is the point's frame in e); the
+    true rig forms the images; the law is the proportional one on the chosen stereo feature (its f and L on
+    the nominal rig), with the study's circle as the secondary task; s* is the goal point projected through
+    the nominal rig. ``max_condition`` does not act (README).
     """
-    setup, c = scenario.stereo, scenario.control
+    c = scenario.control
     point_o = np.array(scenario.target.position, dtype=float)
-    platform = platform or CameraOnEndEffector(setup.rig.eMrig)
     sensor = StereoSensor(setup.true_rig, point_o, pixel_sigma=scenario.noise.pixel_sigma, seed=scenario.noise.seed)
     task = Task([StereoLawFeature(c.law, setup.rig, plain_inverse=c.inverse == "plain", as_printed=c.as_printed)])
     s_star = setup.rig.project(transform_points(scenario.cdMo, point_o[None])[0])

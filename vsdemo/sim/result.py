@@ -8,14 +8,17 @@ for what was applied between measurements, one row per step (K rows):
   the target's frame, the robot's base, a moving target's start frame); ``moving`` says which of the two
   the command moves;
 - ``features``, ``error`` (s - s*), ``error_norm``, ``condition`` (of the
-  matrix the law inverts, L-hat J), ``in_view``;
+  matrix the law inverts, L-hat J), ``in_view``; ``error_units`` names the unit
+  of each component of e ("" for normalised coordinates, "px", "m", "rad");
 - ``velocity`` (K, 6): always the camera's twist relative to the target, in
   the camera frame (eye-to-hand: the equivalent camera twist -cVo v_e);
 - ``command`` (K, n): what the platform was commanded (the camera twist of a
   free camera, an end-effector twist, joint velocities), ``command_labels``;
 - ``joints`` (K+1, n) for a platform with joints, else None;
 - ``series``: named extra series (the L-hat error of learned and Broyden
-  estimates, the singular values of the inverted matrix, ...).
+  estimates, the singular values of the inverted matrix, ...);
+- ``sections``: what the run's parts add to its JSON ("robot", "planning",
+  "stereo"), which tells a reader what kind of run it is.
 """
 
 from __future__ import annotations
@@ -77,8 +80,13 @@ class Result:
     #: is, in words ("the target's frame", "the robot's base", "the target's start frame")
     moving: str = "camera"
     world: str = "the target's frame"
+    #: the unit of each component of e, from the task's features ("" for normalised coordinates and other
+    #: dimensionless values, "px", "m", "rad"; for a Result made by hand, "" each)
+    error_units: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if not self.error_units:
+            self.error_units = ("",) * len(self.feature_labels)
         if self.wMc is None:
             self.wMc = inverse_all(self.cMo)
         if self.wMo is None:
@@ -105,6 +113,21 @@ class Result:
     @property
     def final_error_norm(self) -> float:
         return float(self.error_norm[-1])
+
+    @cached_property
+    def sections(self) -> dict[str, Any]:
+        """What the run's parts add to its JSON without the trajectory (``reports``), by key: "robot",
+        "planning", "stereo" for the runs that have them."""
+        out: dict[str, Any] = {}
+        for report in self.reports:
+            out.update(report(self, False))
+        return out
+
+    @property
+    def tracking(self) -> bool:
+        """True when the camera tracks a target that moves on its own (``moving`` is "camera and
+        target": a ``[target_motion]``); its pose is then ``series["target_pose"]``, ``wMo``."""
+        return self.moving == "camera and target"
 
     @property
     def oMc(self) -> Array:
@@ -168,7 +191,7 @@ class Result:
             "source": self.scenario.source,
             "law": self.scenario.control.law,
             "features_type": self.scenario.features,
-            "camera_mount": self.scenario.camera_mount,
+            "camera_mount": "eye_to_hand" if self.moving == "target" else "eye_in_hand",
             "stop_reason": self.stop_reason,
             "converged": self.converged,
             "local_minimum": self.local_minimum,
@@ -179,6 +202,7 @@ class Result:
             "final_translation_error": translation_error,
             "final_rotation_error_deg": rotation_error,
             "feature_labels": list(self.feature_labels),
+            "error_units": list(self.error_units),
             "desired_features": self.desired_features.tolist(),
             "notes": list(self.scenario.notes),
             "world": self.world,

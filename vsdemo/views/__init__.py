@@ -28,16 +28,16 @@ a recorded ``Result``). Pure numpy, no drawing library, one file per concern
   ``[measurement]`` image noise and blur, in the print
   ``image_style(scenario)`` chooses (the dots of a point target, the dark
   blob of a polygon or of moment features);
-- ``poses.py``: where things are drawn in the world: ``world_poses(scenario,
-  cMo)`` (the camera and the target along a run, eye-in-hand or eye-to-hand),
-  the goal camera, the draggable start gizmo and the start it stands for, the
-  3D view's viewpoint on a lesson;
+- ``poses.py``: where things are drawn in the world (the scene): a finished
+  run's camera and target (``scene_poses(result)``, from its ``wMc``, ``wMo``
+  and ``moving``), and before any run those of the scenario's platform kind
+  (``world_poses(scenario, cMo)``, the goal camera, the draggable start gizmo
+  and the start it stands for), the 3D view's viewpoint on a lesson;
 - ``runs.py``: ``run_drawing(scenario, result, target)``, what a recorded run
   looks like, made once per run: its camera (a rig's left one) and target in
   the world, the path drawn, the image tracks of the tracked points;
-- ``time_varying.py``: what time adds: a moving target in the world (``scene_target_poses``,
-  ``moving_scene_poses``: the scene drawn in the target's start frame, the camera and the goal riding
-  with the target), a planned reference (``planned_path``: s*(t) at each measured time, its image
+- ``time_varying.py``: what time adds: a moving target in the world (the scene drawn in the target's
+  start frame, the camera and the goal riding with the target), a planned reference (``planned_path``: s*(t) at each measured time, its image
   tracks, the planned camera path in 3D), an on-line depth estimate against the true depths
   (``depth_errors``);
 - ``plots.py``: what the plots of one to four runs show: ``error_plot``
@@ -77,12 +77,11 @@ from .outlines import (ImageOutline, clip_line, clip_normalized_lines, cylinder_
 from .overlays import (AXIS_HALF_LENGTH, REGION_FEATURES, Overlay, feature_overlay, image_style, overlay_camera,
                        project_track, rendered_image, tracked_points)
 from .poses import (OVERVIEW_DIRECTION, VIEWPOINTS, goal_camera_pose, lesson_viewpoint, overview_viewpoint,
-                    run_viewpoint, follow_viewpoint, start_from_gizmo, start_gizmo_pose, world_poses)
+                    run_viewpoint, follow_viewpoint, scene_poses, start_from_gizmo, start_gizmo_pose, world_poses)
 from .plots import (AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot, error_unit, estimate_plot,
                     feature_error_plot, feature_name, ghost_error, linear_ticks, log_ticks, twist_plots)
 from .runs import RunDrawing, run_drawing
-from .time_varying import (DepthErrors, PlannedPath, depth_errors, moving_scene_poses, planned_path,
-                           scene_target_poses)
+from .time_varying import DepthErrors, PlannedPath, depth_errors, planned_path
 from .virtual_links import VirtualLinkDrawing, arrow_heads, goal_virtual_link_drawing, rotation_rings
 from .two_views import (MAX_DRAWN_TRIANGULATION_ERROR, MIN_BASELINE, MIN_HOMOGRAPHY_SPREAD,
                         MIN_TRIANGULATION_BASELINE, SAME_VIEW_ANGLE, TRIANGULATION_NOISE_PX, EpipolarView,
@@ -104,7 +103,7 @@ __all__ = [
     # poses
     "OVERVIEW_DIRECTION", "VIEWPOINTS", "goal_camera_pose", "lesson_viewpoint", "overview_viewpoint",
     "run_viewpoint", "follow_viewpoint", "start_from_gizmo",
-    "start_gizmo_pose", "world_poses",
+    "scene_poses", "start_gizmo_pose", "world_poses",
     # two views
     "MAX_DRAWN_TRIANGULATION_ERROR", "MIN_BASELINE", "MIN_HOMOGRAPHY_SPREAD", "MIN_TRIANGULATION_BASELINE",
     "SAME_VIEW_ANGLE", "TRIANGULATION_NOISE_PX", "EpipolarView", "GhostCamera", "HomographyCandidates",
@@ -112,7 +111,7 @@ __all__ = [
     "stereo_world_cameras", "RunDrawing", "run_drawing", "stereo_run_drawing",
     "triangulation_view",
     # time-varying runs
-    "DepthErrors", "PlannedPath", "depth_errors", "moving_scene_poses", "planned_path", "scene_target_poses",
+    "DepthErrors", "PlannedPath", "depth_errors", "planned_path",
     # plots
     "AxisTicks", "PlotCurves", "command_ticks", "condition_plot", "error_plot", "error_unit", "estimate_plot",
     "feature_error_plot", "feature_name", "ghost_error", "linear_ticks", "log_ticks", "twist_plots",

@@ -205,7 +205,7 @@ def scene_geometry(target: Target, viewer: Array | None = None) -> SceneGeometry
     pts = np.asarray(target.points, dtype=float)
     scale = target.size if target.size is not None else (2 * target.radius if target.radius else float(np.ptp(pts)))
     marker_radius = max(0.004, min(0.012, 0.06 * scale)) if scale else 0.012
-    if kind == "point":  # the stereo study's single point
+    if kind == "point":  # a single point (the two-camera study's)
         return SceneGeometry(kind, markers=pts, marker_radius=0.008)
     if kind in ("square", "points"):
         corners = plate_corners(target)

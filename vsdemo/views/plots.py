@@ -29,7 +29,7 @@ every decade or every other one so that at most ``MAX_TICKS`` labels fit;
 ('-0.2', '0', '0.2', '0.4')
 >>> log_ticks(np.array([250.0, 1e-7])).labels   # 9 decades of data: clipped at 1e-6 of the peak
 ('10⁻³', '10⁻¹', '10', '10³')
->>> feature_name("stereo_point"), error_unit("points_pixels")
+>>> feature_name("stereo_point"), error_unit(("px", "px", "px", "px"))
 ('stereo point u, v (pixels, left and right)', 'px')
 """
 
@@ -41,6 +41,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..control.registry import LAW_KINDS
 from ..features.registry import FEATURE_TYPES
 
 Array = np.ndarray
@@ -61,20 +62,9 @@ TRANSLATION_NAMES = ("vx", "vy", "vz")
 ROTATION_NAMES = ("ωx", "ωy", "ωz")
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
-#: the unit of each feature type's error s - s* (and of its norm); "unitless" for normalised image coordinates
-#: (x = X/Z); types that mix units name both. Every type of the feature registry has an entry (a test checks it),
-#: and so do the features outside it: PBVS's pose, the 2.5D vector, the stereo rig's pixel pairs
-ERROR_UNITS = {
-    "points": "unitless", "points_pixels": "px", "points_3d": "m", "points_polar": "unitless, rad",
-    "points_spherical": "unitless", "segments": "unitless, rad", "segments_normalized": "unitless, rad",
-    "lines": "unitless, rad", "ellipse": "unitless", "cylinder": "unitless, rad", "moments": "unitless, rad",
-    "moments_cog_area_alpha": "unitless, rad",
-    "pbvs": "m, rad", "2.5d": "unitless, rad", "stereo_point": "px",
-}
 #: human names of the regulated features that the feature registry does not list (it holds the image features)
 OTHER_FEATURE_NAMES = {
-    "pbvs": "pose error c*tc, θu (PBVS)",
-    "2.5d": "2.5D: image point, log depth, θu",
+    **{name: kind.regulates for name, kind in LAW_KINDS.items() if kind.regulates is not None},
     "stereo_point": "stereo point u, v (pixels, left and right)",
 }
 
@@ -216,9 +206,14 @@ def feature_name(feature_type: str) -> str:
     return OTHER_FEATURE_NAMES.get(feature_type, feature_type.replace("_", " "))
 
 
-def error_unit(feature_type: str) -> str:
-    """The unit of the error s - s* of a feature type (``ERROR_UNITS``; "unitless" for an unknown one)."""
-    return ERROR_UNITS.get(feature_type, "unitless")
+def error_unit(units: Sequence[str]) -> str:
+    """The unit of an error s - s* whose components have ``units`` (a run's ``Result.error_units``), and of its
+    norm: the distinct units in order, "unitless" for a dimensionless one (normalised image coordinates).
+
+    >>> error_unit(("m", "m", "m", "rad", "rad", "rad")), error_unit(("", "", "rad")), error_unit(())
+    ('m, rad', 'unitless, rad', 'unitless')
+    """
+    return ", ".join(dict.fromkeys(unit or "unitless" for unit in units)) or "unitless"
 
 
 def run_mark(r: int) -> str:
@@ -256,7 +251,7 @@ def error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves:  # type:
     comparing = len(runs) > 1
     names = tuple(f"{run_mark(r)} {label}" if comparing else "||e||" for r, label in enumerate(labels))
     if same_features(runs):
-        unit = error_unit(runs[0].scenario.features)
+        unit = error_unit(runs[0].error_units)
         curves = tuple(np.asarray(r.error_norm, dtype=float) for r in runs)
         title, axis = f"Error norm ||e|| ({unit}, log scale)", f"||e|| ({unit})"
     else:
@@ -328,7 +323,7 @@ def feature_error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves: 
     its feature type, titled with the type's human name (and the run's label in a comparison)."""
     first = results[0]
     feature_type = first.scenario.features
-    unit = error_unit(feature_type)
+    unit = error_unit(first.error_units)
     error = np.asarray(first.error, dtype=float)
     curves = tuple(error[:, j] for j in range(error.shape[1]))
     floor = PIXEL_FLOOR if unit == "px" else FEATURE_FLOOR

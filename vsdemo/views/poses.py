@@ -1,9 +1,12 @@
 """Where things are drawn in the world: the camera and the target along a run, the goal camera, the
 draggable start gizmo, and the 3D view's viewpoint that frames a lesson.
 
-The world is the object frame for an eye-in-hand camera (and a stereo rig); for an eye-to-hand
-camera it is the frame the target reaches at the goal, the camera staying where the goal camera is
-(``world_poses``).
+The scene (the world the app draws) is the target's frame, at rest: its frame for a moving camera (and
+a stereo rig), the frame the target reaches at the goal for a fixed camera (the camera staying where the
+goal camera is), its start frame when it moves on its own. A finished run is drawn from its
+``Result`` (``scene_poses``: its ``wMc``, ``wMo`` and ``moving``); what is drawn before any run
+(``world_poses``, the goal camera, the start gizmo) comes from the scenario's platform kind
+(``robots/registry.py``).
 """
 
 from __future__ import annotations
@@ -11,17 +14,36 @@ from __future__ import annotations
 import numpy as np
 
 from ..camera import transform_points
+from ..geometry import inverse
+from ..robots.registry import platform_kind
 
 Array = np.ndarray
 
 
-def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
-    """(wMc, wMo), (K, 4, 4) each: the camera and the target in the world along poses cMo (K, 4, 4).
+def scene_frame(result) -> Array:  # type: ignore[no-untyped-def]
+    """wMs (4 x 4): the scene (module docstring) in the world of ``result`` (``Result.world``): the target
+    at the first measurement, or where the goal puts it before a fixed camera (``moving`` "target")."""
+    # a fixed camera stays; the target ends where the goal camera sees it
+    return result.wMc[0] @ result.scenario.cdMo if result.moving == "target" else result.wMo[0]
 
-    Eye-in-hand (and a stereo rig, whose cMo is the object in the end-effector frame): the world
-    is the object frame, wMo = I and wMc = cMo^-1. Eye-to-hand: the camera is fixed where the
-    goal camera is, wMc = cdMo^-1, and the target moves, wMo = wMc cMo, reaching the world
-    origin at the goal.
+
+def scene_poses(result) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(sMc, sMo), (K+1, 4, 4) each: the run's camera and target in the scene (``Result.wMc``, ``wMo``
+    in the ``scene_frame``)."""
+    sMw = inverse(scene_frame(result))
+    return sMw @ result.wMc, sMw @ result.wMo
+
+
+def moving_part(wMc: Array, wMo: Array, moving: str) -> Array:
+    """Of the camera poses ``wMc`` and the target poses ``wMo``, those of what the command moves (``moving``:
+    "target" for a fixed camera; else the camera)."""
+    return wMo if moving == "target" else wMc
+
+
+def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no-untyped-def]
+    """(wMc, wMo), (K, 4, 4) each: the camera and the target in the scene for poses cMo (K, 4, 4) of
+    ``scenario`` (its platform kind's ``world_poses_of``: a moving camera's cMo^-1 and I; a fixed camera
+    where the goal camera is, cdMo^-1, and the target at wMc cMo, at the scene's origin at the goal).
 
     >>> from vsdemo.lessons import load_lesson
     >>> s = load_lesson("eye-to-hand")
@@ -29,11 +51,7 @@ def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no
     >>> bool(np.allclose(wMo[0], np.eye(4)))
     True
     """
-    cMo = np.asarray(cMo, dtype=float)
-    if scenario.camera_mount != "eye_to_hand":
-        return np.linalg.inv(cMo), np.broadcast_to(np.eye(4), cMo.shape).copy()
-    wMc = np.linalg.inv(scenario.cdMo)
-    return np.broadcast_to(wMc, cMo.shape).copy(), wMc @ cMo
+    return platform_kind(scenario).world_poses_of(scenario, cMo)
 
 
 #: the direction the 3D view looks at a lesson from (world frame: y down, the cameras on the -z side)
@@ -61,9 +79,8 @@ def overview_viewpoint(points_w: Array, margin: float = 2.6, direction: Array | 
 
 def goal_camera_pose(scenario) -> Array:  # type: ignore[no-untyped-def]
     """Where the app draws the goal camera: wMc = cdMo^-1, or for a stereo rig its left camera
-    (the end-effector at the goal times the nominal eMl)."""
-    wMc = np.linalg.inv(scenario.cdMo)
-    return wMc @ scenario.stereo.rig.eMl if scenario.stereo is not None else wMc
+    (the platform kind's ``goal_camera_pose``)."""
+    return platform_kind(scenario).goal_camera_pose(scenario)
 
 
 def lesson_viewpoint(scenario, also: Array | None = None,  # type: ignore[no-untyped-def]
@@ -152,13 +169,11 @@ def follow_viewpoint(wMc: Array, distance: float = 0.35) -> tuple[Array, Array, 
 
 
 def start_gizmo_pose(scenario, cMo: Array) -> Array:  # type: ignore[no-untyped-def]
-    """The pose of the app's draggable start: the start camera (eye-in-hand; the end-effector of a
-    stereo rig), or the target at its start (eye-to-hand, the camera being fixed)."""
-    wMc, wMo = world_poses(scenario, np.asarray(cMo, dtype=float)[None])
-    return wMo[0] if scenario.camera_mount == "eye_to_hand" else wMc[0]
+    """The pose of the app's draggable start: the start camera (the end-effector of a stereo rig), or the
+    target at its start before a fixed camera (the platform kind's ``gizmo_pose``)."""
+    return platform_kind(scenario).gizmo_pose(scenario, cMo)
 
 
 def start_from_gizmo(scenario, wMg: Array) -> Array:  # type: ignore[no-untyped-def]
     """The start cMo that a dragged gizmo pose wMg stands for (inverse of ``start_gizmo_pose``)."""
-    wMg = np.asarray(wMg, dtype=float)
-    return scenario.cdMo @ wMg if scenario.camera_mount == "eye_to_hand" else np.linalg.inv(wMg)
+    return platform_kind(scenario).start_from_gizmo(scenario, wMg)

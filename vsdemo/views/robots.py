@@ -1,16 +1,17 @@
 """A robot run as the app draws it: the URDF, where its base is in the scene, its joints frame by frame.
 
-The app draws every run in one scene frame (``poses.world_poses``): the object frame for an
+The app draws every run in one scene frame (``poses.scene_poses``): the object frame for an
 eye-in-hand camera, the goal frame of the target for an eye-to-hand camera (the camera fixed where
 the goal camera is). A robot's joints and its URDF live in the robot's base frame ``w`` of the
-scenario's ``[robot]`` table, so the drawing needs the base in the scene frame ``sMw``:
+scenario's ``[robot]`` table (the run's world, ``Result.world``), so the drawing needs the base in the
+scene frame, ``sMw = poses.scene_frame(result)^-1``:
 
 - eye-in-hand, the target is fixed in the base frame at ``wMo`` and the scene frame is the
   object's: ``sMw = wMo^-1``; the camera is then ``sMw wMe(q) eMc``, which is the run's
   ``cMo^-1``;
 - eye-to-hand, the camera is fixed in the base frame at ``wMc`` and the scene puts it at
   ``cdMo^-1``: ``sMw = cdMo^-1 wMc^-1``; the target ``sMw wMe(q) eMo`` is then the run's
-  ``cdMo^-1 cMo``, the moving target of ``world_poses``.
+  ``cdMo^-1 cMo``, the moving target of ``scene_poses``.
 
 ``robot_drawing(scenario, result)`` gives that pose with the URDF file, the joint positions of every
 frame in the URDF's actuated-joint order (the order ``viser.extras.ViserUrdf.update_cfg`` and
@@ -35,7 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import transform_points
-from .poses import world_poses
+from ..geometry import inverse
+from ..robots.registry import platform_kind
+from .poses import scene_frame, world_poses
 
 Array = np.ndarray
 
@@ -208,30 +211,29 @@ def robot_drawing(scenario, result) -> RobotDrawing | None:  # type: ignore[no-u
     >>> drawing.joint_names, drawing.joints.shape, drawing.units
     (('joint1', 'joint2', 'joint3', 'joint4'), (4, 4), ('deg', 'deg', 'm', 'deg'))
     """
-    robot = scenario.robot
-    if robot is None or result.joints is None:
+    config = platform_kind(scenario).robot(scenario)
+    if config is None or result.joints is None:
         return None
     from ..robots.model import RobotModel
 
-    model = RobotModel(robot.path)
+    model = RobotModel(config.path)
     names = urdf_actuated_joints(model.path)
     if sorted(names) != sorted(model.joint_names):
         raise ValueError(f"{model.path.name}: the URDF's actuated joints {names} are not the model's "
                          f"{model.joint_names}")
     order = tuple(model.joint_names.index(name) for name in names)
-    eye_to_hand = scenario.camera_mount == "eye_to_hand"
-    base = (np.linalg.inv(scenario.cdMo) @ np.linalg.inv(robot.wMc)) if eye_to_hand else np.linalg.inv(robot.wMo)
+    base = inverse(scene_frame(result))
     joints_core = np.asarray(result.joints, dtype=float)
     flange = np.array([base @ model.flange_pose(q) for q in joints_core])
     idx = list(order)
     limits = model.limits
     joints = joints_core[:, idx].copy()
     every = urdf_joints(model.path)
-    return RobotDrawing(urdf_path=model.path, model=robot.model, base_pose=base, joint_names=names,
+    return RobotDrawing(urdf_path=model.path, model=config.model, base_pose=base, joint_names=names,
                         joint_kinds=tuple(model.joint_kinds[i] for i in idx), lower=limits.lower[idx].copy(),
                         upper=limits.upper[idx].copy(), velocity_limit=limits.velocity[idx].copy(),
                         effort_limit=limits.effort[idx].copy(), joints=joints, flange=flange,
-                        carries="target" if eye_to_hand else "camera", order=order,
+                        carries="target" if result.moving == "target" else "camera", order=order,
                         urdf_joint_names=tuple(j.name for j in every),
                         joint_poses=joint_transforms(every, names, joints))
 
@@ -240,8 +242,8 @@ def mounted_poses(scenario, drawing: RobotDrawing) -> Array:  # type: ignore[no-
     """(K+1, 4, 4) what rides on the drawn flange, in the scene frame: the camera (flange eMc) or the
     target (flange eMo). Equal to the run's ``world_poses`` camera or target: the check that the robot
     is drawn where the run's camera or target is."""
-    robot = scenario.robot
-    mount = robot.eMo if drawing.carries == "target" else robot.eMc
+    config = platform_kind(scenario).robot(scenario)
+    mount = config.eMo if drawing.carries == "target" else config.eMc
     return drawing.flange @ mount
 
 

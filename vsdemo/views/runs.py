@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import inverse
 from ..targets import Target
 from .overlays import project_track, tracked_points
-from .poses import world_poses
-from .time_varying import moving_scene_poses
+from .poses import moving_part, scene_poses
 
 Array = np.ndarray
 
@@ -25,13 +25,13 @@ class RunDrawing:
     """A run's geometry for the drawing.
 
     ``wMc`` (K+1, 4, 4) the camera whose frustum is drawn (a rig's left camera), ``wMo`` the target;
-    ``path`` (K+1, 3) what moves (the camera, the target eye-to-hand, a rig's centre); ``track``
+    ``path`` (K+1, 3) what moves (the camera, the target before a fixed camera, a rig's centre); ``track``
     (K+1, P, 2) pixels and ``track_front`` (K+1, P) of the tracked points in that camera's image,
     ``desired_track`` (P, 2) at the goal; for a rig also ``right_track`` (its right image), ``lMr`` (the
     right camera in the left one's frame) and ``cameras`` (wMl, wMr); else None. A run whose target moves
-    (``[target_motion]``) is drawn in the target's start frame (``time_varying.moving_scene_poses``): ``wMo``
-    moves, ``target_path`` (K+1, 3) is the path of its tracked points' centre and ``goal`` (K+1, 4, 4) the
-    goal camera riding with it; else both None.
+    on its own (``Result.tracking``) is drawn in the target's start frame (``poses.scene_poses``):
+    ``wMo`` moves, ``target_path`` (K+1, 3) is the path of its tracked points' centre and ``goal``
+    (K+1, 4, 4) the goal camera riding with it; else both None.
     """
 
     wMc: Array
@@ -60,21 +60,17 @@ def run_drawing(scenario, result, target: Target) -> RunDrawing:  # type: ignore
     >>> drawing.track.shape, drawing.path.shape
     ((4, 4, 2), (4, 3))
     """
-    if scenario.stereo is not None:
+    if "stereo" in result.sections:  # a rig's run: its two cameras and its measured pixel pairs
         from .two_views import stereo_run_drawing
 
         return stereo_run_drawing(result)
-    # eye-in-hand: the camera moves round a still target; eye-to-hand: a fixed camera, a moving target
-    wMc, wMo = world_poses(scenario, result.cMo)
+    wMc, wMo = scene_poses(result)
     tracked = tracked_points(target)
     track, track_front = project_track(scenario.camera, result.cMo, tracked)
     desired_track = project_track(scenario.camera, scenario.cdMo[None], tracked)[0][0]
-    moving = moving_scene_poses(scenario, result)
-    if moving is not None:  # the target moves in the world: the camera follows it there
-        wMc, wMo, goal = moving
-        centre = tracked.mean(axis=0)
-        return RunDrawing(wMc=wMc, wMo=wMo, path=wMc[:, :3, 3].copy(), track=track, track_front=track_front,
-                          desired_track=desired_track, target_path=wMo[:, :3, :3] @ centre + wMo[:, :3, 3],
-                          goal=goal)
-    return RunDrawing(wMc=wMc, wMo=wMo, path=(wMo if scenario.camera_mount == "eye_to_hand" else wMc)[:, :3, 3],
-                      track=track, track_front=track_front, desired_track=desired_track)
+    target_path = goal = None
+    if result.tracking:  # the camera follows the target through the scene, the goal camera rides with it
+        target_path = wMo[:, :3, :3] @ tracked.mean(axis=0) + wMo[:, :3, 3]
+        goal = wMo @ inverse(scenario.cdMo)
+    return RunDrawing(wMc=wMc, wMo=wMo, path=moving_part(wMc, wMo, result.moving)[:, :3, 3].copy(), track=track,
+                      track_front=track_front, desired_track=desired_track, target_path=target_path, goal=goal)

@@ -3,15 +3,12 @@
 
 Plain numpy, computed once per run from a ``Result`` and its ``Scenario``:
 
-- ``scene_target_poses(scenario, result)``: a run with ``[target_motion]`` records the target's pose in
-  the world, ``series["target_pose"]`` (the world of a free camera is the target's start frame, with a
-  ``[robot]`` the robot's base frame). The scene is drawn in the target's *start* frame (as a fixed
-  target's scene is drawn in its frame, ``poses.world_poses``; the robot's base then sits at
-  ``robot.wMo^-1``, as ``robots.robot_drawing`` puts it), so the target in the scene is
-  ``sMo(t) = robot.wMo^-1 wMo(t)`` (``wMo(t)`` itself for a free camera) and the camera, which the run
-  records relative to the moving target, is ``sMc(t) = sMo(t) cMo(t)^-1``; the goal camera rides with
-  the target, ``sMo(t) cdMo^-1``.
-- ``planned_path(scenario, result)``: the planned reference of ``[planning]`` (the run's
+- a run whose target moves on its own (``Result.tracking``) is drawn in the target's *start* frame
+  (``poses.scene_poses``; the robot's base then sits at ``robot.wMo^-1``, as ``robots.robot_drawing``
+  puts it): the target in the scene is ``sMo(t)``, the camera ``sMc(t) = sMo(t) cMo(t)^-1`` and the goal
+  camera rides with the target, ``sMo(t) cdMo^-1``.
+- ``planned_path(scenario, result)``: the planned reference of a run that has one (its ``planning``
+  section: ``[planning]``; the run's
   ``Simulation(scenario).parts.reference``, a ``control.helix.HelixReference``): the reference features
   s*(t_k) at every measured time, their pixels (the planned image tracks), and the planned camera:
   the plan gives the goal in the start camera's frame i as a rotation R_d(s) and a translation scaled by
@@ -34,37 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..camera import transform_points
-from ..geometry import inverse, inverse_all
+from ..geometry import inverse_all
 from .overlays import overlay_camera, tracked_points
-from .poses import OVERVIEW_DIRECTION, world_poses
+from .poses import OVERVIEW_DIRECTION, moving_part, scene_poses, world_poses
 
 Array = np.ndarray
 
 #: samples of the planned camera path drawn in 3D (s from 0 to 1)
 PLAN_SAMPLES = 240
-
-
-def scene_target_poses(scenario, result) -> Array | None:  # type: ignore[no-untyped-def]
-    """(K+1, 4, 4) the moving target in the scene frame (the target's start frame), or None when the run's
-    target does not move (module docstring)."""
-    recorded = result.series.get("target_pose") if result.series else None
-    if recorded is None:
-        return None
-    recorded = np.asarray(recorded, dtype=float)
-    if scenario.robot is not None and scenario.camera_mount != "eye_to_hand":
-        return inverse(np.asarray(scenario.robot.wMo, dtype=float)) @ recorded
-    return recorded.copy()
-
-
-def moving_scene_poses(scenario, result) -> tuple[Array, Array, Array] | None:  # type: ignore[no-untyped-def]
-    """(sMc, sMo, goal) (K+1, 4, 4) each: the camera, the target and the goal camera in the scene frame of a
-    run whose target moves, or None when it does not."""
-    sMo = scene_target_poses(scenario, result)
-    if sMo is None:
-        return None
-    cMo = np.asarray(result.cMo, dtype=float)
-    sMo = sMo[:len(cMo)]
-    return sMo @ inverse_all(cMo), sMo, sMo @ inverse(np.asarray(scenario.cdMo, dtype=float))
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,7 +90,7 @@ def _plan_poses(plan, cMo_start: Array, distance: float, s: Array) -> Array:  # 
 
 
 def planned_path(scenario, result, reference=None) -> PlannedPath | None:  # type: ignore[no-untyped-def]
-    """The planned reference of a run with ``[planning]`` (module docstring), or None without one.
+    """The planned reference of a run with a ``planning`` section (module docstring), or None without one.
 
     >>> import vsdemo
     >>> from vsdemo.lessons import load_lesson
@@ -125,7 +99,7 @@ def planned_path(scenario, result, reference=None) -> PlannedPath | None:  # typ
     >>> bool(np.allclose(plan.end, np.linalg.inv(s.cdMo), atol=1e-9)), plan.track.shape[1:]
     (True, (4, 2))
     """
-    if scenario.planning is None:
+    if "planning" not in result.sections:
         return None
     reference = run_reference(scenario) if reference is None else reference
     times = np.asarray(result.t, dtype=float)
@@ -153,40 +127,34 @@ def planned_path(scenario, result, reference=None) -> PlannedPath | None:  # typ
     from ..control.helix import quintic
 
     s_at = np.array([quintic(float(t) / duration)[0] for t in times])
-    moving = moving_scene_poses(scenario, result)
-    eye_to_hand = scenario.camera_mount == "eye_to_hand"
-    moves = "target" if eye_to_hand else "camera"
+    moves = "target" if result.moving == "target" else "camera"
+    sMo = scene_poses(result)[1] if result.tracking else None
 
     def in_scene(cMo: Array, sMo: Array | None) -> Array:
-        if sMo is not None:  # the plan rides on the moving target: sMc = sMo(t) cMo_d^-1
+        if sMo is not None:  # the plan rides on the target along its path: sMc = sMo(t) cMo_d^-1
             return sMo @ inverse_all(cMo)
-        wMc, wMo = world_poses(scenario, cMo)
-        return wMo if eye_to_hand else wMc
+        return moving_part(*world_poses(scenario, cMo), result.moving)
 
-    at_times = _plan_poses(plan, cMo_start, distance, s_at)
-    sMo = None if moving is None else moving[1]
-    poses = in_scene(at_times, sMo)
-    if moving is None:
+    poses = in_scene(_plan_poses(plan, cMo_start, distance, s_at), sMo)
+    if sMo is None:
         dense = in_scene(_plan_poses(plan, cMo_start, distance, np.linspace(0.0, 1.0, PLAN_SAMPLES)), None)
         end = dense[-1]
     else:
         dense, end = poses, poses[-1]
-    report = {}
-    for make in getattr(result, "reports", ()) or ():
-        report.update(make(result, False))
     return PlannedPath(features=features, track=track, path=dense[:, :3, 3].copy(), poses=poses, moves=moves,
-                       end=end, distance=distance, readout=plan_words(report.get("planning"), distance),
-                       view_direction=helix_view_direction(scenario, plan, sMo))
+                       end=end, distance=distance, readout=plan_words(result.sections["planning"], distance),
+                       view_direction=helix_view_direction(scenario, plan, moves, sMo))
 
 
 #: how much of the overview's direction the view of a helix keeps (0: straight along the helix's axis)
 HELIX_VIEW_TILT = 0.5
 
 
-def helix_view_direction(scenario, plan, sMo: Array | None = None) -> Array | None:  # type: ignore[no-untyped-def]
+def helix_view_direction(scenario, plan, moves: str = "camera",  # type: ignore[no-untyped-def]
+                         sMo: Array | None = None) -> Array | None:
     """The direction the 3D view looks at a helix from (``PlannedPath.view_direction``), or None for a straight
-    plan (no axis to look along) or a plan that moves the target (eye-to-hand)."""
-    if plan.radius == 0.0 or scenario.camera_mount == "eye_to_hand":
+    plan (no axis to look along) or a plan that ``moves`` the "target" (before a fixed camera)."""
+    if plan.radius == 0.0 or moves == "target":
         return None
     wMi = np.linalg.inv(np.asarray(scenario.cMo, dtype=float))
     if sMo is not None:
@@ -200,16 +168,16 @@ def helix_view_direction(scenario, plan, sMo: Array | None = None) -> Array | No
     return None if abs(float(direction[1])) > 0.95 else direction
 
 
-def plan_words(planning: dict | None, distance: float) -> str:  # type: ignore[type-arg]
+def plan_words(section: dict | None, distance: float) -> str:  # type: ignore[type-arg]
     """The run's ``planning`` section in one paragraph (markdown)."""
-    if not planning:
+    if not section:
         return ""
-    axis = ", ".join(f"{v:.2f}" for v in planning["axis"])
-    kept = "stays in the image" if planning.get("in_view") else "leaves the image (no modification keeps it in)"
-    return (f"**Planned helix.** The camera turns {planning['angle_deg']:.1f}° about u = ({axis}) in "
-            f"{planning['duration']:g} s (quintic time law) while its origin climbs a helix about u: pitch "
-            f"{planning['pitch']:.3f}, radius {planning['radius']:.3f}, in units of the start's distance to the "
-            f"plane d_i = {distance:.3f} m; modification: {planning['modification']}; the planned image path "
+    axis = ", ".join(f"{v:.2f}" for v in section["axis"])
+    kept = "stays in the image" if section.get("in_view") else "leaves the image (no modification keeps it in)"
+    return (f"**Planned helix.** The camera turns {section['angle_deg']:.1f}° about u = ({axis}) in "
+            f"{section['duration']:g} s (quintic time law) while its origin climbs a helix about u: pitch "
+            f"{section['pitch']:.3f}, radius {section['radius']:.3f}, in units of the start's distance to the "
+            f"plane d_i = {distance:.3f} m; modification: {section['modification']}; the planned image path "
             f"{kept}. Dashed in the image: the planned tracks x_d(t); in 3D: the planned camera path and, as a "
             f"ghost, the planned camera now.")
 

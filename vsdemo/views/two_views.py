@@ -20,6 +20,7 @@ import numpy as np
 
 from ..camera import PinholeCamera, project_points, transform_points
 from ..geometry import inverse, inverse_all, thetau_from_rotation
+from ..robots.registry import rig_setup
 from ..vision.epipolar import epipolar_lines, epipoles, essential_from_pose, fundamental_from_essential
 from ..vision.homography import (PlanarMotion, decompose_homography_in_pixels, homography_dlt,
                                  homography_in_normalised, normalise_euclidean_homography, visible_solutions)
@@ -410,7 +411,7 @@ def stereo_frame(result, k: int, cameras: tuple[Array, Array] | None = None) -> 
 
     k = int(min(max(k, 0), len(result.features) - 1))
     s, s_star = np.asarray(result.features[k], dtype=float), np.asarray(result.desired_features, dtype=float)
-    setup = result.scenario.stereo
+    setup = rig_setup(result.scenario)
     point_w = np.asarray(result.scenario.target.position, dtype=float)
     true, nominal = setup.true_rig, setup.rig
     wMl, wMr = (poses[k] for poses in (cameras or stereo_world_cameras(result)))
@@ -446,15 +447,14 @@ def stereo_frame(result, k: int, cameras: tuple[Array, Array] | None = None) -> 
 def stereo_run_drawing(result):  # type: ignore[no-untyped-def]
     """A stereo run's ``RunDrawing``: the frustum is the true left camera (the right one hangs on it at
     lMr), the image tracks are the measured pixel pairs, the path the rig's centre."""
-    from .poses import world_poses
+    from .poses import scene_poses
     from .runs import RunDrawing
 
-    scenario = result.scenario
     cameras = stereo_world_cameras(result)
     track = result.features[:, None, :2]
-    return RunDrawing(wMc=cameras[0], wMo=world_poses(scenario, result.cMo)[1], path=result.camera_path,
+    return RunDrawing(wMc=cameras[0], wMo=scene_poses(result)[1], path=result.camera_path,
                       track=track, track_front=np.ones(track.shape[:2], dtype=bool),
                       desired_track=result.desired_features[None, :2], right_track=result.features[:, None, 2:],
-                      lMr=scenario.stereo.true_rig.lMr, cameras=cameras, renders=False,
+                      lMr=rig_setup(result.scenario).true_rig.lMr, cameras=cameras, renders=False,
                       why_not_rendered="the chain works on one camera's rendered image; a stereo rig's two images "
                                        "are drawn schematically")
