@@ -1,4 +1,4 @@
-"""The ``vsdemo`` command: serve | run | list | check | bench | sweep | find-local-minimum | stereo.
+"""The ``vsdemo`` command: serve | run | list | keys | check | bench | sweep | find-local-minimum | stereo.
 
 Exit codes: 0 when the command did its job (a run that ends ``diverged`` has
 still run), 2 with a one-line message when the input is invalid, 1 when the
@@ -284,14 +284,12 @@ def _summary(result, variant: str | None = None) -> str:
     if result.extra.get("lost_reason") and result.extra["lost_reason"] not in words:
         words += f" ({result.extra['lost_reason']})"
     translation, rotation = result.final_pose_error
-    if result.scenario.stereo is not None:
-        from .stereo import figures as study_figures
-
-        figures = study_figures(result)
-        secondary = f", {figures['omega_z_secondary']:.2g} rad/s during the secondary task" \
-            if result.scenario.stereo.has_secondary_task else ""
+    study = result.sections.get("stereo")  # a rig's run: the study's figures
+    if study is not None:
+        secondary = f", {study['omega_z_secondary']:.2g} rad/s during the secondary task" \
+            if study["secondary"] == "circle" else ""
         return (f"{title}: {words}; the point {translation * 1000:.3g} mm from its goal position; "
-                f"mean |omega_z| {figures['omega_z_positioning']:.2g} rad/s at the end of the positioning{secondary}")
+                f"mean |omega_z| {study['omega_z_positioning']:.2g} rad/s at the end of the positioning{secondary}")
     error = "" if "||e||" in status.headline else f"final ||e|| = {result.final_error_norm:.3g}; "
     return f"{title}: {words}; {error}final pose error {translation * 1000:.3g} mm, {rotation:.3g} deg"
 
@@ -343,6 +341,20 @@ def cmd_list(args: argparse.Namespace) -> int:
     for entry in entries:
         default = " (default)" if entry.name == DEFAULT_LESSON else ""
         print(f"{entry.name:{width}s}{entry.title}{default}")
+    return 0
+
+
+def cmd_keys(args: argparse.Namespace) -> int:
+    """Every scenario key (``vsdemo/scenario_keys.py``): a block per key grouped by table, a JSON list, or the
+    Markdown tables of README's scenario reference."""
+    from . import scenario_keys
+
+    if args.json:
+        print(json.dumps([scenario_keys.as_json(entry) for entry in scenario_keys.KEYS], indent=2))
+    elif args.markdown:
+        print(scenario_keys.readme_blocks(), end="")
+    else:
+        print(scenario_keys.text(), end="")
     return 0
 
 
@@ -404,6 +416,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_find_local_minimum(args: argparse.Namespace) -> int:
+    from .robots.registry import rig_setup
     from .search import find_local_minima, starts_in_view, summary
     from .sweep import ProgressBar
 
@@ -411,7 +424,7 @@ def cmd_find_local_minimum(args: argparse.Namespace) -> int:
         base, _ = _load(args)
     except ValueError as error:
         return _fail(str(error))
-    if base.stereo is not None:
+    if rig_setup(base) is not None:
         return _fail(f'{base.source}: camera.model = "stereo": find-local-minimum searches the starts of a '
                      "single-camera IBVS run; use vsdemo stereo for the stereo laws")
     if args.trials < 1:
@@ -571,6 +584,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("list", help="list the lessons")
     p.set_defaults(run=cmd_list)
+
+    p = sub.add_parser("keys", help="every scenario key: type, default, allowed values, unit, when it applies")
+    shown = p.add_mutually_exclusive_group()
+    shown.add_argument("--json", action="store_true", help="a JSON list, one object per key")
+    shown.add_argument("--markdown", action="store_true", help="the tables of README's scenario reference")
+    p.set_defaults(run=cmd_keys)
 
     p = sub.add_parser("check", help="validate scenario files without running them")
     p.add_argument("files", nargs="+", metavar="FILE")

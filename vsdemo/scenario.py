@@ -1,7 +1,10 @@
 """Scenario files: TOML -> validated, frozen dataclasses.
 
-Every key of a scenario is read here and nowhere else; README.md's reference
-section documents each one. A wrong key, type or value raises ``ScenarioError``
+Every key of a scenario is read here and nowhere else, as its entry in the
+table of keys says (``vsdemo/scenario_keys.py``: type, default, range or
+choices, unit; README's reference is made from it); the checks across keys (a
+pose in front of the camera, distinct points) are the code below. A wrong key,
+type or value raises ``ScenarioError``
 whose message is one line naming the file, the key, the value and what is
 allowed, e.g.::
 
@@ -18,7 +21,7 @@ import math
 import re
 import sys
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -35,24 +38,14 @@ from .limits import (MAX_MEASURED_IMAGE_PIXELS, MAX_MEASURED_PIXEL_ITERATIONS, M
 from . import stereo, targets
 from .targets import Target
 
-LAWS = ("ibvs", "pbvs", "2.5d")
-CAMERA_MODELS = ("pinhole", "unified", "stereo")
-#: the seven laws of the stereo study (vsdemo/stereo.py), the control.law values of camera.model = "stereo"
-STEREO_LAWS = tuple(stereo.LAWS)
-#: how a stereo law inverts its L: at the rank L has by construction, or the plain Moore-Penrose L^+
-STEREO_INVERSES = ("design_rank", "plain")
-SECONDARY_KINDS = ("none", "circle")
-#: the secondary tasks of a single camera (course 001, "Hybrid tasks"): a constant camera twist to follow,
-#: or the gradient of a joint-limit cost (a robot's)
-TASK_SECONDARY_KINDS = ("trajectory", "joint_limits")
-#: what a two-view lesson shows besides the run ([lesson] show): the epipolar geometry of the goal and the
-#: current views, the candidate decompositions of their homography as ghost cameras, or the target's
-#: points triangulated from them
-LESSON_VIEWS = ("epipolar", "homography", "triangulation")
-#: what else a lesson may ask the app to draw from the start ([lesson] show): the virtual link at the goal
-LESSON_DRAWINGS = ("virtual_link",)
-CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
-TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
+# the choices of the keys, from the table of keys; imported from here by the modules that read them
+from .scenario_keys import (BROYDEN_STARTS, CAMERA_MODELS, CAMERA_MOUNTS, DAMPINGS, HELIX_MODIFICATIONS, LAWS,
+                            LEARNED_MATRICES, LESSON_CONTROL_KEYS, LESSON_DRAWINGS, LESSON_VIEWS, MAX_GAIN,
+                            MAX_TORQUE_GAIN, MEASURED_POSES, MEASUREMENT_SOURCES, PBVS_ROTATIONS, PBVS_TRANSLATIONS,
+                            PLANNINGS, POSE_METHODS, ROBOT_CONTROLS, SECONDARY_KINDS, STEREO_FEATURES,
+                            STEREO_INVERSES, STEREO_LAWS, STOP_REASONS, TARGET_KINDS, TARGET_MOTIONS,
+                            TASK_SECONDARY_KINDS, TORQUE_UPDATES, TRACKINGS, Key, hybrid_scheme, keys, read_by, spec)
+
 _POINT_TARGETS = ("square", "points", "polygon")
 # The single-camera feature types are the registry's (vsdemo/features/registry.py); validation asks it when
 # a scenario loads, so that a type registered at run time is accepted too. The tables below are its view
@@ -60,42 +53,11 @@ _POINT_TARGETS = ("square", "points", "polygon")
 #: the IBVS feature types and the target kinds each one can be computed from
 FEATURE_TARGETS = {name: entry.targets for name, entry in FEATURE_TYPES.items()}
 IBVS_FEATURES = tuple(FEATURE_TARGETS)
-#: the feature of camera.model = "stereo": the raw pixel pair (u_l, v_l, u_r, v_r) of one point (stereo study)
-STEREO_FEATURES = ("stereo_point",)
 #: the default feature type of each target kind
 DEFAULT_FEATURES = {**{kind: default_for(kind) for kind in TARGET_KINDS if default_for(kind) is not None},
                     "point": STEREO_FEATURES[0]}
-BROYDEN_STARTS = ("desired", "learned")
 #: feature types measured from the target's image points (pixel noise and calibration error act on them)
 IMAGE_MEASURED = tuple(name for name, entry in FEATURE_TYPES.items() if entry.measured_in_image)
-LEARNED_MATRICES = ("L", "pseudo_inverse")
-PBVS_TRANSLATIONS = ("cdtc", "cto")
-#: theta-u of cdRc or cRcd, or the Euler angles (roll-pitch-yaw) the notes' PBVS error uses
-PBVS_ROTATIONS = ("cdRc", "cRcd", "euler_cdRc", "euler_cRcd")
-STOP_REASONS = ("converged", "max_iterations", "diverged", "out_of_view", "behind_camera", "singular",
-                "features_lost", "joint_limit")
-MEASUREMENT_SOURCES = ("projection", "image")
-#: how a robot is driven: its joint velocities (resolved-velocity control, an ideal positioning device) or
-#: its joint torques (PD with gravity compensation on its dynamic model), lecture notes 000
-ROBOT_CONTROLS = ("velocity", "torque")
-#: when the torque law's joint terms are evaluated (vsdemo/robots/arm.py)
-TORQUE_UPDATES = ("servo", "sample")
-#: the planned references (vsdemo/control/helix.py) and the helix's modifications
-PLANNINGS = ("helix",)
-HELIX_MODIFICATIONS = ("none", "mirror", "reverse", "mirror+reverse", "auto")
-#: how the law tracks a moving target (vsdemo/control/tracking.py)
-TRACKINGS = ("none", "pi", "feedforward", "kalman")
-#: how a target moves (vsdemo/robots/moving_target.py)
-TARGET_MOTIONS = ("constant", "sinusoid", "circle")
-#: the derivative term of the torque-level law: -W^T K_D W q_dot ("task") or -K_D q_dot ("joint")
-DAMPINGS = ("task", "joint")
-#: the largest gain of a velocity law (1/s) and of a torque law (K_P, K_D)
-MAX_GAIN, MAX_TORQUE_GAIN = 100.0, 1e6
-#: where the 3D part of PBVS and 2.5D comes from: the true pose, the pose estimated from the image points,
-#: or (2.5D: the notes' hybrid scheme) the homography from the goal image to the current one
-MEASURED_POSES = ("true", "estimated", "goal_homography")
-#: pose estimation methods (vsdemo/vision/pose.py)
-POSE_METHODS = ("homography", "dlt", "iterative", "opencv_iterative", "opencv_ippe", "two_points")
 #: feature types that can be measured on the rendered image (from the dots at the target points)
 IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items() if entry.on_rendered_image)
 
@@ -433,6 +395,10 @@ def _show(value: Any) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
+#: ``_Table.get`` without a default: the entry's
+_TABLE_DEFAULT = object()
+
+
 class _Table:
     """One TOML table being read: typed getters that raise ScenarioError, and a check for unknown keys."""
 
@@ -461,6 +427,31 @@ class _Table:
         self.read.add(key)
         return self.data.get(key, default)
 
+    def spec(self, key: str, stereo: bool = False) -> Key:
+        """The entry of ``key`` in the table of scenario keys (``vsdemo/scenario_keys.py``); a variant's keys
+        are those of ``lesson.variants``."""
+        return spec(re.sub(r"\[\d+\]", "", self.key(key)), stereo)
+
+    def get(self, key: str, default: Any = _TABLE_DEFAULT, stereo: bool = False) -> Any:
+        """``key`` read as its entry says (its type, range or choices, unit and default; a stereo rig's entry
+        with ``stereo``); ``default`` replaces the entry's where it is computed (the image centre)."""
+        entry = self.spec(key, stereo)
+        default = entry.default if default is _TABLE_DEFAULT else default
+        if entry.type == "number":
+            return self.number(key, default, check=entry.accepts if entry.bounded else None, allowed=entry.allowed,
+                               unit=entry.unit)
+        if entry.type == "integer":
+            return self.integer(key, default, low=int(entry.low), high=int(entry.high))
+        if entry.type == "choice":
+            return self.choice(key, default, entry.choices)
+        if entry.type == "boolean":
+            return self.boolean(key, default)
+        if entry.type == "string":
+            return self.text(key, default)
+        if entry.type == "vector":
+            return self.vector(key, default, entry.length, entry.what)
+        raise TypeError(f"{entry.key}: a {entry.type} is read by code of its own")
+
     def number(self, key: str, default: float | None, *, check: Callable[[float], bool] | None = None,
                allowed: str = "a number", unit: str = "") -> float | None:
         value = self.raw(key, default)
@@ -472,11 +463,6 @@ class _Table:
         if check is not None and not check(float(value)):
             raise self.fail(key, f"must be {allowed}{unit}")
         return float(value)
-
-    def positive(self, key: str, default: float | None, unit: str = "", upper: float | None = None) -> float | None:
-        if upper is None:
-            return self.number(key, default, check=lambda v: v > 0, allowed="> 0", unit=unit)
-        return self.number(key, default, check=lambda v: 0 < v <= upper, allowed=f"> 0 and <= {upper:g}", unit=unit)
 
     def integer(self, key: str, default: int, *, low: int, high: int) -> int:
         value = self.raw(key, default)
@@ -558,27 +544,23 @@ class _Table:
 
 def _camera(t: _Table) -> tuple[PinholeCamera, str, tuple[float, ...], stereo.StereoRig | None]:
     """[camera]: the camera (the nominal left one of a stereo rig), its mount, its extrinsic error, the rig."""
-    mount = t.choice("mount", "eye_in_hand", CAMERA_MOUNTS)
-    extrinsic_error = t.vector("extrinsic_error_deg", [0.0, 0.0, 0.0], 3, "theta-u of the camera orientation "
-                               "error, degrees")
+    mount = t.get("mount")
+    extrinsic_error = t.get("extrinsic_error_deg")
     if mount != "eye_to_hand" and t.has("extrinsic_error_deg"):
         raise t.fail("extrinsic_error_deg", 'applies to mount = "eye_to_hand" only')
-    width = t.integer("width", 640, low=16, high=8192)
-    height = t.integer("height", 480, low=16, high=8192)
-    model = t.choice("model", "pinhole", CAMERA_MODELS)
+    width, height, model = t.get("width"), t.get("height"), t.get("model")
     if model == "unified":
         if not t.has("xi"):
             raise ScenarioError(t.source, t.key("xi"), 'is required with model = "unified": the mirror parameter, '
                                                       "> 0 and <= 1 (1: parabolic mirror)")
-        xi = t.number("xi", None, check=lambda v: 0 < v <= 1, allowed="> 0 and <= 1")
+        xi = t.get("xi")
     else:
         if t.has("xi"):
             raise t.fail("xi", 'applies to model = "unified" only')
         xi = 0.0
     camera = PinholeCamera(
         width=width, height=height,
-        fx=t.positive("fx", 800.0, "pixels"), fy=t.positive("fy", 800.0, "pixels"),
-        cx=t.number("cx", 0.5 * width, unit="pixels"), cy=t.number("cy", 0.5 * height, unit="pixels"),
+        fx=t.get("fx"), fy=t.get("fy"), cx=t.get("cx", 0.5 * width), cy=t.get("cy", 0.5 * height),
         xi=xi,
     )
     rig = None
@@ -600,9 +582,7 @@ def _stereo_rig(t: _Table, shared: PinholeCamera) -> stereo.StereoRig:
     if not t.has("baseline"):
         raise ScenarioError(t.source, t.key("baseline"), 'is required with model = "stereo": the distance between '
                                                         "the optical centres, m (the stereo study: 0.118)")
-    baseline = t.positive("baseline", None, "m", upper=10.0)
-    eMrig = t.vector("eMrig", [0.0] * 6, 6, "the rig in the end-effector frame, [tx, ty, tz, tux, tuy, tuz] in metres "
-                     "and degrees")
+    baseline, eMrig = t.get("baseline"), t.get("eMrig")
     cameras = []
     for side in ("left", "right"):
         table = t.table(side)
@@ -611,8 +591,8 @@ def _stereo_rig(t: _Table, shared: PinholeCamera) -> stereo.StereoRig:
             continue
         cameras.append(PinholeCamera(
             width=shared.width, height=shared.height,
-            fx=table.positive("fx", shared.fx, "pixels"), fy=table.positive("fy", shared.fy, "pixels"),
-            cx=table.number("cx", shared.cx, unit="pixels"), cy=table.number("cy", shared.cy, unit="pixels")))
+            fx=table.get("fx", shared.fx), fy=table.get("fy", shared.fy), cx=table.get("cx", shared.cx),
+            cy=table.get("cy", shared.cy)))
         table.finish()
     return stereo.StereoRig(left=cameras[0], right=cameras[1], baseline=baseline, eMrig=pose_from_vector(eMrig))
 
@@ -624,27 +604,26 @@ def _stereo_error(t: _Table, rig: stereo.StereoRig) -> stereo.CalibrationError:
             raise t.fail(key, 'is for a single camera; a stereo rig takes left_focal_scale, right_focal_scale, '
                               "left_principal_offset, right_principal_offset, left_misalignment_deg, "
                               "right_misalignment_deg, baseline_error")
-    misalignment = "theta-u rotation of the camera about its optical centre, degrees"
 
     def scales(key: str) -> tuple[float, float]:
-        value = t.vector(key, [1.0, 1.0], 2, "[Fu, Fv] scale factors of the true focal lengths")
+        value = t.get(key)
         if not all(0.1 <= v <= 10 for v in value):
             raise t.fail(key, "each scale must be from 0.1 to 10")
         return value  # type: ignore[return-value]
 
     def offsets(key: str) -> tuple[float, float]:
-        value = t.vector(key, [0.0, 0.0], 2, "[du0, dv0] pixels")
+        value = t.get(key)
         if abs(value[0]) > rig.left.width or abs(value[1]) > rig.left.height:
             raise t.fail(key, f"must stay within the image size: |du0| <= {rig.left.width}, |dv0| <= "
                               f"{rig.left.height} pixels")
         return value  # type: ignore[return-value]
 
-    baseline_error = t.number("baseline_error", 0.0, unit="m")
+    baseline_error = t.get("baseline_error")
     if rig.baseline + baseline_error <= 0:
         raise t.fail("baseline_error", f"must be > -{rig.baseline:g} (the true baseline must stay positive)")
     error = stereo.CalibrationError(
-        left_misalignment=stereo.degrees(t.vector("left_misalignment_deg", [0.0] * 3, 3, misalignment)),
-        right_misalignment=stereo.degrees(t.vector("right_misalignment_deg", [0.0] * 3, 3, misalignment)),
+        left_misalignment=stereo.degrees(t.get("left_misalignment_deg")),
+        right_misalignment=stereo.degrees(t.get("right_misalignment_deg")),
         left_focal_scale=scales("left_focal_scale"), right_focal_scale=scales("right_focal_scale"),
         left_principal_offset=offsets("left_principal_offset"), right_principal_offset=offsets("right_principal_offset"),
         baseline_error=baseline_error,
@@ -676,18 +655,14 @@ def scaled_stereo_error(table: Mapping[str, Any], factor: float) -> dict[str, An
 
 def _secondary(t: _Table, control: ControlConfig) -> SecondaryConfig:
     """[secondary]: the circular motion of the stereo study, from ``start_iteration`` to the end of the run."""
-    s = SecondaryConfig()
-    kind = t.choice("kind", "circle", SECONDARY_KINDS)
-    start = t.integer("start_iteration", s.start_iteration, low=1, high=1_000_000)
+    kind = t.get("kind", stereo=True)
+    start = t.get("start_iteration", stereo=True)
     if kind == "circle" and start >= control.max_iterations:
         raise t.fail("start_iteration", f"must be below control.max_iterations = {control.max_iterations} "
                                         "(the run lasts max_iterations steps)")
     config = SecondaryConfig(
         kind=kind, start_iteration=start,
-        amplitude=t.positive("amplitude", s.amplitude, "m", upper=100.0),
-        omega_deg=t.number("omega_deg", s.omega_deg, check=lambda v: 0 < abs(v) <= 3600,
-                           allowed="non-zero and at most 3600 in size", unit="deg/s"),
-        gain=t.positive("gain", s.gain, "1/s", upper=100.0),
+        amplitude=t.get("amplitude"), omega_deg=t.get("omega_deg"), gain=t.get("gain", stereo=True),
     )
     t.finish()
     return config
@@ -699,22 +674,21 @@ def _task_secondary(t: _Table, control: ControlConfig, robot: "RobotConfig | Non
     if t.data.get("kind") in SECONDARY_KINDS:
         raise t.fail("kind", 'is the stereo study\'s secondary task, for camera.model = "stereo" only; a single '
                              'camera takes "trajectory" or "joint_limits"')
-    kind = t.choice("kind", "trajectory", TASK_SECONDARY_KINDS)
+    kind = t.get("kind")
     if kind == "joint_limits" and robot is None:
         raise t.fail("kind", 'needs a [robot]: the joint limits are those of its URDF')
-    start = t.integer("start_iteration", 0, low=0, high=1_000_000)
+    start = t.get("start_iteration")
     if start >= control.max_iterations:
         raise t.fail("start_iteration", f"must be below control.max_iterations = {control.max_iterations}")
     velocity = (0.0,) * 6
     if kind == "trajectory":
-        raw = t.vector("velocity", None, 6, "the camera twist to follow: vx, vy, vz (m/s), wx, wy, wz (deg/s)")
+        raw = t.get("velocity")
         velocity = raw[:3] + tuple(math.radians(w) for w in raw[3:])
         if not any(velocity):
             raise t.fail("velocity", "is zero: there is no motion to follow")
     elif t.has("velocity"):
         raise t.fail("velocity", 'applies to kind = "trajectory"')
-    config = SecondaryConfig(kind=kind, start_iteration=start, gain=t.positive("gain", 1.0, "1/s", upper=100.0),
-                             velocity=velocity)
+    config = SecondaryConfig(kind=kind, start_iteration=start, gain=t.get("gain"), velocity=velocity)
     t.finish()
     return config
 
@@ -759,21 +733,22 @@ def _at_most(t: _Table, key: str, count: int, what: str) -> None:
                                                   f"(vsdemo.limits.MAX_TARGET_POINTS): use fewer {what}")
 
 
-def _nonzero(t: _Table, key: str, default: Vector3) -> Vector3:
-    v = t.vector(key, list(default), 3, "[x, y, z]")
+def _nonzero(t: _Table, key: str, default: Vector3 | None = None) -> Vector3:
+    """A non-zero [x, y, z] (its entry's default unless ``default``)."""
+    v = t.get(key) if default is None else t.get(key, list(default))
     if np.linalg.norm(v) < 1e-12:
         raise t.fail(key, "must be a non-zero vector")
     return v
 
 
 def _target(t: _Table) -> TargetConfig:
-    kind = t.choice("kind", "square", TARGET_KINDS)
+    kind = t.get("kind")
     if kind == "point":
-        position = t.vector("position", [0.0, 0.0, 0.0], 3, "[x, y, z] metres")
+        position = t.get("position")
         t.finish()
         return TargetConfig(kind=kind, position=position)
     if kind == "square":
-        size = t.positive("size", 0.2, "m", upper=100.0)
+        size = t.get("size")
         t.finish()
         return TargetConfig(kind=kind, size=size)
     if kind in ("points", "polygon"):
@@ -804,19 +779,17 @@ def _target(t: _Table) -> TargetConfig:
         return TargetConfig(kind=kind, lines=tuple(tuple(float(c) for c in row) for row in value))
     if not t.has("radius"):
         raise ScenarioError(t.source, t.key("radius"), f'is required with kind = "{kind}" (m)')
-    radius = t.positive("radius", None, "m", upper=100.0)
+    radius = t.get("radius")
     if kind == "circle":
-        config = TargetConfig(kind=kind, radius=radius, center=t.vector("center", [0.0, 0.0, 0.0], 3, "[x, y, z] m"),
-                              normal=_nonzero(t, "normal", (0.0, 0.0, 1.0)))
+        config = TargetConfig(kind=kind, radius=radius, center=t.get("center"), normal=_nonzero(t, "normal"))
     elif kind == "sphere":
-        config = TargetConfig(kind=kind, radius=radius, center=t.vector("center", [0.0, 0.0, 0.0], 3, "[x, y, z] m"))
+        config = TargetConfig(kind=kind, radius=radius, center=t.get("center"))
     else:
         for key in ("point", "direction"):
             if not t.has(key):
                 raise ScenarioError(t.source, t.key(key), 'is required with kind = "cylinder": [x, y, z]')
-        config = TargetConfig(kind=kind, radius=radius, center=t.vector("point", None, 3, "[x, y, z] m"),
-                              direction=_nonzero(t, "direction", (0.0, 1.0, 0.0)),
-                              length=t.positive("length", 0.5, "m", upper=100.0))
+        config = TargetConfig(kind=kind, radius=radius, center=t.get("point"), direction=_nonzero(t, "direction"),
+                              length=t.get("length"))
     t.finish()
     return config
 
@@ -873,8 +846,9 @@ def _pose_or_joints(t: _Table, key: str, robot: RobotConfig | None, joints_key: 
             raise t.fail(key, f"and robot.{joints_key} both give the {t.name}: keep one")
         value = tuple(float(v) for v in pose_to_vector(robot_camera_pose(robot, q)))
     else:
-        value = t.vector(key, None, 6, "[tx, ty, tz, tux, tuy, tuz] in metres and degrees"
-                         + (f", or robot.{joints_key}" if robot is not None else ""))
+        entry = t.spec(key)
+        value = t.vector(key, entry.default, entry.length,
+                         entry.what + (f", or robot.{joints_key}" if robot is not None else ""))
     t.finish()
     return value
 
@@ -914,7 +888,7 @@ def _robot(t: _Table, mount: str) -> RobotConfig:
         model = RobotModel(path)
     except RobotError as error:
         raise t.fail("model", str(error)) from None
-    control = t.choice("control", "velocity", ROBOT_CONTROLS)
+    control = t.get("control")
     if mount == "eye_in_hand":
         for key in ("wMc", "eMo"):
             if t.has(key):
@@ -951,8 +925,7 @@ def _robot(t: _Table, mount: str) -> RobotConfig:
         return q
 
     q_seed, q_start, q_goal = joints("q_seed", False), joints("q_start", True), joints("q_goal", True)
-    step = t.positive("integration_step", 1e-3, "s", upper=0.01)
-    torque_update = t.choice("torque_update", "servo", TORQUE_UPDATES)
+    step, torque_update = t.get("integration_step"), t.get("torque_update")
     for key in ("integration_step", "torque_update"):
         if control != "torque" and t.has(key):
             raise t.fail(key, 'applies to control = "torque" (the dynamic model is integrated)')
@@ -966,12 +939,8 @@ def _robot(t: _Table, mount: str) -> RobotConfig:
 
 def _planning(t: _Table, control: ControlConfig, features: str, target: TargetConfig) -> PlanningConfig:
     """[planning]: a planned reference for IBVS on the points of a planar target."""
-    kind = t.choice("kind", "helix", PLANNINGS)
-    config = PlanningConfig(
-        kind=kind, duration=t.positive("duration", 10.0, "s, the quintic time law's t_f", upper=1e4),
-        modification=t.choice("modification", "auto", HELIX_MODIFICATIONS),
-        auxiliary=t.vector("auxiliary", [0.05, 0.0, 0.0, 0.0, 0.0, 0.0], 6,
-                           "the auxiliary view's offset from the start camera, [tx, ty, tz, tux, tuy, tuz] m, deg"))
+    config = PlanningConfig(kind=t.get("kind"), duration=t.get("duration"), modification=t.get("modification"),
+                            auxiliary=t.get("auxiliary"))
     if control.law != "ibvs" or features != "points":
         raise t.fail("kind", 'plans the image path of law "ibvs" with features.type = "points"')
     if target.kind not in ("square", "polygon"):
@@ -989,7 +958,7 @@ def _planning(t: _Table, control: ControlConfig, features: str, target: TargetCo
 
 def _tracking(t: _Table) -> str:
     """control.tracking, and the keys that only one tracking setting reads."""
-    tracking = t.choice("tracking", "none", TRACKINGS)
+    tracking = t.get("tracking")
     for key, needs in (("integral_gain", "pi"), ("kalman_process_noise", "kalman"),
                        ("kalman_measurement_noise", "kalman")):
         if t.has(key) and tracking != needs:
@@ -1005,24 +974,24 @@ def _target_motion(t: _Table) -> "TargetMotion":
     if kind not in TARGET_MOTIONS:
         raise t.fail("kind", "is required: " + ", ".join(f'"{k}"' for k in TARGET_MOTIONS)) if kind is None \
             else t.fail("kind", "allowed: " + ", ".join(f'"{k}"' for k in TARGET_MOTIONS))
-    start_time = t.number("start_time", 0.0, check=lambda v: v >= 0, allowed=">= 0", unit="s")
+    start_time = t.get("start_time")
     used = {"constant": ("velocity",), "sinusoid": ("axis", "amplitude", "period"),
             "circle": ("axis", "radius", "period")}[kind]
     for key in ("velocity", "axis", "amplitude", "radius", "period"):
         if t.has(key) and key not in used:
             raise t.fail(key, f'does not apply to kind = "{kind}" (it takes {", ".join(used)})')
     if kind == "constant":
-        v = t.vector("velocity", None, 6, "the target's twist in the world: vx, vy, vz (m/s), wx, wy, wz (deg/s)")
+        v = t.get("velocity")
         motion = TargetMotion(kind, twist=v[:3] + tuple(math.radians(w) for w in v[3:]), start_time=start_time)
     else:
         axis = _nonzero(t, "axis", (1.0, 0.0, 0.0) if kind == "sinusoid" else (0.0, 0.0, 1.0))
-        period = t.positive("period", None, "s") if t.has("period") else None
+        period = t.get("period")
         if period is None:
             raise ScenarioError(t.source, t.key("period"), f'is required with kind = "{kind}": > 0 s')
         size_key = "amplitude" if kind == "sinusoid" else "radius"
         if not t.has(size_key):
             raise ScenarioError(t.source, t.key(size_key), f'is required with kind = "{kind}": > 0 m')
-        size = t.positive(size_key, None, "m", upper=100.0)
+        size = t.get(size_key)
         motion = TargetMotion(kind, axis=axis, period=period, start_time=start_time,
                               **{size_key: size})
     t.finish()
@@ -1031,7 +1000,7 @@ def _target_motion(t: _Table) -> "TargetMotion":
 
 def _control(t: _Table, stereo_rig: bool = False, torque: bool = False) -> ControlConfig:
     c = ControlConfig()
-    law = t.choice("law", STEREO_LAWS[0], STEREO_LAWS) if stereo_rig else t.choice("law", c.law, LAWS)
+    law = t.get("law", stereo=stereo_rig)
     if stereo_rig and t.has("gain") and t.data["gain"] == "adaptive":
         raise t.fail("gain", "the stereo laws take a constant gain: a number > 0 and <= 100 (1/s)")
     if stereo_rig and t.has("adaptive_gain"):
@@ -1041,9 +1010,7 @@ def _control(t: _Table, stereo_rig: bool = False, torque: bool = False) -> Contr
     # a single camera's as_printed is the notes' hybrid scheme's, said in the notes when the law does not use it
     if t.has("as_printed") and stereo_rig and law != "point_2d_z_direct":
         raise t.fail("as_printed", f'applies to law "point_2d_z_direct" only; law is "{law}"')
-    interaction = t.choice("interaction", c.interaction, INTERACTIONS)
-    depth = t.choice("depth", c.depth, DEPTHS)
-    depth_value = t.positive("depth_value", c.depth_value, "m", upper=1000.0)
+    interaction, depth, depth_value = t.get("interaction"), t.get("depth"), t.get("depth_value")
     adaptive_table = t.table("adaptive_gain")
     wants_adaptive = t.has("gain") and t.data["gain"] == "adaptive"
     if adaptive_table is not None and t.has("gain") and not wants_adaptive:
@@ -1062,11 +1029,11 @@ def _control(t: _Table, stereo_rig: bool = False, torque: bool = False) -> Contr
     elif isinstance(t.data.get("gain"), list) and not stereo_rig:
         gain, gain_matrix = _gains(t, "gain", MAX_TORQUE_GAIN if torque else MAX_GAIN,
                                    "K_P" if torque else "1/s")
-    else:
-        gain = t.number("gain", c.gain, check=lambda v: 0 < v <= (MAX_TORQUE_GAIN if torque else MAX_GAIN),
-                        allowed=f'> 0 and <= {MAX_TORQUE_GAIN if torque else MAX_GAIN:g}'
-                                + ('' if torque else ', "adaptive", or a list (a diagonal gain matrix)'),
-                        unit="K_P" if torque else "1/s")
+    elif torque:  # K_P of the PD law: the range of K_D
+        gain = t.number("gain", c.gain, check=t.spec("derivative_gain").accepts,
+                        allowed=f"> 0 and <= {MAX_TORQUE_GAIN:g}", unit="K_P")
+    else:  # the single camera's words, which name the forms a stereo rig refuses above
+        gain = t.get("gain")
     derivative_gain = None
     if torque:
         if not t.has("derivative_gain"):
@@ -1079,55 +1046,25 @@ def _control(t: _Table, stereo_rig: bool = False, torque: bool = False) -> Contr
         raise t.fail(key, 'applies to robot.control = "torque" only (the PD law with gravity compensation)')
     adaptive = None
     if adaptive_table is not None:
-        a = AdaptiveGainConfig()
-        at_zero = adaptive_table.positive("at_zero", a.at_zero, "1/s", upper=100.0)
-        at_infinity = adaptive_table.positive("at_infinity", a.at_infinity, "1/s", upper=100.0)
-        slope = adaptive_table.positive("slope_at_zero", a.slope_at_zero)
+        at_zero, at_infinity = adaptive_table.get("at_zero"), adaptive_table.get("at_infinity")
+        slope = adaptive_table.get("slope_at_zero")
         if not at_zero > at_infinity:
             raise adaptive_table.fail("at_zero", f"must be greater than at_infinity = {at_infinity:g}")
         adaptive_table.finish()
         adaptive = AdaptiveGainConfig(at_zero, at_infinity, slope)
-    config = ControlConfig(
-        law=law, interaction=interaction, depth=depth, depth_value=depth_value, gain=gain,
-        depth_adaptation=t.number("depth_adaptation", c.depth_adaptation, check=lambda v: 0 < v < 2,
-                                  allowed="> 0 and < 2 (the fraction of the residual corrected per period)"),
-        gain_matrix=gain_matrix, derivative_gain=derivative_gain, damping=t.choice("damping", c.damping, DAMPINGS),
-        tracking=_tracking(t),
-        integral_gain=t.positive("integral_gain", c.integral_gain, "1/s", upper=100.0),
-        kalman_process_noise=t.positive("kalman_process_noise", c.kalman_process_noise, "units of e per s^2"),
-        kalman_measurement_noise=t.positive("kalman_measurement_noise", None, "units of e"),
-        adaptive_gain=adaptive,
-        continuous=t.boolean("continuous", c.continuous),
-        mu=t.positive("mu", c.mu, "1/s", upper=1000.0),
-        dt=t.positive("dt", c.dt, "s", upper=1.0),
-        max_iterations=t.integer("max_iterations", c.max_iterations, low=1, high=1_000_000),
-        tolerance=t.positive("tolerance", c.tolerance),
-        pbvs_translation=t.choice("pbvs_translation", c.pbvs_translation, PBVS_TRANSLATIONS),
-        pbvs_rotation=t.choice("pbvs_rotation", c.pbvs_rotation, PBVS_ROTATIONS),
-        max_linear_speed=t.positive("max_linear_speed", None, "m/s"),
-        max_angular_speed_deg=t.positive("max_angular_speed_deg", None, "deg/s"),
-        stop_out_of_view=t.boolean("stop_out_of_view", c.stop_out_of_view),
-        max_condition=t.number("max_condition", c.max_condition, check=lambda v: v > 1, allowed="> 1"),
-        learned_samples=t.integer("learned_samples", c.learned_samples, low=6, high=10000),
-        learned_step=t.positive("learned_step", c.learned_step, "m and rad", upper=0.5),
-        learned_matrix=t.choice("learned_matrix", c.learned_matrix, LEARNED_MATRICES),
-        learned_seed=t.integer("learned_seed", c.learned_seed, low=0, high=2**32 - 1),
-        broyden_alpha=t.number("broyden_alpha", c.broyden_alpha, check=lambda v: 0 < v <= 1,
-                               allowed="> 0 and <= 1"),
-        broyden_start=t.choice("broyden_start", c.broyden_start, BROYDEN_STARTS),
-        inverse=t.choice("inverse", c.inverse, STEREO_INVERSES),
-        as_printed=t.boolean("as_printed", c.as_printed),
-        hybrid_rotation=t.choice("hybrid_rotation", c.hybrid_rotation, HYBRID_ROTATIONS),
-        hybrid_point=t.integer("hybrid_point", c.hybrid_point, low=1, high=100_000),
-        hybrid_desired_depth=t.positive("hybrid_desired_depth", None, "m", upper=1000.0),
-    )
+    values = {"law": law, "interaction": interaction, "depth": depth, "depth_value": depth_value, "gain": gain,
+              "derivative_gain": derivative_gain, "adaptive_gain": adaptive}
+    for name in dict.fromkeys(entry.name for entry in keys("control")):  # the others, in the table's order
+        if name not in values:
+            values[name] = _tracking(t) if name == "tracking" else t.get(name)
+    config = ControlConfig(**values, gain_matrix=gain_matrix)
     t.finish()
     return config
 
 
 def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
             camera: PinholeCamera | None = None) -> LessonConfig:
-    summary, text, observe = t.text("summary", ""), t.text("text", ""), t.strings("observe")
+    summary, text, observe = t.get("summary"), t.get("text"), t.strings("observe")
     shown = t.strings("show")
     for view in shown:
         if view not in LESSON_VIEWS + LESSON_DRAWINGS:
@@ -1148,11 +1085,11 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
     e = t.table("expect")
     if e is not None:
         if e.has("stop_reason"):
-            expect["stop_reason"] = e.choice("stop_reason", "converged", STOP_REASONS)
+            expect["stop_reason"] = e.get("stop_reason")
         if e.has("iterations"):
-            expect["iterations"] = e.integer("iterations", 0, low=0, high=1_000_000)
+            expect["iterations"] = e.get("iterations")
         if e.has("local_minimum"):
-            expect["local_minimum"] = e.boolean("local_minimum", False)
+            expect["local_minimum"] = e.get("local_minimum")
         e.finish()
     variants: dict[str, tuple[str, dict[str, Any]]] = {}
     raw_variants = t.raw("variants", [])
@@ -1160,7 +1097,7 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
         raise t.fail("variants", "must be an array of tables ([[lesson.variants]] with name, label and set)")
     for i, raw in enumerate(raw_variants):
         v = _Table(raw, f"{t.key('variants')}[{i}]", t.source)
-        name, label = v.text("name", ""), v.text("label", "")
+        name, label = v.get("name", ""), v.get("label", "")
         if not name or not label:
             raise ScenarioError(t.source, v.name, "needs a name and a label")
         if name in variants:
@@ -1177,24 +1114,6 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
     t.finish()
     return LessonConfig(summary=summary, text=text, observe=observe, show=shown, expect=expect,
                         variants=variants, basin=basin, controls=controls)
-
-
-#: the scenario keys a lesson may offer on the app's page ([lesson] controls): numbers, choices, switches and
-#: the two poses that the app shows as widgets (vsdemo/app/lesson_controls.py holds each one's widget), the
-#: first ones those of its Setup folder
-LESSON_CONTROL_KEYS = (
-    "features.type", "control.law", "control.interaction", "control.learned_samples", "control.broyden_alpha",
-    "control.broyden_start", "control.depth", "control.depth_value", "control.gain", "control.adaptive_gain",
-    "control.adaptive_gain.at_zero", "control.adaptive_gain.at_infinity", "control.adaptive_gain.slope_at_zero",
-    "control.dt", "control.inverse", "noise.pixel_sigma", "calibration.fx_scale", "calibration.fy_scale",
-    "calibration.cx_offset", "calibration.cy_offset",
-    "start.cMo", "goal.cdMo", "camera.model", "camera.extrinsic_error_deg",
-    "control.continuous", "control.mu", "control.stop_out_of_view", "control.max_iterations", "control.tolerance",
-    "control.pbvs_translation", "control.pbvs_rotation", "control.hybrid_rotation", "control.as_printed",
-    "control.tracking", "control.learned_matrix", "noise.seed",
-    "measurement.source", "measurement.pose", "measurement.pose_method", "measurement.image_noise",
-    "measurement.blur_sigma", "planning.modification", "robot.torque_update",
-)
 
 
 def _lesson_controls(t: _Table, mount: str) -> tuple[str, ...]:
@@ -1217,8 +1136,8 @@ def _lesson_controls(t: _Table, mount: str) -> tuple[str, ...]:
 
 
 #: the keys a lesson's basin varies, and the most values per axis
-BASIN_KEYS = tuple(f"start.cMo[{i}]" for i in range(6))
-BASIN_MAX_COUNT = 201
+BASIN_KEYS = spec("lesson.basin.x").choices
+BASIN_MAX_COUNT = int(spec("lesson.basin.x_count").high)
 
 
 def _lesson_basin(b: _Table) -> LessonBasin:
@@ -1248,11 +1167,11 @@ def _lesson_basin(b: _Table) -> LessonBasin:
                 raise b.fail(f"{axis}_range", "must be two finite increasing numbers [from, to] "
                                               f"({'m' if int(key[-2]) < 3 else 'deg'})")
             low, high = float(value[0]), float(value[1])
-        axes.append((key, low, high, b.integer(f"{axis}_count", 41, low=1, high=BASIN_MAX_COUNT)))
+        axes.append((key, low, high, b.get(f"{axis}_count")))
     changes = b.raw("set", {})
     if not isinstance(changes, dict) or not all(isinstance(key, str) and "." in key for key in changes):
         raise b.fail("set", 'must be a table of dotted keys, e.g. set = { "control.stop_out_of_view" = true }')
-    opened = b.boolean("open", False)
+    opened = b.get("open")
     b.finish()
     return LessonBasin(axes=tuple(axes), overrides=dict(changes), open=opened)
 
@@ -1281,16 +1200,7 @@ def _check_pose_method(t: _Table, method: str, target: TargetConfig) -> None:
 
 def _measurement(t: _Table, control: ControlConfig, ibvs_features: str, target: TargetConfig,
                  camera: PinholeCamera) -> MeasurementConfig:
-    m = MeasurementConfig()
-    config = MeasurementConfig(
-        source=t.choice("source", m.source, MEASUREMENT_SOURCES),
-        pose=t.choice("pose", m.pose, MEASURED_POSES),
-        pose_method=t.choice("pose_method", m.pose_method, POSE_METHODS),
-        image_noise=t.number("image_noise", m.image_noise, check=lambda v: 0 <= v <= 100, allowed=">= 0 and <= 100",
-                             unit="gray levels"),
-        blur_sigma=t.number("blur_sigma", m.blur_sigma, check=lambda v: 0 <= v <= 20, allowed=">= 0 and <= 20",
-                            unit="pixels"),
-    )
+    config = MeasurementConfig(**{f.name: t.get(f.name) for f in fields(MeasurementConfig)})
     if config.pose == "estimated":
         if target.kind not in ("square", "points", "polygon"):
             raise t.fail("pose", f'"estimated" needs a target of points (kind "square", "points" or "polygon"); '
@@ -1345,21 +1255,36 @@ def _check_measured_work(source: str, camera: PinholeCamera, control: ControlCon
                             f"{MAX_MEASURED_PIXEL_ITERATIONS // pixels} or less, or the image size")
 
 
-def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseConfig,
-                     calibration: CalibrationConfig, measurement: MeasurementConfig) -> tuple[str, ...]:
-    """Settings kept in the file but not acting on this run, said in words rather than ignored silently."""
+def _offset(t: _Table, key: str, size: int, what: str) -> float:
+    """A principal-point offset of [calibration]: at most ten image sizes (``size`` pixels), a range that
+    depends on the camera and so is checked here rather than by the key's entry."""
+    entry = t.spec(key)
+    return t.number(key, entry.default, check=lambda v: abs(v) <= 10 * size,
+                    allowed=f"from -{10 * size} to {10 * size} (ten image {what})", unit=entry.unit)
+
+
+def _idle(s: Scenario, *names: str) -> bool:
+    """Does ``s`` set one of these [control] keys away from its default while the first one's entry says it
+    does not apply (``applies_to``)?"""
+    changed = any(getattr(s.control, spec(key).name) != spec(key).default for key in names)
+    return changed and not spec(names[0]).applies_to(s)
+
+
+def _unused_settings(s: Scenario) -> tuple[str, ...]:
+    """Settings of a single camera kept in the file but not acting on its run, said in words rather than
+    ignored silently (which keys act when: their entries' ``applies_to``)."""
     notes = []
+    control, noise, calibration, measurement = s.control, s.noise, s.calibration, s.measurement
     law = control.law
-    if law != "ibvs":
-        if control.depth != "true":
-            notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
-    if law != "pbvs" and (control.pbvs_translation, control.pbvs_rotation) != ("cdtc", "cdRc"):
+    if _idle(s, "control.depth"):
+        notes.append(f'control.depth = "{control.depth}" acts on IBVS only; law "{law}" uses true depths')
+    if _idle(s, "control.pbvs_translation", "control.pbvs_rotation"):
         notes.append(f'control.pbvs_translation / pbvs_rotation act on law "pbvs" only; law is "{law}"')
-    image_based = (law == "ibvs" and feature_type(ibvs_features).measured_in_image) or law == "2.5d" or \
+    image_based = (law == "ibvs" and feature_type(s.features).measured_in_image) or law == "2.5d" or \
         measurement.pose == "estimated"
     if not image_based and (noise.pixel_sigma > 0 or not calibration.is_exact):
         what = f'law "{law}" uses the true pose' if law != "ibvs" else \
-            f'features "{ibvs_features}" are computed from the true 3D geometry'
+            f'features "{s.features}" are computed from the true 3D geometry'
         notes.append(f"pixel noise and calibration error act on image measurements; {what} here "
                      "(image measurement of these features is not built yet)")
     if measurement.source == "image" and noise.pixel_sigma > 0:
@@ -1369,13 +1294,11 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
     if measurement.pose == "estimated" and law == "ibvs":
         notes.append('measurement.pose = "estimated" acts on the 3D features of law "pbvs" and "2.5d"; '
                      "IBVS does not use it")
-    hybrid = law == "2.5d" and measurement.pose == "goal_homography"
-    if measurement.pose == "goal_homography" and not hybrid:
+    if measurement.pose == "goal_homography" and not hybrid_scheme(s):
         notes.append('measurement.pose = "goal_homography" measures the notes\' hybrid scheme of law "2.5d"; '
                      + ("PBVS uses the true pose" if law == "pbvs" else f'law "{law}" does not use it'))
-    c = ControlConfig()
-    if not hybrid and (control.hybrid_rotation, control.hybrid_point, control.hybrid_desired_depth,
-                       control.as_printed) != (c.hybrid_rotation, c.hybrid_point, None, False):
+    if _idle(s, "control.hybrid_rotation", "control.hybrid_point", "control.hybrid_desired_depth",
+             "control.as_printed"):
         notes.append("control.hybrid_rotation / hybrid_point / hybrid_desired_depth / as_printed act on the notes' "
                      'hybrid scheme only (law "2.5d" with measurement.pose = "goal_homography")')
     if law == "2.5d" and measurement.pose == "true" and (noise.pixel_sigma > 0 or not calibration.is_exact):
@@ -1384,10 +1307,9 @@ def _unused_settings(control: ControlConfig, ibvs_features: str, noise: NoiseCon
     return tuple(notes)
 
 
-#: [control] keys of the single-camera laws, which the stereo laws do not use
-#: the [control] keys a stereo law reads; every other ControlConfig field is the single-camera laws'
-STEREO_CONTROL_KEYS = ("law", "gain", "dt", "max_iterations", "tolerance", "stop_out_of_view", "inverse", "as_printed")
-_MONO_CONTROL_KEYS = tuple(f.name for f in fields(ControlConfig) if f.name not in STEREO_CONTROL_KEYS)
+#: the [control] keys a stereo law reads, and those of the single-camera laws only (the key table's view)
+STEREO_CONTROL_KEYS = tuple(dict.fromkeys(e.name for e in keys("control", stereo=True)))
+_MONO_CONTROL_KEYS = tuple(dict.fromkeys(e.name for e in keys("control") if not read_by(e.key, stereo=True)))
 
 
 def _stereo_unused_settings(control_table: Mapping[str, Any], secondary_table: Mapping[str, Any],
@@ -1407,6 +1329,47 @@ def _stereo_unused_settings(control_table: Mapping[str, Any], secondary_table: M
         notes.append(f'secondary.kind = "none": secondary.{", secondary.".join(ignored)} do not act (no secondary '
                      "task)")
     return tuple(notes)
+
+
+def _features(t: _Table, target_config: TargetConfig, target: Target, control: ControlConfig,
+              camera: PinholeCamera, rig: stereo.StereoRig | None) -> tuple[str, str, tuple[int, ...] | None]:
+    """[features]: the IBVS feature type, the features the law regulates (its own for pbvs and 2.5d) and the
+    target points a "points" task selects (None: all), with what they need of the target, law and camera."""
+    if rig is not None:
+        ibvs_features = features = t.get("type", stereo=True)
+    else:
+        ibvs_features = t.choice("type", default_for(target_config.kind), tuple(FEATURE_TYPES))
+        accepted = feature_type(ibvs_features).targets
+        if target_config.kind not in accepted:
+            allowed = ", ".join(f'"{k}"' for k in accepted)
+            raise ScenarioError(t.source, f'features.type = "{ibvs_features}"',
+                                f'cannot be computed from a target of kind "{target_config.kind}"; it needs '
+                                f"target.kind {allowed}")
+        features = ibvs_features if control.law == "ibvs" else control.law
+    task_points = None
+    t.read.add("points")  # an allowed key, named in the messages
+    if t.has("points"):
+        n_points = len(target.points)
+        raw_points = t.raw("points", None)
+        ok = (isinstance(raw_points, list) and raw_points and all(isinstance(i, int) and not isinstance(i, bool)
+                                                                   and 1 <= i <= n_points for i in raw_points)
+              and len(set(raw_points)) == len(raw_points))
+        if not ok:
+            raise t.fail("points", f"must list distinct target points by number, from 1 to {n_points}")
+        if rig is not None or features != "points" or camera.model != "pinhole":
+            raise t.fail("points", 'selects the points of features.type = "points" (pinhole camera, law "ibvs")')
+        task_points = tuple(i - 1 for i in raw_points)
+    if rig is None and control.hybrid_point > len(target.points):
+        raise ScenarioError(t.source, f"control.hybrid_point = {control.hybrid_point}",
+                            f"must be an integer from 1 to {len(target.points)}: a point of the target")
+    if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and
+                                                                 feature_type(ibvs_features).pinhole_only)):
+        what = 'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
+        unified = ", ".join(f'"{name}"' for name, entry in FEATURE_TYPES.items() if not entry.pinhole_only)
+        raise ScenarioError(t.source, 'camera.model = "unified"',
+                            f'works with law "ibvs" and features {unified}, or law "pbvs"; {what} assumes a pinhole')
+    t.finish()
+    return ibvs_features, features, task_points
 
 
 def _check_in_front(source: str, key: str, vector: tuple[float, ...], target: Target,
@@ -1585,7 +1548,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     data = _apply_overrides(data, overrides or {}, source)
     root = _Table(data, "", source)
 
-    title = root.text("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
+    title = root.get("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
     camera, camera_mount, extrinsic_error, rig = _camera(root.section("camera"))
     target_config = _target(root.section("target"))
     if (target_config.kind == "point") != (rig is not None):
@@ -1621,47 +1584,11 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     if robot is None and control.derivative_gain is not None:
         raise ScenarioError(source, "control.derivative_gain", 'applies to robot.control = "torque" only')
 
-    features_table = root.section("features")
-    if rig is not None:
-        ibvs_features = features = features_table.choice("type", DEFAULT_FEATURES["point"], STEREO_FEATURES)
-    else:
-        ibvs_features = features_table.choice("type", default_for(target_config.kind), tuple(FEATURE_TYPES))
-        accepted = feature_type(ibvs_features).targets
-        if target_config.kind not in accepted:
-            allowed = ", ".join(f'"{k}"' for k in accepted)
-            raise ScenarioError(source, f'features.type = "{ibvs_features}"',
-                                f'cannot be computed from a target of kind "{target_config.kind}"; it needs '
-                                f"target.kind {allowed}")
-        features = ibvs_features if control.law == "ibvs" else control.law
-    task_points = None
-    features_table.read.add("points")  # an allowed key, named in the messages
-    if features_table.has("points"):
-        n_points = len(target.points)
-        raw_points = features_table.raw("points", None)
-        ok = (isinstance(raw_points, list) and raw_points and all(isinstance(i, int) and not isinstance(i, bool)
-                                                                   and 1 <= i <= n_points for i in raw_points)
-              and len(set(raw_points)) == len(raw_points))
-        if not ok:
-            raise features_table.fail("points", f"must list distinct target points by number, from 1 to {n_points}")
-        if rig is not None or features != "points" or camera.model != "pinhole":
-            raise features_table.fail("points", 'selects the points of features.type = "points" (pinhole camera, '
-                                                'law "ibvs")')
-        task_points = tuple(i - 1 for i in raw_points)
-    if rig is None and control.hybrid_point > len(target.points):
-        raise ScenarioError(source, f"control.hybrid_point = {control.hybrid_point}",
-                            f"must be an integer from 1 to {len(target.points)}: a point of the target")
-    if camera.model == "unified" and (control.law == "2.5d" or (control.law == "ibvs" and
-                                                                 feature_type(ibvs_features).pinhole_only)):
-        what = 'law "2.5d"' if control.law == "2.5d" else f'features.type = "{ibvs_features}"'
-        unified = ", ".join(f'"{name}"' for name, entry in FEATURE_TYPES.items() if not entry.pinhole_only)
-        raise ScenarioError(source, 'camera.model = "unified"',
-                            f'works with law "ibvs" and features {unified}, or law "pbvs"; {what} assumes a pinhole')
-    features_table.finish()
+    ibvs_features, features, task_points = _features(root.section("features"), target_config, target, control,
+                                                     camera, rig)
 
     noise_table = root.section("noise")
-    noise = NoiseConfig(pixel_sigma=noise_table.number("pixel_sigma", 0.0, check=lambda v: 0 <= v <= 100,
-                                                       allowed=">= 0 and <= 100", unit="pixels"),
-                        seed=noise_table.integer("seed", 0, low=0, high=2**32 - 1))
+    noise = NoiseConfig(pixel_sigma=noise_table.get("pixel_sigma"), seed=noise_table.get("seed"))
     noise_table.finish()
 
     calibration_table = root.section("calibration")
@@ -1669,15 +1596,9 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     if rig is not None:
         stereo_setup = StereoSetup(rig=rig, error=_stereo_error(calibration_table, rig))
     calibration = CalibrationConfig() if rig is not None else CalibrationConfig(
-        fx_scale=calibration_table.number("fx_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
-        fy_scale=calibration_table.number("fy_scale", 1.0, check=lambda v: 0.1 <= v <= 10, allowed="from 0.1 to 10"),
-        cx_offset=calibration_table.number("cx_offset", 0.0, check=lambda v: abs(v) <= 10 * camera.width,
-                                           allowed=f"from -{10 * camera.width} to {10 * camera.width} (ten image widths)",
-                                           unit="pixels"),
-        cy_offset=calibration_table.number("cy_offset", 0.0, check=lambda v: abs(v) <= 10 * camera.height,
-                                           allowed=f"from -{10 * camera.height} to {10 * camera.height} (ten image heights)",
-                                           unit="pixels"),
-    )
+        fx_scale=calibration_table.get("fx_scale"), fy_scale=calibration_table.get("fy_scale"),
+        cx_offset=_offset(calibration_table, "cx_offset", camera.width, "widths"),
+        cy_offset=_offset(calibration_table, "cy_offset", camera.height, "heights"))
     calibration_table.finish()
 
     measurement_table = root.section("measurement")
@@ -1712,16 +1633,16 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
     elif secondary_table is not None:
         stereo_setup = StereoSetup(rig=stereo_setup.rig, error=stereo_setup.error,
                                    secondary=_secondary(secondary_table, control))
+    lesson = _lesson(root.section("lesson"), target_config, camera_mount, camera)
+    root.finish()
+    scenario = Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
+                        features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
+                        measurement=measurement, camera_mount=camera_mount, extrinsic_error_deg=extrinsic_error,
+                        stereo=stereo_setup, robot=robot, task_points=task_points, secondary=task_secondary,
+                        target_motion=target_motion, planning=planning, raw=data)
     if stereo_setup is not None:
         notes = _stereo_unused_settings(root.data.get("control", {}), root.data.get("secondary", {}), control,
                                         stereo_setup)
     else:
-        notes = _unused_settings(control, ibvs_features, noise, calibration, measurement)
-
-    lesson = _lesson(root.section("lesson"), target_config, camera_mount, camera)
-    root.finish()
-    return Scenario(title=title, source=source, camera=camera, target=target_config, start=start, goal=goal,
-                    features=features, control=control, noise=noise, calibration=calibration, lesson=lesson,
-                    measurement=measurement, camera_mount=camera_mount, extrinsic_error_deg=extrinsic_error,
-                    stereo=stereo_setup, robot=robot, task_points=task_points, secondary=task_secondary,
-                    target_motion=target_motion, planning=planning, notes=notes, raw=data)
+        notes = _unused_settings(scenario)
+    return replace(scenario, notes=notes)

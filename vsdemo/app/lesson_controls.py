@@ -1,8 +1,9 @@
-"""A lesson's own controls ([lesson] controls): the one table of their widgets, and their values.
+"""A lesson's own controls ([lesson] controls): their widgets, from the key table, and their values.
 
 A lesson names the scenario keys its text asks the student to change
 (``controls = ["measurement.image_noise", "start.cMo"]``); the panel shows
-each one in its "This lesson" folder as the widget ``CONTROLS`` describes: a
+each one in its "This lesson" folder as the widget ``CONTROLS`` describes (the
+widget of the key's entry in ``vsdemo/scenario_keys.py``): a
 number with its unit and the range the core accepts, a dropdown of the values
 the core allows (those the lesson's scenario accepts, ``options_for``), a
 checkbox, or for a pose the boxes x, y, z (m) and θu x, y, z (deg). A key that
@@ -28,13 +29,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from ..scenario import (CAMERA_MODELS, HELIX_MODIFICATIONS, HYBRID_ROTATIONS, LEARNED_MATRICES, LESSON_CONTROL_KEYS,
-                        MEASURED_POSES, MEASUREMENT_SOURCES, PBVS_ROTATIONS, PBVS_TRANSLATIONS, POSE_METHODS,
-                        TORQUE_UPDATES, TRACKINGS, PlanningConfig, Scenario, ScenarioError)
+from ..robots.registry import rig_setup
+from ..scenario import Scenario, ScenarioError
+from ..scenario_keys import KEYS, LESSON_CONTROL_KEYS, WIDGET_KINDS, Key, spec
 
-#: widget kinds: a number, a whole number, a dropdown, a checkbox, a pose [tx, ty, tz, tux, tuy, tuz] (m, deg),
-#: three angles (theta-u, deg)
-KINDS = ("number", "whole", "choice", "bool", "pose", "angles")
+#: the widget kinds (a number, a whole number, a dropdown, a checkbox, a pose, three angles)
+KINDS = WIDGET_KINDS
 #: a pose's boxes: the widest translation (m) and theta-u component (deg) they take, and their steps
 POSE_REACH_M, POSE_ANGLE_DEG = 10.0, 360.0
 POSE_STEP_M, POSE_STEP_DEG = 0.01, 1.0
@@ -61,85 +61,20 @@ class Control:
     replaces: tuple[str, ...] = ()
 
 
-def _pose(key: str, label: str, what: str, replaces: tuple[str, ...] = ()) -> Control:
-    """A pose's two boxes, "<label> x, y, z (m)" and "<label> θu x, y, z (deg)" (``POSE_REACH_M``, ...)."""
-    return Control(key, label, "pose", f"{key}: {what}, [x, y, z] in m (within ±{POSE_REACH_M:g}) and θu "
-                   f"[x, y, z] in degrees (within ±{POSE_ANGLE_DEG:g})", replaces=replaces)
+def _control(entry: Key) -> Control:
+    """A key's "This lesson" widget from its entry in the key table; a pose's hint says its boxes' reach."""
+    w = entry.widget
+    hint = w.hint if w.kind != "pose" else (f"{w.hint}, [x, y, z] in m (within ±{POSE_REACH_M:g}) and θu [x, y, z] "
+                                            f"in degrees (within ±{POSE_ANGLE_DEG:g})")
+    return Control(entry.key, w.label, w.kind, hint, w.low, w.high, w.step,
+                   entry.choices if w.options is None else w.options, w.unsets, w.replaces)
 
 
-#: every key a lesson can offer with a widget of its own (the ranges are those scenario.py checks)
-CONTROLS: dict[str, Control] = {c.key: c for c in (
-    _pose(START_KEY, "Start", "the target in the start camera's frame (as dragging the start camera sets it)"),
-    _pose("goal.cdMo", "Goal", "the target in the goal camera's frame", ("robot.q_goal",)),
-    Control("camera.model", "Camera model", "choice",
-            'camera.model: "pinhole", or "unified" (omnidirectional, mirror parameter camera.xi); a pinhole '
-            "camera takes no camera.xi", options=tuple(m for m in CAMERA_MODELS if m != "stereo"),
-            unsets={"pinhole": ("camera.xi",)}),
-    Control("camera.extrinsic_error_deg", "Extrinsic error θu (deg)", "angles",
-            "camera.extrinsic_error_deg: the error of the camera orientation the controller believes in (eye-to-hand), "
-            "θu [x, y, z] in degrees, each within ±180", low=-180.0, high=180.0, step=5.0),
-    Control("control.continuous", "Continuous start (v = 0 at t = 0)", "bool",
-            "control.continuous: add λ e(0) exp(-μ t) to the law, so the velocity starts from zero"),
-    Control("control.mu", "μ of the continuous start (1/s)", "number",
-            "control.mu: the decay rate of the continuous start's correction, > 0 and <= 1000 1/s",
-            low=0.1, high=1000.0, step=0.5),
-    Control("control.stop_out_of_view", "Stop when a point leaves the image", "bool",
-            "control.stop_out_of_view: end the run (out_of_view) as soon as a feature leaves the image"),
-    Control("control.max_iterations", "Max iterations", "whole",
-            "control.max_iterations: the run stops after this many steps, 1 to 1000000",
-            low=1, high=1_000_000, step=1),
-    Control("control.tolerance", "Tolerance on ||e||", "number",
-            "control.tolerance: the run converges when ||s - s*|| is below it, > 0", low=1e-9, high=1.0, step=1e-5),
-    Control("control.pbvs_translation", "PBVS translation", "choice",
-            "control.pbvs_translation: the camera position in the goal frame (cdtc) or the target's in the camera "
-            "frame (cto)", options=PBVS_TRANSLATIONS),
-    Control("control.pbvs_rotation", "PBVS rotation", "choice",
-            "control.pbvs_rotation: θu of cdRc or cRcd, or their Euler angles", options=PBVS_ROTATIONS),
-    Control("control.hybrid_rotation", "Hybrid rotation error", "choice",
-            "control.hybrid_rotation: the notes' hybrid scheme's rotation error, Euler angles or θu",
-            options=HYBRID_ROTATIONS),
-    Control("control.as_printed", "Equations as printed", "bool",
-            "control.as_printed: read the equations as the source prints them (see the lesson text)"),
-    Control("control.tracking", "Tracking of a moving target", "choice",
-            "control.tracking: the estimate of ∂e/∂t the law subtracts", options=TRACKINGS),
-    Control("control.learned_matrix", "Learned matrix", "choice",
-            "control.learned_matrix: learn L or its pseudo-inverse off line", options=LEARNED_MATRICES),
-    Control("noise.seed", "Noise seed", "whole", "noise.seed: the seed of the pixel noise, 0 to 4294967295",
-            low=0, high=2**32 - 1, step=1),
-    Control("measurement.source", "Feature measurement", "choice",
-            'measurement.source: exact projections ("projection") or the dots found in the rendered image '
-            '("image")', options=MEASUREMENT_SOURCES),
-    Control("measurement.pose", "Pose used by PBVS / 2.5D", "choice",
-            "measurement.pose: the true pose, the pose estimated from the image points, or the goal homography",
-            options=MEASURED_POSES),
-    Control("measurement.pose_method", "Pose estimation method", "choice",
-            "measurement.pose_method: how the pose is estimated from the image points (vsdemo/vision/pose.py)",
-            options=POSE_METHODS),
-    Control("measurement.image_noise", "Image noise σ (gray levels)", "number",
-            "measurement.image_noise: Gaussian noise of the rendered image, 0 to 100 gray levels",
-            low=0.0, high=100.0, step=1.0),
-    Control("measurement.blur_sigma", "Image blur σ (px)", "number",
-            "measurement.blur_sigma: Gaussian blur of the rendered image, 0 to 20 pixels", low=0.0, high=20.0,
-            step=0.1),
-    Control("planning.modification", "Helix modification", "choice",
-            "planning.modification: the planned helix as is, mirrored, reversed, or the first that stays in view",
-            options=HELIX_MODIFICATIONS),
-    Control("robot.torque_update", "Torque update", "choice",
-            'robot.torque_update: the joint terms of the torque law every integration step ("servo") or held for '
-            'the period ("sample"); robot.control = "torque" only', options=TORQUE_UPDATES),
-)}
+#: every key a lesson can offer with a widget of its own (the key table's widgets outside the Setup folder)
+CONTROLS: dict[str, Control] = {e.key: _control(e) for e in KEYS if e.widget is not None and not e.widget.setup}
 
 #: the keys the Setup folder shows, and the label of its widget (a lesson's controls point to it)
-SETUP: dict[str, str] = {
-    "features.type": "Features", "control.law": "Law", "control.interaction": "L-hat",
-    "control.learned_samples": "Test motions N", "control.broyden_alpha": "Broyden α",
-    "control.broyden_start": "Broyden start", "control.depth": "Depth Z-hat", "control.depth_value": "Depth value (m)",
-    "control.gain": "Gain λ (1/s)", "control.adaptive_gain": "Gain type", "control.adaptive_gain.at_zero": "λ(0) (1/s)",
-    "control.adaptive_gain.at_infinity": "λ(∞) (1/s)", "control.adaptive_gain.slope_at_zero": "Slope λ'(0)",
-    "control.dt": "dt (s)", "control.inverse": "L⁺ of the stereo law", "noise.pixel_sigma": "Pixel noise σ (px)",
-    "calibration.fx_scale": "fx scale", "calibration.fy_scale": "fy scale", "calibration.cx_offset": "cx offset (px)",
-    "calibration.cy_offset": "cy offset (px)",
-}
+SETUP: dict[str, str] = {e.key: e.widget.label for e in KEYS if e.widget is not None and e.widget.setup}
 
 if set(CONTROLS) | set(SETUP) != set(LESSON_CONTROL_KEYS) or set(CONTROLS) & set(SETUP):
     raise RuntimeError("lesson_controls: CONTROLS and SETUP must share out scenario.LESSON_CONTROL_KEYS")
@@ -164,14 +99,11 @@ def value_in(scenario: Scenario, key: str) -> Any:
     if key == "goal.cdMo":
         return tuple(float(v) for v in scenario.goal)
     if key == "camera.model":
-        return "stereo" if scenario.stereo is not None else scenario.camera.model
+        return "stereo" if rig_setup(scenario) is not None else scenario.camera.model
     if key == "camera.extrinsic_error_deg":
         return tuple(float(v) for v in scenario.extrinsic_error_deg)
-    if section == "robot":  # robot.torque_update: without a robot, the default of [robot]
-        return getattr(scenario.robot, name) if scenario.robot is not None else TORQUE_UPDATES[0]
-    if section == "planning":
-        return getattr(scenario.planning or PlanningConfig(), name)
-    return getattr(getattr(scenario, section), name)
+    settings = getattr(scenario, section)  # None for a table the scenario leaves out: [robot], [planning]
+    return spec(key).default if settings is None else getattr(settings, name)
 
 
 def _present(raw: Mapping[str, Any], dotted: str) -> bool:

@@ -10,7 +10,9 @@ needs: a diagonal gain stays a diagonal (shown, editable as a list), a torque
 law takes no adaptive gain, the points a task selects keep the feature type
 "points", and a dragged start replaces the lesson's start joints. ``Setup`` is the Setup folder as data, read from and
 written to the widgets; when the session writes widgets (a new lesson, the
-timeline during playback) ``syncing_widgets`` keeps the callbacks quiet.
+timeline during playback) ``syncing_widgets`` keeps the callbacks quiet. The Setup widgets of scenario keys
+take their labels, bounds and hints from the key table (``vsdemo/scenario_keys.py``), which also says
+which of them a stereo lesson shows.
 
 The "This lesson" folder, above Setup, holds the lesson's own controls ([lesson] controls,
 ``lesson_controls.py``): a widget per key the Setup folder does not show, and a line naming the Setup
@@ -38,9 +40,12 @@ from typing import TYPE_CHECKING, Any, Iterator
 
 import viser
 
+from ..control.registry import LAW_KINDS
 from ..features.registry import FEATURE_TYPES, allowed_for, default_for, feature_type
 from ..lessons import LessonEntry
+from ..robots.registry import platform_kind, rig_setup
 from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
+from ..scenario_keys import app_shows, spec
 from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
@@ -58,7 +63,8 @@ def feature_labels() -> dict[str, str]:
 
 #: every IBVS feature type, in words (the picker shows those valid for the lesson's target, ``allowed_for``)
 FEATURES = feature_labels()
-MONO_LAWS = {"ibvs": "IBVS (image-based)", "pbvs": "PBVS (position-based)", "2.5d": "2.5D (hybrid)"}
+#: the single-camera laws (``control/registry.py``)
+MONO_LAWS = {name: kind.title for name, kind in LAW_KINDS.items()}
 #: the seven laws of the stereo study, numbered as in the paper (camera.model = "stereo")
 STEREO_LAWS = {name: f"{i}. {law.title}" for i, (name, law) in enumerate(STEREO_STUDY_LAWS.items(), start=1)}
 LAWS = {**MONO_LAWS, **STEREO_LAWS}
@@ -74,7 +80,7 @@ DEPTHS = {"true": "true depths Z", "desired": "desired depths Z*", "constant": "
 GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
 DEFAULT_SPEED = "2x"
-GAIN_LABEL = "Gain λ (1/s)"
+GAIN_LABEL = spec("control.gain").widget.label
 NOISE_HINT = "Gaussian noise added to each projected image point (noise.pixel_sigma)"
 NOISE_IN_IMAGE = ("Off here: the features are measured in the rendered image, whose noise is "
                   "measurement.image_noise (This lesson folder)")
@@ -89,9 +95,7 @@ _FACTORS = {"×2": 2.0, "×½": 0.5}
 NO_RUN = "(none)"
 #: the second run of a comparison: one setting changed
 COMPARISONS = {
-    "law: PBVS": ("control.law", "pbvs"),
-    "law: IBVS": ("control.law", "ibvs"),
-    "law: 2.5D": ("control.law", "2.5d"),
+    **{f"law: {kind.label}": ("control.law", name) for name, kind in LAW_KINDS.items()},
     "L-hat: current L(s)": ("control.interaction", "current"),
     "L-hat: desired L(s*)": ("control.interaction", "desired"),
     "L-hat: mean": ("control.interaction", "mean"),
@@ -216,15 +220,16 @@ class Setup:
     @classmethod
     def from_scenario(cls, s: Scenario) -> "Setup":
         c, a = s.control, s.control.adaptive_gain
-        if s.stereo is not None:
+        rig, robot = rig_setup(s), platform_kind(s).robot(s)
+        if rig is not None:
             return cls(features="points", law=c.law, interaction="current", depth="true", depth_value=1.0,
                        adaptive=False, gain=c.gain, at_zero=4.0, at_infinity=0.4, slope_at_zero=30.0, dt=c.dt,
                        pixel_sigma=s.noise.pixel_sigma, fx_scale=1.0, fy_scale=1.0, cx_offset=0.0, cy_offset=0.0,
-                       inverse=c.inverse, rig_error=1.0 if s.stereo.miscalibrated else 0.0,
+                       inverse=c.inverse, rig_error=1.0 if rig.miscalibrated else 0.0,
                        controls=control_values(s))
         ibvs_features = s.features if c.law == "ibvs" else s.raw.get("features", {}).get(
             "type", default_for(s.target.kind))
-        torque = s.robot is not None and s.robot.control == "torque"
+        torque = robot is not None and robot.control == "torque"
         return cls(features=ibvs_features,
                    law=c.law, interaction=c.interaction, depth=c.depth, depth_value=c.depth_value,
                    adaptive=a is not None and not torque, gain=c.gain, gain_diagonal=c.gain_matrix, torque=torque,
@@ -326,36 +331,31 @@ class Panel:
         self.control_widgets: dict[str, tuple[viser.GuiInputHandle, ...]] = {}
         self.controls_note: viser.GuiMarkdownHandle | None = None
 
+        #: the Setup widget of each scenario key it shows (``_setup_number``, ``_setup_choice``); a stereo lesson
+        #: shows those of its rig's keys (``_enable_relevant``)
+        self.key_widgets: dict[str, viser.GuiInputHandle] = {}
         with gui.add_folder("Setup"):
-            self.features = gui.add_dropdown("Features", tuple(feature_labels().values()),
-                                             hint="What IBVS regulates (PBVS and 2.5D use their own features)")
-            self.law = gui.add_dropdown("Law", tuple(MONO_LAWS.values()))
-            self.interaction = gui.add_dropdown("L-hat", tuple(INTERACTIONS.values()),
-                                                hint="Which interaction matrix the law uses")
-            # a float, so that a fraction sent by a client is refused rather than cut to an integer by viser
-            self.learned_samples = gui.add_number("Test motions N", 30.0, min=6, max=10000, step=1,
-                                                  hint="Small motions around the goal for the least-squares "
-                                                       "estimate of L (learned, or Broyden's start)")
-            self.broyden_alpha = gui.add_number("Broyden α", 0.1, min=0.001, max=1.0, step=0.01,
-                                                hint="Weight of each on-line update of L-hat (0 < α <= 1)")
-            self.broyden_start = gui.add_dropdown("Broyden start", tuple(BROYDEN_STARTS.values()),
-                                                  hint="The matrix the on-line estimate starts from")
-            self.depth = gui.add_dropdown("Depth Z-hat", tuple(DEPTHS.values()),
-                                          hint="The depths that go into L-hat (IBVS)")
-            self.depth_value = gui.add_number("Depth value (m)", 1.0, min=0.01, max=1000.0, step=0.05)
-            self.gain_type = gui.add_dropdown("Gain type", tuple(GAINS.values()))
-            self.gain = gui.add_slider(GAIN_LABEL, min=0.05, max=5.0, step=0.05, initial_value=0.5)
+            self.features = self._setup_choice("features.type", feature_labels())
+            self.law = self._setup_choice("control.law", MONO_LAWS)
+            self.interaction = self._setup_choice("control.interaction", INTERACTIONS)
+            self.learned_samples = self._setup_number("control.learned_samples")
+            self.broyden_alpha = self._setup_number("control.broyden_alpha")
+            self.broyden_start = self._setup_choice("control.broyden_start", BROYDEN_STARTS)
+            self.depth = self._setup_choice("control.depth", DEPTHS)
+            self.depth_value = self._setup_number("control.depth_value")
+            self.gain_type = self._setup_choice("control.adaptive_gain", GAINS)
+            gain = spec("control.gain").widget
+            self.gain = self.key_widgets["control.gain"] = gui.add_slider(
+                GAIN_LABEL, min=gain.low, max=gain.high, step=gain.step, initial_value=spec("control.gain").default)
             self.gain_diagonal = gui.add_text("Gain diagonal", "", visible=False,
                                               hint="The diagonal of the lesson's gain matrix (K, or K_P of the "
                                                    "PD law), one number per task component, separated by commas")
-            self.at_zero = gui.add_number("λ(0) (1/s)", 4.0, min=0.01, max=100.0, step=0.1)
-            self.at_infinity = gui.add_number("λ(∞) (1/s)", 0.4, min=0.01, max=100.0, step=0.1)
-            self.slope = gui.add_number("Slope λ'(0)", 30.0, min=0.01, max=1e4, step=1.0)
-            self.dt = gui.add_number("dt (s)", 0.04, min=0.001, max=1.0, step=0.005)
-            self.noise = gui.add_number("Pixel noise σ (px)", 0.0, min=0.0, max=100.0, step=0.1, hint=NOISE_HINT)
-            self.inverse = gui.add_dropdown("L⁺ of the stereo law", tuple(INVERSES.values()), visible=False,
-                                            hint="Invert L at the rank it has by construction (3 for the stereo "
-                                                 "2D point law), or the plain Moore-Penrose pseudo-inverse")
+            self.at_zero = self._setup_number("control.adaptive_gain.at_zero")
+            self.at_infinity = self._setup_number("control.adaptive_gain.at_infinity")
+            self.slope = self._setup_number("control.adaptive_gain.slope_at_zero")
+            self.dt = self._setup_number("control.dt")
+            self.noise = self._setup_number("noise.pixel_sigma", hint=NOISE_HINT)
+            self.inverse = self._setup_choice("control.inverse", INVERSES, visible=False)
             self.rig_error = gui.add_number("Rig error × (lesson's)", 1.0, min=0.0, max=RIG_ERROR_MAX, step=0.25,
                                             visible=False,
                                             hint="The lesson's misaligned cameras and focal / baseline errors, "
@@ -363,10 +363,10 @@ class Panel:
                                                  "the error)")
             self.calibration_folder = gui.add_folder("Calibration error", expand_by_default=False)
             with self.calibration_folder:
-                self.fx_scale = gui.add_number("fx scale", 1.0, min=0.1, max=10.0, step=0.05)
-                self.fy_scale = gui.add_number("fy scale", 1.0, min=0.1, max=10.0, step=0.05)
-                self.cx_offset = gui.add_number("cx offset (px)", 0.0, step=1.0)
-                self.cy_offset = gui.add_number("cy offset (px)", 0.0, step=1.0)
+                self.fx_scale = self._setup_number("calibration.fx_scale")
+                self.fy_scale = self._setup_number("calibration.fy_scale")
+                self.cx_offset = self._setup_number("calibration.cx_offset")
+                self.cy_offset = self._setup_number("calibration.cy_offset")
             self.reset_start = gui.add_button("Reset start pose", hint="Back to the lesson's start pose")
 
         with gui.add_folder("Lesson"):
@@ -383,6 +383,25 @@ class Panel:
         self._good = {id(w): w.value for w in (self.lesson, self.timeline, self.speed, self.variant,
                                                 *self.setup_inputs)}
         self._wire()
+
+    def _setup_number(self, key: str, **more: Any) -> viser.GuiNumberHandle:
+        """The Setup folder's number box of ``key``, holding its default: label, bounds, step and hint from the
+        key's entry (``vsdemo/scenario_keys.py``), kept in ``key_widgets``. A float even for a whole number, so
+        that a fraction sent by a client is refused rather than cut to an integer by viser."""
+        entry = spec(key)
+        w = entry.widget
+        more.setdefault("hint", w.hint or None)
+        widget = self.gui.add_number(w.label, float(entry.default), min=w.low, max=w.high, step=w.step, **more)
+        self.key_widgets[key] = widget
+        return widget
+
+    def _setup_choice(self, key: str, choices: dict[str, str], **more: Any) -> viser.GuiDropdownHandle:
+        """The Setup folder's dropdown of ``key``: its label and hint from the key's entry, ``choices`` its
+        options in words; kept in ``key_widgets``."""
+        w = spec(key).widget
+        widget = self.gui.add_dropdown(w.label, tuple(choices.values()), hint=w.hint or None, **more)
+        self.key_widgets[key] = widget
+        return widget
 
     # ------------------------------------------------------------------ callbacks
 
@@ -494,19 +513,14 @@ class Panel:
         return next((name for name, label in self.variants.items() if label == self.variant.value), None)
 
     def _enable_relevant(self) -> None:
-        """Grey out what the chosen settings do not use; a stereo lesson shows its own few settings."""
-        stereo = self.stereo
-        for widget in (self.features, self.interaction, self.depth, self.depth_value, self.gain_type):
-            widget.visible = not stereo
-        self.calibration_folder.visible = not stereo
-        self.inverse.visible = self.rig_error.visible = stereo
-        if stereo:
-            self.gain.visible = True
-            for widget in (self.at_zero, self.at_infinity, self.slope, self.learned_samples, self.broyden_alpha,
-                           self.broyden_start):
-                widget.visible = False
-            return
-        adaptive = self.gain_type.value == GAINS["adaptive"] and not self.torque
+        """Show the Setup widgets of the keys the lesson's camera reads (a stereo rig's few, ``app_shows``), and
+        grey out or hide what the chosen settings do not use."""
+        reads = {key: app_shows(key, self.stereo) for key in self.key_widgets}
+        for key, widget in self.key_widgets.items():
+            widget.visible = reads[key]
+        self.calibration_folder.visible = reads["calibration.fx_scale"]
+        self.rig_error.visible = reads["control.inverse"]  # the rig's error scale goes with the rig's own setting
+        adaptive = self.gain_type.value == GAINS["adaptive"] and not self.torque and reads["control.adaptive_gain"]
         self.gain_type.disabled = self.torque  # the PD law's K_P is a number or a diagonal
         diagonal = self.has_diagonal
         self.gain_diagonal.visible = diagonal
@@ -695,7 +709,7 @@ class Panel:
         """Offer only the feature types that the lesson's target allows (the registry's ``allowed_for``)."""
         allowed = [f for f in allowed_for(kind) if not points_only or f == "points"]
         options = tuple(feature_type(f).label for f in allowed)
-        if not options:  # a stereo rig's point: the picker is hidden, it keeps a placeholder
+        if not options:  # target.kind "point", which no feature type takes: the picker is hidden, with a placeholder
             options = (feature_type("points").label,)
         with self.syncing_widgets():
             if tuple(self.features.options) != options:
@@ -831,20 +845,20 @@ class Panel:
 
 def run_label(scenario: Scenario) -> str:
     """A run's name in the legend and the status: its law (and L-hat), or a stereo law with its inverse and rig."""
-    c = scenario.control
-    if scenario.stereo is not None:
-        rig = "" if scenario.stereo.miscalibrated else ", perfect rig"
+    c, setup = scenario.control, rig_setup(scenario)
+    if setup is not None:
+        rig = "" if setup.miscalibrated else ", perfect rig"
         inverse_ = ", plain L⁺" if c.inverse == "plain" else ""
         return f"{STEREO_LAWS[c.law]}{inverse_}{rig}"
-    law = {"ibvs": "IBVS", "pbvs": "PBVS", "2.5d": "2.5D"}[c.law]
-    return f"{law}, L-hat {c.interaction}" if c.law == "ibvs" else law
+    law = LAW_KINDS[c.law]
+    return f"{law.label}, L-hat {c.interaction}" if law.estimates_interaction else law.label
 
 
 def scenario_for(base: Scenario, setup: Setup, start: tuple[float, ...] | None) -> Scenario:
     """The lesson's scenario with the Setup folder's values, the lesson's own controls (``Setup.controls``, as
     overrides of the values that differ from the lesson's) and a dragged start pose written in."""
     raw = copy.deepcopy(dict(base.raw))
-    if base.stereo is not None:
+    if rig_setup(base) is not None:
         _write_rig_setup(raw, setup)
     else:
         _write_camera_setup(raw, setup)
