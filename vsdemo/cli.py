@@ -17,9 +17,11 @@ import time
 from pathlib import Path
 from typing import IO, Any, Callable, Iterator, NoReturn, Sequence
 
+import numpy as np
+
 from .lessons import DEFAULT_LESSON, catalogue, find_lesson
 from .limits import MAX_JSON_BYTES
-from .scenario import Scenario, ScenarioError, load_scenario, parse_override
+from .scenario import Scenario, ScenarioError, load_scenario, one_line, parse_override
 from .sim import Simulation, simulate
 
 #: a command that has run this long says what it is doing on stderr (s) ...
@@ -371,12 +373,28 @@ def cmd_check(args: argparse.Namespace) -> int:
             except ScenarioError as error:
                 sys.stderr.write(f"vsdemo: {error}\n")  # one write, between two progress lines
                 bad += 1
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as error:  # the core refused
+                what = "needs more memory than this machine has" if isinstance(error, MemoryError) else \
+                    f"{type(error).__name__}: {error}"
+                sys.stderr.write(one_line(f"vsdemo: {name}: cannot be built at its goal ({what}); check the "
+                                          "goal, the target and the camera") + "\n")
+                bad += 1
             else:
                 print(f"{scenario.source}: ok ({scenario.title})")
     return 2 if bad else 0
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    if args.print_nginx_config or args.backends is not None or args.listen is not None:  # no server: nginx's text
+        from .app.nginx import NginxOptionError, config_from_options
+        try:
+            text = config_from_options(args.backends, args.listen, args.host, lesson=args.lesson,
+                                       printing=args.print_nginx_config)
+        except NginxOptionError as error:
+            print(f"vsdemo serve: {error}", file=sys.stderr)
+            return 2
+        sys.stdout.write(text)
+        return 0
     try:
         lesson = find_lesson(args.lesson)
         load_scenario(lesson)
@@ -390,13 +408,38 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return serve(lesson, host=args.host, port=args.port)
 
 
+def _soak_minutes(text: str) -> float:
+    """The minutes of ``bench --soak`` for argparse: a finite number > 0."""
+    try:
+        minutes = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of minutes") from None
+    if not 0 < minutes < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text}: must be a number of minutes > 0")
+    return minutes
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_benchmarks
 
     problem = _unwritable(args.json)
     if problem:
         return _fail(problem)
-    if args.verbose:  # each section, a line every second of it, and viser's address boxes
+    if args.soak is not None:  # the class server's soak (vsdemo/app/soak.py) instead of the speed figures
+        from .app.soak import soak
+
+        def say(words: str) -> None:  # --verbose: a line per cycle
+            print(f"bench --soak: {words}", file=sys.stderr, flush=True)
+
+        if args.verbose:
+            report = soak(minutes=args.soak, progress=say)
+        else:
+            status = StatusLine(sys.stderr)
+            try:
+                report = soak(minutes=args.soak, progress=lambda words: status.show(f"bench --soak: {words}"))
+            finally:
+                status.clear()
+    elif args.verbose:  # each section, a line every second of it, and viser's address boxes
         with Progress() as progress:
             report = run_benchmarks(quick=args.quick, progress=lambda what: progress.say(f"measuring {what}"),
                                     banners=sys.stderr)
@@ -575,6 +618,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("lesson", nargs="?", help="lesson name (see `vsdemo list`) or a scenario file")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--print-nginx-config", action="store_true",
+                   help="print an nginx.conf for several vsdemo serve processes (--backends) and exit; "
+                        "README: Serving a class")
+    p.add_argument("--backends", metavar="PORT,PORT,...",
+                   help="with --print-nginx-config: the ports of the vsdemo serve processes, one a core, on "
+                        "--host (or HOST:PORT each)")
+    p.add_argument("--listen", metavar="[HOST:]PORT",
+                   help="with --print-nginx-config: where nginx listens (default 8080, every interface)")
     p.set_defaults(run=cmd_serve)
 
     p = sub.add_parser("run", help="run one scenario headless")
@@ -601,6 +652,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", action="store_true",
                    help="say each section on stderr, with the servers' address boxes (default: one line "
                         "redrawn on a terminal, nothing otherwise)")
+    p.add_argument("--soak", type=_soak_minutes, metavar="MINUTES",
+                   help="instead: the class server's soak, cycles of 30 tabs opening, playing, changing settings "
+                        "and closing for MINUTES (30 for the full one); prints its report")
     p.set_defaults(run=cmd_bench)
 
     p = sub.add_parser("stereo", help="the stereo study: seven single-point laws, final |omega_z| of each")

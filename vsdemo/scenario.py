@@ -67,7 +67,46 @@ class ScenarioError(ValueError):
 
     def __init__(self, source: str, key: str, message: str):
         self.source, self.key, self.message = source, key, message
-        super().__init__(f"{source}: {key}: {message}" if key else f"{source}: {message}")
+        super().__init__(one_line(f"{source}: {key}: {message}" if key else f"{source}: {message}"))
+
+
+def one_line(text: str) -> str:
+    r"""``text`` with its line breaks and other control characters written as escapes, so that a message that
+    quotes a user's value stays one line (a key or a value may hold any character).
+
+    >>> one_line('control.law = "ibvs\npbvs": allowed: "ibvs"')
+    'control.law = "ibvs\\npbvs": allowed: "ibvs"'
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+#: the largest magnitude a number of a scenario may have: far beyond any length (m), angle (deg), gain or
+#: count a lesson uses, and small enough that the geometry computed from it stays finite
+MAX_MAGNITUDE = 1e12
+
+
+def _check_magnitudes(value: Any, source: str, where: str = "") -> None:
+    """Refuse a number too large for the geometry (``MAX_MAGNITUDE``; an integer beyond float range too), naming
+    its dotted key: a rotation of 1e200 degrees, a point 1e154 m away would fail deep in the core."""
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            _check_magnitudes(item, source, f"{where}.{key}" if where else str(key))
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            _check_magnitudes(item, source, where)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        try:  # NaN and infinities are left to each key's own check, which says what the key allows
+            number = float(value)
+            large = math.isfinite(number) and abs(number) > MAX_MAGNITUDE
+        except OverflowError:  # an integer beyond float range
+            large = True
+        if large:
+            shown = f"{value:.3g}" if isinstance(value, float) else (str(value) if len(str(value)) < 20 else
+                                                                      f"an integer of {len(str(value))} digits")
+            raise ScenarioError(source, where, f"{shown} is too large: every number of a scenario is within "
+                                               f"±{MAX_MAGNITUDE:g} (lengths in m, angles in degrees)")
 
 
 # --------------------------------------------------------------------------- configuration
@@ -1546,6 +1585,7 @@ def load_scenario(scenario: str | Path | Mapping[str, Any], *, source: str | Non
         data = _plain(scenario, source)
     _check_nesting(dict(overrides or {}), source)
     data = _apply_overrides(data, overrides or {}, source)
+    _check_magnitudes(data, source)
     root = _Table(data, "", source)
 
     title = root.get("title", Path(source).stem if source != "<scenario>" else "untitled scenario")
