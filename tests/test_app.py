@@ -619,6 +619,7 @@ def test_feature_plot_is_labelled_by_the_core():
 from vsdemo import views as core_views  # noqa: E402
 from vsdemo.stereo import figures as study_figures, phase as study_phase  # noqa: E402
 from vsdemo.app import image_view as app_image_view  # noqa: E402
+from vsdemo.app import frames as app_frames  # noqa: E402
 from vsdemo.app.session import CAMERA_IMAGES  # noqa: E402
 from vsdemo.vision import layers as core_layers  # noqa: E402
 from vsdemo.vision import processing as core_processing  # noqa: E402
@@ -646,8 +647,9 @@ def test_the_rendered_camera_image_replaces_the_schematic_one_on_the_frustum_and
         camera = run.scenario.camera
         expected = app_image_view.camera_view(camera.width, camera.height, run.outline(30), run.track[30],
                                               run.track_front[30], background=rendered)
-        assert np.array_equal(frustum, expected)  # the core's render, with rings on the feature points
-        gray = np.mean(np.all(frustum == frustum[..., :1], axis=2))
+        sent = np.asarray(app_frames.encode(expected, app_frames.jpeg_quality(session.scene.cameras[0])))
+        assert np.array_equal(frustum, sent)  # the core's render, with rings on the feature points, as sent
+        gray = np.mean(np.all(expected == expected[..., :1], axis=2))
         assert gray > 0.9  # the picture is the gray camera image (the rings are the colour)
         session.set_rendered_view(False)
         assert np.array_equal(np.array(session.scene.cameras[0].image), frustum_schematic)
@@ -875,8 +877,10 @@ def test_a_start_dragged_in_a_closed_lesson_does_not_land_in_the_next(app):
     tab, session = open_tab(app)
     try:
         session.panel.lesson.value = EPIPOLAR_TITLE
-        stale = (session.generation - 1, (0.3, 0.0, 1.0, 0.0, 0.0, 0.0))  # tagged with the previous lesson
-        session._request(start=stale)
+        from vsdemo.app.tab_state import StartDragged
+
+        # a drag tagged with the previous lesson
+        session.dispatch(StartDragged((0.3, 0.0, 1.0, 0.0, 0.0, 0.0), "update", generation=session.generation - 1))
         assert session.start is None and session.runs[0].result.iterations == 419
     finally:
         tab.close()

@@ -205,7 +205,7 @@ class WatchedWaiters(collections.deque):
         return super().__iter__()
 
 
-def test_an_event_set_from_another_thread_wakes_its_waiter_without_walking_the_waiters_there():
+def test_an_event_set_from_another_thread_is_left_to_the_loop_and_set_from_the_loops_own_thread():
     loop = asyncio.new_event_loop()
     thread = threading.Thread(target=loop.run_forever, daemon=True)
     thread.start()
@@ -224,16 +224,55 @@ def test_an_event_set_from_another_thread_wakes_its_waiter_without_walking_the_w
         waiters = WatchedWaiters(event._waiters)
         waiters.walkers = set()
         event._waiters = waiters
-        event.set()  # from this thread, as viser's push does from a GUI callback or the player
+        event.set()  # from this thread, as viser's push does from a GUI callback or the player: dropped
+        assert not woken.wait(0.2) and not event.is_set() and not waiters.walkers
+        loop.call_soon_threadsafe(event.set)  # as viser wakes its waiters: the loop's thread sets it
         assert woken.wait(5), "the waiter was never woken"
         future.result(5)
-        # only the loop's own thread walked the waiters (asyncio.Event.set would walk them here)
-        assert threading.get_ident() not in waiters.walkers
-        assert waiters.walkers == {thread.ident}
+        assert waiters.walkers == {thread.ident}  # only the loop's own thread walked the waiters
     finally:
         loop.call_soon_threadsafe(loop.stop)
         thread.join(5)
         loop.close()
+
+
+@pytest.mark.parametrize("atomic", [False, True])
+def test_a_message_pushed_from_another_thread_wakes_the_buffers_consumer(atomic):
+    """What the dropped set relies on: viser's push (outside an atomic block) and atomic_end wake the loop
+    themselves, so a message from the player's thread reaches the window that waits for it."""
+    from viser import _messages
+    from viser.infra._async_message_buffer import AsyncMessageBuffer
+
+    from vsdemo.app import viser_fixes
+
+    viser_fixes.install()
+    loop = asyncio.new_event_loop()
+    thread = threading.Thread(target=loop.run_forever, daemon=True)
+    thread.start()
+    try:
+        buffer = asyncio.run_coroutine_threadsafe(_make_buffer(loop, AsyncMessageBuffer), loop).result(5)
+        assert isinstance(buffer.message_event, LoopEvent)
+        woken = asyncio.run_coroutine_threadsafe(buffer.message_event.wait(), loop)
+        time.sleep(0.05)
+        assert not woken.done()
+        message = _messages.RemoveSceneNodeMessage(name="/nothing")
+        if atomic:
+            buffer.atomic_start()
+            buffer.push(message)
+            time.sleep(0.05)
+            assert not woken.done()  # inside the block, nobody is woken: the frame goes out whole at its end
+            buffer.atomic_end()
+        else:
+            buffer.push(message)
+        woken.result(5)  # raises TimeoutError when nobody woke the consumer
+    finally:
+        loop.call_soon_threadsafe(loop.stop)
+        thread.join(5)
+        loop.close()
+
+
+async def _make_buffer(loop, cls):  # type: ignore[no-untyped-def]
+    return cls(loop, persistent_messages=False)
 
 
 def test_plain_asyncio_events_walk_their_waiters_in_the_setting_thread():

@@ -121,3 +121,43 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         # a link to projector mode: ?projector=1 ticks it on a new page
         page.goto(f"http://127.0.0.1:{port}/?projector=1&fixedDpr=1")
         page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= 20", timeout=30_000)
+
+
+SHOWN_TABS_ROW_HIDDEN_JS = """(label) => {
+    const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
+    return l !== undefined && l.offsetParent === null;
+}"""
+PROCESSING_JS = "() => document.querySelector('#vs-processing')?.innerText ?? null"
+
+
+def test_the_page_tells_the_server_which_tab_it_shows_and_a_hidden_tab_is_drawn_when_shown(tmp_path: Path):
+    """The Image processing tab is not drawn while the camera view is shown (its caption stays on the frame it
+    last showed, during a playback of many frames), and is drawn at the frame shown when it is picked."""
+    _require_chromium()
+    port = free_port()
+    with chromium_page(tmp_path / "profile") as page, vsdemo_server(port):
+        page.set_viewport_size({"width": 1280, "height": 720})
+        page.goto(f"http://127.0.0.1:{port}/?fixedDpr=1")
+        page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=30_000)
+        for close in page.locator(".mantine-Notification-closeButton").all():
+            close.click()
+        assert wait_for_value(page, "Tabs shown", "v === 'Camera view'") == "Camera view"
+        assert page.evaluate(SHOWN_TABS_ROW_HIDDEN_JS, "Tabs shown")  # the script's box is not for students
+        page.get_by_role("tab", name="Image processing").click()
+        wait_for_value(page, "Tabs shown", "v === 'Image processing'")
+        page.wait_for_function(f"() => ({PROCESSING_JS[6:]} ?? '').includes('at iteration 0 (')", timeout=10_000)
+        page.get_by_role("tab", name="Camera view").click()
+        wait_for_value(page, "Tabs shown", "v === 'Camera view'")
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
+        page.keyboard.press(" ")  # play, the processing tab hidden
+        wait_for_value(page, "Iteration", "Number(v) >= 60")
+        page.keyboard.press(" ")
+        page.wait_for_function("() => document.querySelector('#vs-status')?.dataset.playing === '0'")
+        paused = settled_value(page, "Iteration")
+        assert 60 <= int(paused) < 419, paused
+        caption = page.evaluate(PROCESSING_JS)
+        assert caption is None or "at iteration 0 (" in caption, caption  # not drawn while hidden
+        page.get_by_role("tab", name="Image processing").click()
+        page.wait_for_function(f"(w) => ({PROCESSING_JS[6:]} ?? '').includes(w)", arg=f"at iteration {paused} (",
+                               timeout=10_000)
+        page.screenshot(path=str(tmp_path / "processing-shown.png"))

@@ -30,14 +30,25 @@ Figures (the four-point case of ViSP's tutorial, ``lessons/ibvs-four-points.toml
   ``resimulate_ms`` a change of the gain, from the widget to the redrawn run.
   Target: a playback frame well within the 40 ms of the 25 Hz playback.
 - ``classroom``: a ``vsdemo serve`` process loaded by 1, 10 and 30 tabs (twice)
-  that press Play together, each a websocket client in this process speaking
-  viser's protocol (``app/load.py``): the timeline updates that *reached*
-  each tab per second (median and minimum over tabs), the delay from Play to
-  a tab's first update, the last iteration reached (the wall clock says
-  where it should be: frames are dropped, playback is not slowed), the
-  server's CPU in cores, and its resident memory idle, at the peak and 3 s
-  after the tabs closed. Target: at least 5 updates per second to each of 30
-  tabs.
+  that press Play together, then by 30 tabs on a gain each (no run shared),
+  each a websocket client in this process speaking viser's protocol
+  (``app/load.py``) and reporting the tab it shows as the page's script
+  does: the timeline updates and the camera images that *reached* each tab
+  per second (median and minimum over tabs), the delay from Play to a tab's
+  first update, when the runs ended against the playback's nominal duration,
+  the last iteration reached (the wall clock says where it should be: frames
+  are dropped, playback is not slowed), the server's CPU in cores, and its
+  resident memory idle, at the peak and 3 s after the tabs closed. Targets
+  (``CLASSROOM_TARGETS``): 30 tabs at least 10 updates and 2 camera images
+  per second each, the first update within 0.5 s, the end within 10 %; 30
+  tabs on 30 gains at least 6 updates per second each.
+- ``classroom_nginx``: 60 tabs through nginx in front of two ``vsdemo serve``
+  processes (``app/proxy.py``): the same figures per tab, the tabs and CPU of
+  each process. Target: at least 8 updates per second to each of 60 tabs.
+- ``shared_frames``: 30 tabs of an in-process server play the default lesson
+  to its end: the runs they hold between them (one), the megabytes of
+  pictures made of it (``app/frames.py``), and what is left after they close
+  (nothing).
 - ``sweep``: the batched simulation (``sim/batch.py``): ``run_step_us`` at
   N = 1000 and N = 10000 starts advanced together (the four-point lesson
   from starts near its own, none stopping), the same with ``exact=True``
@@ -449,6 +460,15 @@ def sweep_figures(quick: bool = False, mvtb_step_us: float | None = None) -> dic
     return out
 
 
+#: the issue's targets for a class on one server process (2 cores): 30 tabs playing the default lesson, each
+#: receiving at least ``updates_per_s`` timeline updates and ``camera_images_per_s`` camera images per second
+#: (median and minimum), its first update within ``first_update_s`` of Play, the run ending within
+#: ``end_within`` of its nominal duration; 30 tabs on a gain each at least ``own_settings_updates_per_s``
+CLASSROOM_TARGETS = {"target_updates_per_s_30_tabs": 10.0, "target_camera_images_per_s_30_tabs": 2.0,
+                     "target_first_update_s": 0.5, "target_end_within": 0.10,
+                     "target_own_settings_updates_per_s_30_tabs": 6.0}
+
+
 def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None = None,
                    banners: IO[str] | None = None) -> dict[str, Any]:
     """All figures as one JSON-ready dict; ``quick`` cuts repetitions (a smoke test, not a measurement).
@@ -501,10 +521,24 @@ def run_benchmarks(quick: bool = False, progress: Callable[[str], None] | None =
     with contextlib.redirect_stdout(banners or io.StringIO()):  # viser's banners: stdout carries the JSON only
         report["app"] = app_frame_figures(frames=10 if quick else 40)
     report["app_frame_target_ms"] = 40.0
-    say("a class on one server: 1, 10 and 30 tabs playing at once (frames counted where the tabs receive them)")
-    from .app.load import classroom_figures
-    report["classroom"] = classroom_figures((1, 10) if quick else (1, 10, 30, 30), seconds=3.0 if quick else 8.0)
-    report["classroom"]["target_updates_per_s_30_tabs"] = 5.0
+    say("a class on one server: 1, 10 and 30 tabs playing at once, then 30 on a gain each (frames counted where "
+        "the tabs receive them)")
+    from .app.load import classroom_figures, shared_frames_figures
+    with contextlib.redirect_stdout(banners or io.StringIO()):
+        report["classroom"] = classroom_figures((1, 10) if quick else (1, 10, 30, 30), seconds=3.0 if quick else 8.0,
+                                                own_settings=() if quick else (30,))
+        report["classroom"].update(CLASSROOM_TARGETS)
+        if not quick:  # a whole playback, then the tabs closed: seconds that a smoke test does not need
+            say("the frames 30 tabs share, and what is left when they close")
+            report["shared_frames"] = shared_frames_figures(30)
+    if quick:
+        report["shared_frames"] = report["classroom_nginx"] = "skipped with --quick"
+    else:
+        say("a class behind nginx: 60 tabs on two vsdemo serve processes")
+        from .app.proxy import nginx_binary, proxy_classroom_figures
+        report["classroom_nginx"] = (proxy_classroom_figures(2, 60, 8.0) if nginx_binary() else
+                                     "not measured: nginx is not installed (apt-get install -y nginx)")
+        report["classroom_nginx_target_updates_per_s_60_tabs"] = 8.0
     if not quick:
         say("Machine Vision Toolbox's IBVS step, if installed")
     mvtb = None if quick else mvtb_step_seconds()

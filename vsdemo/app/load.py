@@ -33,8 +33,13 @@ import websockets.sync.client
 import zstandard
 from viser import _messages
 
+from .page_script import SHOWN_TABS_LABEL
+from .session import CAMERA_TAB
+
 #: the slider whose value is the playback frame (``panel.Panel.timeline``)
 TIMELINE = "Iteration"
+#: the scene node of the first run's camera (its frustum shows the camera image: ``scene.SceneView``)
+CAMERA_NODE = "/camera/0"
 #: the uuids of ``LoadTab.sync``'s markers (updates of GUI elements that do not exist: the browser drops them)
 SYNC_PREFIX = "vsdemo-sync-"
 
@@ -399,6 +404,8 @@ class LoadTab:
         self.options: dict[str, tuple[str, ...]] = {}  # a button group's uuid -> its options
         #: (arrival time, value) of every new value of the timeline slider
         self.timeline: list[tuple[float, float]] = []
+        #: arrival times of the images of the first run's camera (its frustum in the 3D view, ``CAMERA_NODE``)
+        self.camera_images: list[float] = []
         self.timeline_uuid: str | None = None
         #: the tab's scene, GUI, panels and camera as the browser holds them
         self.mirror = TabMirror()
@@ -439,6 +446,9 @@ class LoadTab:
             self.marks.add(message["uuid"])
             return
         self.mirror.apply(message)
+        if kind == "SceneNodeUpdateMessage" and message.get("name") == CAMERA_NODE and \
+                "_image_data" in (message.get("updates") or {}):
+            self.camera_images.append(now)
         props = message.get("props") or {}
         if kind.startswith("Gui") and "label" in props and "uuid" in message:
             self.labels[message["uuid"]] = props["label"]
@@ -515,9 +525,25 @@ class LoadTab:
         with self.lock:
             return sum(1 for t, _ in self.timeline if t0 <= t < t1)
 
+    def camera_images_between(self, t0: float, t1: float) -> int:
+        """How many images of the first run's camera arrived in [t0, t1)."""
+        with self.lock:
+            return sum(1 for t in self.camera_images if t0 <= t < t1)
+
+    def reached_at(self, value: float) -> float | None:
+        """When the timeline first showed ``value`` (the last iteration: when the run ended), else None."""
+        with self.lock:
+            return next((t for t, v in self.timeline if v >= value), None)
+
     def first_update_after(self, t0: float) -> float | None:
         with self.lock:
             return next((t - t0 for t, _ in self.timeline if t >= t0), None)
+
+    def timeline_max(self) -> float | None:
+        """The timeline slider's last iteration as this tab holds it (None before it arrived)."""
+        with self.lock:
+            element = self.mirror.gui.get(self.timeline_uuid or "")
+            return None if element is None else element["props"].get("max")
 
     def last_value(self) -> float | None:
         with self.lock:
@@ -547,34 +573,74 @@ def wait_quiet(tabs: list[LoadTab], quiet: float = 0.3, timeout: float = 30.0) -
         time.sleep(max(0.01, quiet - idle))
 
 
-def classroom(port: int, tabs: int, seconds: float = 8.0, host: str = "127.0.0.1") -> dict[str, Any]:
+def classroom(port: int, tabs: int, seconds: float = 8.0, host: str = "127.0.0.1",
+              gains: list[float] | None = None, nominal_s: float | None = None) -> dict[str, Any]:
     """``tabs`` tabs on one server press Play together; what reached each tab during ``seconds``.
 
-    Returns the median and the minimum over tabs of the timeline updates received per second, the median
-    delay from Play to a tab's first update, and the last iteration each tab had seen.
+    ``gains``: each tab first sets its own gain (a class on as many settings as tabs: no run is shared).
+    ``nominal_s``: the playback's duration at the page's speed; then the tabs are also watched until their
+    runs end (at most 1.5 times that), and when each ended is reported.
+
+    Returns the median and the minimum over tabs of the timeline updates and of the camera images received
+    per second, the median delay from Play to a tab's first update, when the runs ended, and the last
+    iteration each tab had seen.
     """
     clients = [LoadTab(port, host) for _ in range(tabs)]
     try:
-        wait_until(lambda: all(c.uuid_of("Playback") and c.timeline_uuid for c in clients), 60.0,
-                   f"{tabs} tabs to receive their page")
+        wait_until(lambda: all(c.uuid_of("Playback") and c.timeline_uuid and c.uuid_of(SHOWN_TABS_LABEL)
+                               for c in clients), 60.0, f"{tabs} tabs to receive their page")
+        for client in clients:  # as the page's script reports it: the image panel opens on its camera view
+            client.set_input(SHOWN_TABS_LABEL, CAMERA_TAB)
         time.sleep(0.5)  # the first runs drawn
+        if gains is not None:
+            from .panel import GAIN_LABEL
+            for client, gain in zip(clients, gains):
+                client.set_input(GAIN_LABEL, gain)
+            wait_quiet(clients, quiet=0.5, timeout=120.0)  # every tab simulated its own run and drew it
         pressed = time.monotonic()
         for client in clients:
             client.press("Play")
         time.sleep(seconds)
         end = time.monotonic()
         rates = [c.updates_between(pressed, end) / (end - pressed) for c in clients]
+        images = [c.camera_images_between(pressed, end) / (end - pressed) for c in clients]
         firsts = [c.first_update_after(pressed) for c in clients]
-        return {"tabs": tabs, "seconds": round(end - pressed, 2),
-                "updates_per_s_median": round(statistics.median(rates), 1),
-                "updates_per_s_min": round(min(rates), 1),
-                "first_update_s_median": round(statistics.median([f for f in firsts if f is not None]), 2)
-                if any(f is not None for f in firsts) else None,
-                "reached_iteration": [c.last_value() for c in clients],
-                "errors": sorted({e for c in clients for e in c.errors})}
+        out: dict[str, Any] = {
+            "tabs": tabs, "seconds": round(end - pressed, 2),
+            "updates_per_s_median": round(statistics.median(rates), 1),
+            "updates_per_s_min": round(min(rates), 1),
+            "camera_images_per_s_median": round(statistics.median(images), 1),
+            "camera_images_per_s_min": round(min(images), 1),
+            "first_update_s_median": round(statistics.median([f for f in firsts if f is not None]), 2)
+            if any(f is not None for f in firsts) else None,
+            "first_update_s_max": round(max(f for f in firsts if f is not None), 2)
+            if any(f is not None for f in firsts) else None,
+        }
+        if nominal_s is not None:
+            lasts = [c.timeline_max() for c in clients]
+            wait_until(lambda: all(c.reached_at(m) is not None for c, m in zip(clients, lasts) if m is not None),
+                       max(0.0, pressed + 1.5 * nominal_s - time.monotonic()) + 1.0, "the runs to end")
+            ended = [c.reached_at(m) - pressed for c, m in zip(clients, lasts)  # type: ignore[operator]
+                     if m is not None and c.reached_at(m) is not None]
+            out.update({"nominal_s": round(nominal_s, 2), "ended_s_median": round(statistics.median(ended), 2),
+                        "ended_s_max": round(max(ended), 2)})
+        out["reached_iteration"] = [c.last_value() for c in clients]
+        out["errors"] = sorted({e for c in clients for e in c.errors})
+        return out
     finally:
         for client in clients:
             client.close()
+
+
+def _nominal_playback_s() -> float:
+    """How long the default lesson plays at the page's default speed (its iterations times dt, over the speed)."""
+    from ..lessons import DEFAULT_LESSON, find_lesson
+    from ..scenario import load_scenario
+    from ..sim import simulate
+    from .panel import DEFAULT_SPEED, SPEEDS
+
+    result = simulate(load_scenario(find_lesson(DEFAULT_LESSON)))
+    return result.iterations * result.dt / SPEEDS[DEFAULT_SPEED]
 
 
 def _rss_mb(pid: int) -> float:
@@ -590,10 +656,13 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def classroom_figures(tab_counts: tuple[int, ...] = (1, 10, 30), seconds: float = 8.0) -> dict[str, Any]:
+def classroom_figures(tab_counts: tuple[int, ...] = (1, 10, 30), seconds: float = 8.0,
+                      own_settings: tuple[int, ...] = ()) -> dict[str, Any]:
     """A ``vsdemo serve`` process (the default lesson) loaded by 1, 10, 30 tabs that play at once, clients in this
-    process: updates per second received by each tab, the server's CPU (cores) while they play, its memory idle,
-    at the peak, and a few seconds after the tabs closed."""
+    process: updates and camera images per second received by each tab, when the runs ended against the
+    playback's nominal duration, the server's CPU (cores) while they play, its memory idle, at the peak, and a
+    few seconds after the tabs closed. ``own_settings``: tab counts run again with a gain of its own per tab
+    (``"own_settings": true`` in their figures)."""
     import socket
     import subprocess
     import sys
@@ -612,9 +681,13 @@ def classroom_figures(tab_counts: tuple[int, ...] = (1, 10, 30), seconds: float 
             raise RuntimeError(f"vsdemo serve did not start: {line.strip()}")
         threading.Thread(target=server.stdout.read, daemon=True).start()  # never block the server on its output
         out: dict[str, Any] = {"idle_rss_mb": round(_rss_mb(server.pid), 1), "runs": []}
-        for tabs in tab_counts:
+        nominal = _nominal_playback_s()
+        for tabs, own in [(n, False) for n in tab_counts] + [(n, True) for n in own_settings]:
             cpu0 = _cpu_s(server.pid)
-            figures = classroom(port, tabs, seconds)
+            gains = [round(0.5 + 0.02 * i, 3) for i in range(tabs)] if own else None
+            figures = classroom(port, tabs, seconds, gains=gains, nominal_s=None if own else nominal)
+            if own:
+                figures["own_settings"] = True
             figures["server_cpu_cores"] = round((_cpu_s(server.pid) - cpu0) / (figures["seconds"] + 1.0), 2)
             figures["peak_rss_mb"] = round(_rss_mb(server.pid), 1)
             time.sleep(3.0)
@@ -629,3 +702,48 @@ def classroom_figures(tab_counts: tuple[int, ...] = (1, 10, 30), seconds: float 
             server.wait(timeout=10)
         except subprocess.TimeoutExpired:
             server.kill()
+
+
+def shared_frames_figures(tabs: int = 30, seconds: float = 10.0) -> dict[str, Any]:
+    """``tabs`` tabs of an in-process server play the default lesson to its end: how many runs they hold between
+    them (one: they share it), the bytes of the pictures made of it (``frames.PICTURES``), and what is left once
+    every tab has closed (nothing)."""
+    import gc
+    import socket
+
+    from ..lessons import DEFAULT_LESSON, find_lesson
+    from . import frames
+    from .server import App
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    app = App(find_lesson(DEFAULT_LESSON), port=port)
+    clients: list[LoadTab] = []
+    try:
+        clients = [LoadTab(port) for _ in range(tabs)]
+        wait_until(lambda: len(app.sessions) == tabs and all(s.runs for s in list(app.sessions.values()))
+                   and all(c.uuid_of(SHOWN_TABS_LABEL) and c.uuid_of("Playback") for c in clients), 60.0,
+                   f"{tabs} sessions, their runs and their pages")
+        for client in clients:
+            client.set_input(SHOWN_TABS_LABEL, CAMERA_TAB)
+            client.press("Play")
+        wait_until(lambda: all(not s.playing and s.k == s.last for s in list(app.sessions.values())),
+                   max(60.0, 4 * seconds), "every tab to play to its end")
+        sessions = list(app.sessions.values())
+        held = {id(run) for s in sessions for run in s.runs}
+        out: dict[str, Any] = {"tabs": tabs, "runs_held": len(held), "runs_in_store": len(frames.RUNS),
+                               "pictures": len(frames.PICTURES),
+                               "picture_mb": round(frames.PICTURES.bytes / 1e6, 2),
+                               "iterations": sessions[0].last}
+        del sessions
+    finally:
+        for client in clients:
+            client.close()
+        wait_until(lambda: not app.sessions, 30.0, "the tabs to close")
+        app.stop()
+    gc.collect()
+    wait_until(lambda: len(frames.RUNS) == 0 and frames.PICTURES.bytes == 0, 10.0, "the shared frames to be freed")
+    out.update({"runs_in_store_after_close": len(frames.RUNS),
+                "picture_mb_after_close": round(frames.PICTURES.bytes / 1e6, 2)})
+    return out

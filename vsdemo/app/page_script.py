@@ -15,7 +15,13 @@ once: that installs the script below in the tab (only once per page). It
   says which: ``data-playing``), the right arrow steps, the left arrow goes one
   iteration back (through the Iteration box), R resets, ? shows or hides the
   list of keys. The script presses the page's own buttons and boxes: it adds
-  no behaviour of its own.
+  no behaviour of its own;
+- tells the server which tabs of the image panel are shown (viser reports no
+  tab change): it writes their labels, joined by ``|``, into the "Tabs shown"
+  box of the Keep and share folder, whose row it hides, at the start and after
+  every click. The server then draws no hidden tab per frame (a hidden
+  Features tab, Image processing tab or camera picture costs nothing) and
+  draws a tab when it is shown (``Session.set_shown_tabs``).
 """
 
 from __future__ import annotations
@@ -26,6 +32,10 @@ import html
 LINK_LABEL = "Link"
 #: the label of the Display folder's checkbox that ``?projector=1`` ticks
 PROJECTOR_LABEL = "Projector mode"
+#: the label of the box (in Keep and share, its row hidden by the script) where the page writes the tabs shown
+SHOWN_TABS_LABEL = "Tabs shown"
+#: how the script joins the labels of the tabs shown
+SHOWN_TABS_SEPARATOR = "|"
 
 SCRIPT = r"""
 (() => {
@@ -33,6 +43,7 @@ SCRIPT = r"""
   window.__vsdemoPage = true;
   const LINK = "%(link)s";
   const PROJECTOR = "%(projector)s";
+  const SHOWN = "%(shown)s";
   const button = (text) => [...document.querySelectorAll("button")].find((b) => b.textContent.trim() === text);
   const textBox = (row) => [...row.querySelectorAll("input")].find((i) => i.type === "text");
   const inputOf = (label) => {
@@ -51,6 +62,24 @@ SCRIPT = r"""
     document.execCommand("insertText", false, value);
     input.blur();
   };
+  const reportTabs = () => {
+    const box = inputOf(SHOWN);
+    if (!box) return false;
+    let row = box.parentElement;
+    while (row && !row.textContent.includes(SHOWN)) row = row.parentElement;
+    if (row && row.style.display !== "none") row.style.display = "none";
+    const shown = [...document.querySelectorAll('[role="tab"][aria-selected="true"]')]
+      .map((tab) => tab.textContent.trim()).join("%(separator)s");
+    if (shown && box.value !== shown) type(box, shown);
+    return true;
+  };
+  const tabsStarted = performance.now();
+  const firstReport = () => {
+    if (!reportTabs() && performance.now() - tabsStarted < 30000) setTimeout(firstReport, 300);
+  };
+  firstReport();
+  setInterval(reportTabs, 2000);
+  document.addEventListener("click", () => setTimeout(reportTabs, 50), true);
   const wanted = new URLSearchParams(location.search).get("lesson");
   if (wanted) {
     const started = performance.now();
@@ -113,6 +142,8 @@ def page_script_html() -> str:
     goes on one line: it holds no ``//`` comment)."""
     if "//" in SCRIPT:
         raise ValueError("the page script must hold no // comment: joined on one line, it would end there")
-    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL, "projector": PROJECTOR_LABEL})
+    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL, "projector": PROJECTOR_LABEL,
+                                                            "shown": SHOWN_TABS_LABEL,
+                                                            "separator": SHOWN_TABS_SEPARATOR})
                       .splitlines() if line.strip())
     return f'<img alt="" src="data:," style="display:none" onerror="{html.escape(script, quote=True)}">'

@@ -1,7 +1,8 @@
 """The control panel of one tab: lesson picker, status line, playback, compare, setup, lesson text.
 
-Widgets only: each callback hands the new value to the session, which
-re-simulates and redraws. A lesson with named variants (``[[lesson.variants]]``,
+Widgets only: each callback sends its event (``tab_state``) to the tab's
+``dispatch``, or asks the session to open a lesson or a variant (it loads them);
+the session re-simulates and redraws. A lesson with named variants (``[[lesson.variants]]``,
 the SCARA's schemes A-D) offers them twice: as the run shown ("Variant") and as
 the second run of Compare. "Virtual link" (shown when the goal's features leave a
 motion free) draws that motion in the 3D view; it opens ticked in a lesson about
@@ -9,16 +10,16 @@ virtual links (``[lesson] show = ["virtual_link"]``). A robot lesson's Setup kee
 needs: a diagonal gain stays a diagonal (shown, editable as a list), a torque
 law takes no adaptive gain, the points a task selects keep the feature type
 "points", and a dragged start replaces the lesson's start joints. ``Setup`` is the Setup folder as data, read from and
-written to the widgets; when the session writes widgets (a new lesson, the
-timeline during playback) ``syncing_widgets`` keeps the callbacks quiet. The Setup widgets of scenario keys
-take their labels, bounds and hints from the key table (``vsdemo/scenario_keys.py``), which also says
+written to the widgets; the tab's settings are read from them (``settings``). When the session writes widgets
+(a new lesson, the timeline during playback) ``syncing_widgets`` keeps the callbacks quiet. The Setup widgets
+of scenario keys take their labels, bounds and hints from the key table (``vsdemo/scenario_keys.py``), which also says
 which of them a stereo lesson shows.
 
 The "This lesson" folder, above Setup, holds the lesson's own controls ([lesson] controls,
 ``lesson_controls.py``): a widget per key the Setup folder does not show, and a line naming the Setup
 widgets the lesson asks for. Their values reach the run as overrides of the lesson's scenario
 (``Setup.controls``, ``scenario_for``); the start pose's boxes are the dragged start: they show the start of
-the run shown and an edit moves the start as a drag does (``Session.load_start``).
+the run shown and an edit moves the start as a drag does (``StartLoaded``).
 
 A browser keeps to a widget's options and range; a client speaking viser's
 protocol can send anything. Every value a client sends is checked against what
@@ -35,8 +36,9 @@ import html
 import math
 import re
 import threading
+import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import Any, Callable, Iterator
 
 import viser
 
@@ -49,11 +51,10 @@ from ..scenario_keys import app_shows, spec
 from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..status import Status
 from . import palette
+from .tab_state import (Event, Pause, Play, Refused, Rewind, Seek, SetSpeed, SettingChanged, Settings, SetVirtualLink,
+                        StartLoaded, StartReset, Step)
 from .lesson_controls import (CONTROLS, POSE_ANGLE_DEG, POSE_REACH_M, POSE_STEP_DEG, POSE_STEP_M, START_KEY, Control,
                               options_for, overrides, own_controls, setup_labels, value_in)
-
-if TYPE_CHECKING:
-    from .session import Session
 
 
 def feature_labels() -> dict[str, str]:
@@ -80,6 +81,8 @@ DEPTHS = {"true": "true depths Z", "desired": "desired depths Z*", "constant": "
 GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
 DEFAULT_SPEED = "2x"
+#: the one key of a tab's settings (``tab_state.Settings``): the Setup folder (a ``Setup``) and Compare's picks
+SETUP_KEY = "setup"
 GAIN_LABEL = spec("control.gain").widget.label
 NOISE_HINT = "Gaussian noise added to each projected image point (noise.pixel_sigma)"
 NOISE_IN_IMAGE = ("Off here: the features are measured in the rendered image, whose noise is "
@@ -281,11 +284,14 @@ def lesson_markdown(scenario: Scenario) -> str:
 
 
 class Panel:
-    """The widgets of the main panel, wired to a session."""
+    """The widgets of the main panel: their events go to ``dispatch``; a lesson picked by its title and a
+    variant picked by its name go to ``open_lesson`` and ``choose_variant`` (the session loads them)."""
 
-    def __init__(self, gui: viser.GuiApi, session: "Session", lessons: list[LessonEntry], lesson_title: str):
+    def __init__(self, gui: viser.GuiApi, dispatch: Callable[[Event], object], lessons: list[LessonEntry],
+                 lesson_title: str, open_lesson: Callable[[str], None],
+                 choose_variant: Callable[[str | None], None]):
         self.gui = gui
-        self.session = session
+        self.dispatch, self._open_lesson, self._choose_variant = dispatch, open_lesson, choose_variant
         self._local = threading.local()  # programmatic writes fire callbacks in the writing thread
         #: what the lesson shown offers (``set_lesson``, ``write_setup``)
         self.variants: dict[str, str] = {}
@@ -436,17 +442,30 @@ class Panel:
 
     def _refuse(self, error: ScenarioError) -> None:
         """Show a refused value in the status line (the session's error), as a refused setting is shown."""
-        with self.session.lock:
-            self.session.error = error_message(error)
-            self.session._show_status()
+        self.dispatch(Refused(error_message(error)))
+
+    def settings(self) -> Settings:
+        """The Setup folder's values and Compare's picks, as a tab's state holds them (a value a client sent
+        that a widget does not offer is a ScenarioError)."""
+        compared = tuple((label, tuple(change.items())) for label, change in self.comparisons_picked())
+        return Settings.of({SETUP_KEY: (self.read_setup(), compared)})
+
+    def setup_changed(self) -> None:
+        """A Setup widget, a lesson control or the comparison changed: the settings as they are now."""
+        try:
+            settings = self.settings()
+        except ScenarioError as error:
+            self._refuse(error)
+            return
+        self.dispatch(SettingChanged(SETUP_KEY, settings[SETUP_KEY]))
 
     def _wire(self) -> None:
-        session = self.session
+        dispatch = self.dispatch
 
         @self.lesson.on_update
         def _(event: viser.GuiEvent) -> None:
             if self._accepted(event) and not self._quiet():
-                session.open_lesson_by_title(self.lesson.value)
+                self._open_lesson(self.lesson.value)
 
         @self.playback.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -454,35 +473,36 @@ class Panel:
             if problem is not None:
                 self._refuse(problem)
                 return
-            {"Play": session.play, "Pause": session.pause, "Step": session.step,
-             "Reset": session.rewind}[event.target.value]()
+            button = event.target.value
+            dispatch(Play(time.monotonic()) if button == "Play" else {"Pause": Pause, "Step": Step,
+                                                                      "Reset": Rewind}[button]())
 
         @self.timeline.on_update
         def _(event: viser.GuiEvent) -> None:
             if self._accepted(event) and not self._quiet():
-                session.seek(int(self.timeline.value))
+                dispatch(Seek(int(self.timeline.value)))
 
         @self.speed.on_update
         def _(event: viser.GuiEvent) -> None:
             if self._accepted(event):
-                session.set_speed(SPEEDS[self.speed.value])
+                dispatch(SetSpeed(SPEEDS[self.speed.value], time.monotonic()))
 
         @self.variant.on_update
         def _(event: viser.GuiEvent) -> None:
             if self._accepted(event) and not self._quiet():
-                session.choose_variant(self.variant_name())
+                self._choose_variant(self.variant_name())
 
         @self.virtual_link.on_update
         def _(_: viser.GuiEvent) -> None:
             if not self._quiet():
-                session.set_virtual_link(self.virtual_link.value)
+                dispatch(SetVirtualLink(bool(self.virtual_link.value)))
 
         @self.compare.on_update
         def _(_: viser.GuiEvent) -> None:
             for widget in (self.compare_with, *self.compare_more):
                 widget.disabled = not self.compare.value
             if not self._quiet():
-                session.setup_changed()
+                self.setup_changed()
 
         for widget in self.setup_inputs:
             @widget.on_update
@@ -491,11 +511,11 @@ class Panel:
                     return
                 self._enable_relevant()
                 if not self._quiet():
-                    session.setup_changed()
+                    self.setup_changed()
 
         @self.reset_start.on_click
         def _(_: viser.GuiEvent) -> None:
-            session.reset_start()
+            dispatch(StartReset())
 
     @property
     def stereo(self) -> bool:
@@ -759,22 +779,22 @@ class Panel:
             self.lesson.value = title
             self.text.content = lesson_markdown(scenario)
 
-    def show_timeline(self, k: int, last: int) -> None:
-        """The timeline at frame k of ``last``, and the start pose's boxes at the start of the run shown."""
+    def show_timeline(self, k: int, last: int, start: Any = None) -> None:
+        """The timeline at frame k of ``last``, and the start pose's boxes at ``start``, the start of the run
+        shown (None: no run)."""
         with self.syncing_widgets():
             if self.timeline.max != max(last, 1):
                 self.timeline.max = max(last, 1)
             self.timeline.value = min(k, last)
-            self._show_start()
+            self._show_start(start)
 
-    def _show_start(self) -> None:
+    def _show_start(self, start: Any) -> None:
         """The start pose's boxes (a lesson control) hold the start of the first run shown: the lesson's, a
         dragged one, a Basin cell's; when a start is dragged, the drag wins and the boxes show it."""
         widgets = self.control_widgets.get(START_KEY)
-        runs = self.session.runs
-        if widgets is None or not runs:
+        if widgets is None or start is None:
             return
-        start = tuple(float(v) for v in runs[0].scenario.start)
+        start = tuple(float(v) for v in start)
         position, angles = widgets
         position.value, angles.value = start[:3], start[3:]
 
@@ -834,13 +854,12 @@ class Panel:
     def _control_changed(self, control: Control) -> None:
         """A lesson control changed: the start pose moves the start as a drag does; any other key simulates the
         run again (the session builds the scene again when the key is one it is built from)."""
-        session = self.session
         if control.key == START_KEY:
             position, angles = self.control_widgets[START_KEY]
-            session.load_start(tuple(float(v) for v in (*position.value, *angles.value)))
+            self.dispatch(StartLoaded(tuple(float(v) for v in (*position.value, *angles.value))))
             return
         self._enable_relevant()  # e.g. measurement.source decides whether the pixel noise acts
-        session.setup_changed()  # a key the scene is built from (the goal, the camera model) rebuilds it there
+        self.setup_changed()  # a key the scene is built from (the goal, the camera model) rebuilds it there
 
 
 def run_label(scenario: Scenario) -> str:

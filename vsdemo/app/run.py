@@ -15,8 +15,10 @@ from __future__ import annotations
 import itertools
 import threading
 import time
+import weakref
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -29,6 +31,7 @@ from ..sim import Result
 from ..sim import simulate as core_simulate
 from ..targets import Target
 from . import palette
+from .frames import PICTURES, EncodedPicture, encode
 from .scene import wxyz_positions
 
 cv2_error = cv2.error
@@ -117,6 +120,7 @@ class Run:
         self._outlines: dict[int, views.ImageOutline] = {}
         self._overlays: dict[int, views.Overlay] = {}
         self.id = next(_RUN_IDS)
+        weakref.finalize(self, PICTURES.drop_run, self.id)  # its pictures go with it
         self.style = views.image_style(scenario)
         m = scenario.measurement
         # what a rendered image depends on, besides the pose and the seed (the frame index)
@@ -151,6 +155,11 @@ class Run:
 
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))
+
+    def picture(self, key: tuple, make: Callable[[], np.ndarray], jpeg_quality: int | None = None) -> EncodedPicture:
+        """The picture ``key`` of this run (e.g. its camera image at a frame), drawn by ``make()`` and encoded on
+        first use, then kept (``frames.PICTURES``): the tabs that show this run send the same bytes."""
+        return PICTURES.get(self.id, (*key, jpeg_quality), lambda: encode(make(), jpeg_quality))
 
     @property
     def moves_target(self) -> bool:

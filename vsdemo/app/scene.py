@@ -51,6 +51,7 @@ from ..stereo import StereoRig
 from ..views import PlannedPath, SceneGeometry, VirtualLinkDrawing, arrow_heads, rotation_rings
 from ..views.virtual_links import link_tags
 from . import palette
+from .frames import EncodedPicture, show_picture
 
 FRUSTUM_SCALE = 0.1  # m, size of the drawn frustums
 STEREO_FRUSTUM_SCALE = 0.04  # m, the frustums of a stereo rig
@@ -107,6 +108,59 @@ def send_pose(handle) -> None:
     handle.wxyz, handle.position = wxyz, position
 
 
+class DonePath:
+    """The path a camera has travelled up to frame k, sent in pieces: the segments drawn so far go out once, in
+    chunks of ``CHUNK`` that stay, and only the last chunk (at most ``CHUNK`` + 1 segments) is sent again at
+    each frame. A whole path sent at each frame was the largest message of a playing tab after its camera
+    image (5 KB a frame on average for the default lesson, 10 KB at its end; under 1 KB this way).
+
+    The path is drawn with the points ``_segments`` keeps of the whole run (at most ``PATH_POINTS``), up to
+    frame k, then to the camera's position at k."""
+
+    CHUNK = 32
+
+    def __init__(self, scene: viser.SceneApi, name: str, color: tuple[int, int, int]):
+        self.scene, self.name, self.color = scene, name, color
+        self.tail = scene.add_line_segments(f"{name}/tail", _segments(np.zeros((1, 3))), color, thickness=4.0,
+                                            thickness_units="screen")
+        self.chunks: list[viser.LineSegmentsHandle] = []
+        self.set_path(np.zeros((1, 3)))
+
+    def set_path(self, path: np.ndarray) -> None:
+        """A new run's path (n, 3): the chunks of the last one go."""
+        for chunk in self.chunks:
+            chunk.remove()
+        self.chunks = []
+        self.path = np.asarray(path, dtype=float)
+        finite = np.flatnonzero(np.all(np.isfinite(self.path), axis=1))
+        if len(finite) > PATH_POINTS:
+            finite = np.unique(np.append(finite[np.linspace(0, len(finite) - 1, PATH_POINTS).astype(int)],
+                                         finite[-1]))
+        #: the frames whose points the drawing keeps, in order
+        self.kept = finite
+
+    def show(self, k: int) -> None:
+        kept = self.kept[: int(np.searchsorted(self.kept, k, side="right"))]  # the kept points up to frame k
+        full = (len(kept) - 1) // self.CHUNK if len(kept) else 0  # chunks of CHUNK segments done whole
+        while len(self.chunks) < full:
+            j = len(self.chunks)
+            self.chunks.append(self.scene.add_line_segments(
+                f"{self.name}/{j}", _segments(self.path[kept[j * self.CHUNK:(j + 1) * self.CHUNK + 1]]), self.color,
+                thickness=4.0, thickness_units="screen"))
+        for j, chunk in enumerate(self.chunks):
+            chunk.visible = j < full
+        rest = kept[full * self.CHUNK:]
+        if len(rest) and 0 <= k < len(self.path) and rest[-1] != k and np.all(np.isfinite(self.path[k])):
+            rest = np.append(rest, k)  # on to the camera's position at frame k
+        self.tail.points = _segments(self.path[rest])
+
+    def remove(self) -> None:
+        for chunk in self.chunks:
+            chunk.remove()
+        self.chunks = []
+        self.tail.remove()
+
+
 def _segments(path: np.ndarray) -> np.ndarray:
     """(n, 3) polyline -> (n-1, 2, 3) segments, at most PATH_POINTS points kept (the last one always)."""
     path = path[np.all(np.isfinite(path), axis=1)]
@@ -131,7 +185,7 @@ class SceneView:
         self.frustum_scale = FRUSTUM_SCALE
         self.cameras: list[viser.CameraFrustumHandle] = []
         self.axes: list[viser.LineSegmentsHandle] = []
-        self.done_paths: list[viser.LineSegmentsHandle] = []
+        self.done_paths: list[DonePath] = []
         self.predicted_paths: list[viser.LineSegmentsHandle] = []
         self.start: viser.TransformControlsHandle | None = None
         self.target_frame: viser.FrameHandle | None = None
@@ -310,8 +364,7 @@ class SceneView:
             else:
                 self.predicted_paths.append(scene.add_line_segments(
                     f"/path/{r}/predicted", segments, _faded(color), thickness=2.0, thickness_units="screen"))
-                self.done_paths.append(scene.add_line_segments(
-                    f"/path/{r}/done", _segments(path[:1]), color, thickness=4.0, thickness_units="screen"))
+                self.done_paths.append(DonePath(scene, f"/path/{r}/done", color))
                 self.cameras.append(scene.add_camera_frustum(
                     f"/camera/{r}", fov=self.fov, aspect=self.aspect, scale=self.frustum_scale * 1.2, color=color,
                     thickness=0.004 if r == 0 else 0.003))
@@ -319,6 +372,8 @@ class SceneView:
                     f"/camera/{r}/optical_axis", np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.1]]]), color,
                     thickness=1.5, thickness_units="screen"))
         self._paths = [np.asarray(p) for p in paths]
+        for done, path in zip(self.done_paths, self._paths):
+            done.set_path(path)
         for r, lMr in enumerate(right_cameras or []):
             if lMr is None:
                 self.right_cameras.append(None)
@@ -503,7 +558,7 @@ class SceneView:
             self.ghosts.append((frustum, label))
 
     def show_frame(self, frames: list[int], poses: list[tuple[np.ndarray, np.ndarray]], depths: list[float],
-                   images: list[np.ndarray | None], right_images: list[np.ndarray | None] | None = None,
+                   images: list[np.ndarray | EncodedPicture | None], right_images: list[np.ndarray | None] | None = None,
                    rays: list[np.ndarray | None] | None = None,
                    target_poses: list[tuple[np.ndarray, np.ndarray]] | None = None,
                    goal_pose: tuple[np.ndarray, np.ndarray] | None = None,
@@ -538,8 +593,10 @@ class SceneView:
                 break
             camera = self.cameras[r]
             camera.wxyz, camera.position = pose
-            if image is not None:
+            if isinstance(image, EncodedPicture):  # drawn and encoded once for every tab (``frames``)
+                show_picture(camera, image)
+            elif image is not None:
                 camera.image = image
             length = float(np.clip(depth, 0.02, 10.0)) if np.isfinite(depth) else 0.1
             self.axes[r].points = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, length]]])
-            self.done_paths[r].points = _segments(self._paths[r][:k + 1])
+            self.done_paths[r].show(k)

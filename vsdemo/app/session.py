@@ -1,4 +1,4 @@
-"""One browser tab: its lesson, its settings, its runs and its playback.
+"""One browser tab: the presenter of its state (``tab_state.py``), and its drawing.
 
 A session simulates a whole run up front (the core takes milliseconds) and
 plays it back on the timeline; scrubbing just shows another recorded frame.
@@ -7,6 +7,14 @@ at once. The tab owns no thread: the server's one ``Player`` (``player.py``)
 asks each playing tab for the frame the wall clock says is due
 (``play_frame``), so a busy server skips iterations instead of slowing every
 tab down, and sends images less often than poses.
+
+What the tab shows that is not drawing (the lesson, the variant, the start, the runs by their ids, the frame
+and the playback clock, the view flags, the error, the simulations asked for) is one value, ``state``
+(``tab_state.TabState``); every widget, drag and tick becomes an event that ``dispatch`` hands to
+``tab_state.reduce``, then the session writes the widgets that show the new state and carries out the
+effects the reducer returned: it draws, and it runs the one simulation it is asked for, answering with
+``Simulated`` or ``SimulationFailed``. It keeps what the state names by key: the scenarios, the ``Run``
+objects by id, the widgets, the scene, the plots and the robots.
 
 A robot lesson draws each run's robot from its URDF (``robot_view.py``, from the
 core's ``vsdemo.views.robots``), its joints moving with the playback frame, and
@@ -30,23 +38,27 @@ drawing, renders included, is kept by its ``Run`` (``run.py``). The "Image
 processing" tab shows a layer of the notes' chain on that image.
 
 Threads: viser runs GUI callbacks in a pool, the player runs in its own
-thread; ``lock`` (re-entrant) guards the session's state and its drawing. A
+thread; ``lock`` (re-entrant) guards the state and the drawing. A
 frame's images are made before its viser updates, which then go out in one
-short ``atomic()`` block. Bursts of changes (a dragged gizmo, a gain slider)
-are coalesced: while one re-simulation runs, later requests only leave the
-newest value behind. An error while drawing is logged with the tab's id and
-shown in the tab's status; the next action draws again.
+short ``atomic()`` block. A simulation runs in the thread whose event asked for it, outside the lock (unless
+that thread holds it already); events meanwhile only change the state, and a burst of changes (a dragged
+gizmo, a gain slider) costs the simulation running and one more, of the newest settings (the reducer's
+``pending``). An event that comes while its own thread is dispatching waits for that dispatch to end. An
+unexpected error is logged with the tab's id and becomes ``Faulted``: its message in the tab's status until
+the next action.
 """
 
 from __future__ import annotations
 
+import collections
 import functools
 import logging
 import math
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Hashable
 
 import numpy as np
 import viser
@@ -58,11 +70,13 @@ from ..robots.registry import moving, rig_setup
 from ..scenario import Scenario, ScenarioError, load_scenario
 from .. import export, views
 from ..status import describe, error_words, format_condition
+from . import frames as frames_module
 from . import image_view, palette, two_views
+from . import tab_state as ts
+from .frames import EncodedPicture
 from ..views.robots import robot_floor, robot_viewpoint
 from ..views.virtual_links import link_legend
-from .panel import (SPEEDS, DEFAULT_SPEED, VARIANT_KEY, Panel, Setup, error_message, run_label, scenario_for,
-                    status_html, with_start)
+from .panel import SETUP_KEY, VARIANT_KEY, Panel, Setup, error_message, run_label, scenario_for, status_html, with_start
 from .robot_view import Robots
 from .run import Run, simulate
 from .player import CALM, Pace, Player
@@ -71,7 +85,7 @@ from .processing_tab import ProcessingTab
 from .basin_tab import BasinTab
 from .scene import SceneView, matrix_from_wxyz_position
 from .page_script import page_script_html
-from .share import ShareFolder
+from .share import ShareFolder, shown_tabs
 from .viewpoint import ViewFolder
 
 
@@ -89,7 +103,21 @@ INTRO = ("Left: pick a lesson, read its status, press Play (or Space). Middle: t
          "camera's handles and the run is simulated again from there. Right: what the camera sees, the error, "
          "the velocities. Change a setting in Setup and watch both at once. Press ? for the keys.")
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
+#: the image panel's tabs whose drawings change frame by frame (drawn only while shown: ``set_shown_tabs``)
+CAMERA_TAB, FEATURES_TAB, PROCESSING_TAB = "Camera view", "Features", "Image processing"
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
+#: what the tab was doing when an event's effects raised (the words of its status message)
+DOING: dict[type, str] = {
+    ts.Play: "starting to play", ts.Pause: "pausing", ts.Step: "stepping", ts.StepBack: "stepping",
+    ts.Rewind: "rewinding", ts.Seek: "seeking", ts.SetSpeed: "changing the speed", ts.Tick: "playing",
+    ts.SettingChanged: "changing a setting", ts.StartDragged: "moving the start", ts.StartLoaded: "loading a start",
+    ts.StartReset: "resetting the start", ts.LessonOpened: "opening a lesson", ts.VariantChosen: "choosing a variant",
+    ts.Simulated: "drawing the new run", ts.SimulationFailed: "showing why the run failed",
+    ts.SetFollow: "following the camera", ts.SetProjector: "switching projector mode",
+    ts.SetVirtualLink: "drawing the virtual link", ts.SetRenderedView: "changing the camera image",
+    ts.TabsShown: "showing a tab", ts.ResetView: "framing the 3D view",
+    ts.LayerChanged: "changing the processing layer",
+}
 
 
 def _scene_keys(scenario: Scenario) -> tuple:
@@ -98,26 +126,59 @@ def _scene_keys(scenario: Scenario) -> tuple:
             moving(scenario), repr(rig_setup(scenario)))
 
 
+def _scene_key(base: Scenario, scenario: Scenario) -> tuple:
+    """The state's key of the scene ``scenario`` is drawn in: what ``SceneView.build`` depends on, but a start
+    dragged (the start of the lesson or the variant ``base`` instead)."""
+    return (tuple(base.start), *_scene_keys(scenario)[1:])
+
+
 def _guarded(doing: str) -> Callable[[Callable[..., None]], Callable[..., None]]:
-    """A tab's action (a GUI callback's call into the session) whose unexpected error is logged with the tab's
-    id and shown in the tab's status, instead of dying unseen in viser's thread pool."""
+    """A tab's action whose work before its event (loading a lesson, reading widgets) may raise: an unexpected
+    error is logged with the tab's id and shown in the tab's status (``Faulted``), instead of dying unseen in
+    viser's thread pool."""
     def wrap(action: Callable[..., None]) -> Callable[..., None]:
         @functools.wraps(action)
         def guarded(self: "Session", *args: Any, **kwargs: Any) -> None:
-            if self._fault is not None and self.error == self._fault:  # the next action: the fault is past
-                self.error = self._fault = None
             try:
                 action(self, *args, **kwargs)
             except Exception as error:
-                with self.lock:
-                    self.playing = False
-                    self._report(error, doing)
+                self._faulted(error, doing)
         return guarded
     return wrap
 
 
+def _of_state(read: Callable[[ts.TabState], Any], doc: str) -> property:
+    """A read-only attribute of the session that is a part of its state."""
+    return property(lambda self: read(self.state), doc=doc)
+
+
 class Session:
-    """The state and the behaviour of one tab."""
+    """The presenter of one tab: its state, its widgets, its drawing."""
+
+    k = _of_state(lambda s: s.playback.k, "the frame shown")
+
+    @property
+    def playing(self) -> bool:
+        """Is the tab playing (the player reads it)? Told once the effects of the event that changed it are
+        carried out: whoever sees the end of the playback sees its last frame and its status too."""
+        return self._playing
+
+    served_at = _of_state(lambda s: s.playback.served_at, "when the player last drew a frame (monotonic s)")
+    speed = _of_state(lambda s: s.playback.speed, "the playback's speed (times real time)")
+    _anchor = _of_state(lambda s: (s.playback.anchor_time, s.playback.anchor_position),
+                        "where the playback was (monotonic time, position) when it last started or changed speed")
+    position = _of_state(lambda s: float(s.playback.k), "the playback position (iterations)")
+    last = _of_state(lambda s: s.last, "the last frame of the playback (the longest run's last iteration)")
+    start = _of_state(lambda s: s.start, "a dragged start pose, or None for the lesson's")
+    variant = _of_state(lambda s: s.variant, "the lesson's variant shown (None: its own run)")
+    error = _of_state(lambda s: s.error, "the message of the status")
+    generation = _of_state(lambda s: s.generation, "counts the lessons opened in this tab")
+    simulations = _of_state(lambda s: s.simulations, "the runs simulated and shown")
+    follow = _of_state(lambda s: s.view.follow, "the 3D view behind the current camera")
+    projector = _of_state(lambda s: s.view.projector, "text, labels and plots sized for a room")
+    show_link = _of_state(lambda s: s.view.virtual_link, "draw the goal's virtual link")
+    rendered_view = _of_state(lambda s: s.view.rendered_view, "the camera image rendered by the core, else schematic")
+    shown_tabs = _of_state(lambda s: s.view.shown_tabs, "the image panel's tabs the page shows (None: not said)")
 
     def __init__(self, client: viser.ClientHandle, lesson_path: Path, player: Player | None = None):
         self.client = client
@@ -127,56 +188,41 @@ class Session:
         self.player = player if player is not None else Player(lambda: [self], name=f"vsdemo-player-{self.tab_id}")
         self.lock = threading.RLock()
         self.closed = threading.Event()
+        self.state = ts.TabState()
+        self._playing = False
         self.lessons: list[LessonEntry] = catalogue()
         self.base: Scenario = load_scenario(lesson_path)
         #: the lesson as its file says; ``base`` is it or the variant picked (``choose_variant``)
         self.lesson_scenario: Scenario = self.base
-        self.variant: str | None = None
         self.lesson_path = Path(lesson_path)
-        self.start: tuple[float, ...] | None = None  # a dragged start pose, or None for the lesson's
-        self.runs: list[Run] = []
-        self._scene_built_for: tuple = ()  # what the scene was built from (``_scene_keys`` but the start)
-        self.ghost: Run | None = None  # the run shown before the last change of a setting (drawn faded)
-        self.error: str | None = None
-        self.k = 0
-        self.position = 0.0  # playback position in iterations (fractional)
-        self.playing = False
-        #: where the playback was (monotonic time, position) when it last started or changed speed
-        self._anchor = (0.0, 0.0)
-        #: when the player last drew this tab, and its images, plots and processing layer (monotonic s)
-        self.served_at = 0.0
-        self._drawn_at = {"images": 0.0, "plots": 0.0, "processing": 0.0}
-        self.speed = SPEEDS[DEFAULT_SPEED]
+        #: the runs the state names (shown, compared, the ghost), by ``Run.id``
+        self._runs: dict[int, Run] = {}
+        #: the runs of an answer not dispatched yet, and when their simulation began, by the ask's serial
+        self._arriving: dict[int, tuple[list[Run], float]] = {}
+        #: the scenario the 3D scene was last built from, and the state's key of it
+        self._built: tuple[Hashable, Scenario | None] = (None, None)
+        #: this thread's events waiting for the dispatch it is in (None: it is in none)
+        self._local = threading.local()
         self.frames_shown = 0
-        self.simulations = 0
         self.last_frame_seconds = 0.0  # server time to draw one frame
         self.last_simulate_seconds = 0.0  # server time from a change to its redrawn run
-        self.rendered_view = False  # the camera image: rendered by the core (True) or schematic
-        self.show_link = False  # draw the goal's virtual link ("Virtual link")
-        self.follow = False  # keep the 3D view behind the current camera ("Follow the camera")
-        self.projector = False  # text, labels and plots sized for a room ("Projector mode")
         self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
-        self._pending: dict[str, Any] = {}
-        self._fault: str | None = None  # the words of the last unexpected error shown (``_report``)
         self.intro: viser.NotificationHandle | None = None  # the "Start here" card of the default lesson
-        #: counts the lessons opened in this tab: a start pose dragged in one lesson never lands in the next
-        self.generation = 0
-        self._busy = False
-        self._pending_lock = threading.Lock()
 
         with self.lock, client.atomic():
             client.gui.configure_theme(show_share_button=False, control_width="large",
                                        brand_color=palette.RUN_COLORS[0])
             client.gui.set_panel_label("vsdemo: visual servoing")
-            self.panel = Panel(client.gui, self, self.lessons, self.base.title)
+            self.panel = Panel(client.gui, self.dispatch, self.lessons, self.base.title,
+                               open_lesson=self.open_lesson_by_title, choose_variant=self.choose_variant)
             #: "Keep and share": the run shown as a scenario file, CSV, JSON, a picture (``share.py``)
-            self.share = ShareFolder(client.gui, self)
+            self.share = ShareFolder(client.gui, self, self.dispatch, self.apply_link)
             #: "Display": Reset view, its viewpoints, Follow the camera, Projector mode (``viewpoint.py``)
-            self.view = ViewFolder(client.gui, self)
+            self.view = ViewFolder(client.gui, self.dispatch)
             self.image_panel = client.gui.add_panel()
-            camera_tab = self.image_panel.add_tab("Camera view", viser.Icon.CAMERA)
-            features_tab = self.image_panel.add_tab("Features", viser.Icon.CHART_LINE)
-            processing_tab = self.image_panel.add_tab("Image processing", viser.Icon.PHOTO)
+            camera_tab = self.image_panel.add_tab(CAMERA_TAB, viser.Icon.CAMERA)
+            features_tab = self.image_panel.add_tab(FEATURES_TAB, viser.Icon.CHART_LINE)
+            processing_tab = self.image_panel.add_tab(PROCESSING_TAB, viser.Icon.PHOTO)
             basin_tab = self.image_panel.add_tab("Basin", viser.Icon.GRID_DOTS)
             with camera_tab:
                 self.camera_image = client.gui.add_dropdown(
@@ -193,14 +239,16 @@ class Session:
                 self.link_text = client.gui.add_markdown("", visible=False)
                 self.plots = Plots(client.gui, features_tab)
             with processing_tab:
-                self.processing = ProcessingTab(client.gui, self._processing_changed)
+                self.processing = ProcessingTab(client.gui, lambda: self.dispatch(ts.LayerChanged()))
             with basin_tab:
                 #: the convergence basin around the shown start (``basin_tab.py``)
                 self.basin = BasinTab(client.gui, self)
 
             @self.camera_image.on_update
             def _(_: viser.GuiEvent) -> None:
-                self.set_rendered_view(self.camera_image.value == CAMERA_IMAGES["rendered"])
+                rendered = self.camera_image.value == CAMERA_IMAGES["rendered"]
+                if rendered != self.rendered_view:  # (not the session's own write of the state's flag)
+                    self.set_rendered_view(rendered)
 
             self.scene = SceneView(client.scene, self._start_moved)
             self.robots = Robots(client)
@@ -213,6 +261,140 @@ class Session:
         self.image_panel.dock_right()
         self._size_panels()
 
+    # ------------------------------------------------------------------ what the state names
+
+    @property
+    def runs(self) -> list[Run]:
+        """The runs shown: the first, then the compared ones (empty: no run). (Read without the lock too: the
+        runs by id first, as a new state's runs are added to them before it and the others dropped after.)"""
+        by_id = self._runs
+        runs = self.state.runs
+        return [] if runs is None else [by_id[i] for i in runs.ids]
+
+    @property
+    def ghost(self) -> Run | None:
+        """The run shown before the last change of a setting (drawn faded), or None."""
+        by_id = self._runs
+        ghost = self.state.ghost
+        return by_id.get(ghost) if ghost is not None else None
+
+    def _tab_shown(self, label: str) -> bool:
+        return self.shown_tabs is None or label in self.shown_tabs
+
+    # ------------------------------------------------------------------ events
+
+    def dispatch(self, event: ts.Event) -> tuple[ts.Effect, ...]:
+        """Hand ``event`` to the reducer, write the widgets that show the new state, carry out its effects (the
+        session's lock held), then run the simulations asked for (outside the lock, unless this thread holds
+        it) and dispatch their answers. The effects of ``event`` itself are returned; an event that comes while
+        this thread is dispatching (a widget's callback) waits for that dispatch to end (and returns none)."""
+        local = self._local
+        if getattr(local, "waiting", None) is not None:
+            local.waiting.append(event)
+            return ()
+        if self.closed.is_set():
+            return ()
+        local.waiting, asks, first = collections.deque([event]), [], None
+        try:
+            while local.waiting or asks:
+                if local.waiting:
+                    effects = self._carry_out(local.waiting.popleft(), asks)
+                    first = effects if first is None else first
+                else:
+                    local.waiting.append(self._simulated(asks.pop(0)))
+        finally:
+            local.waiting = None
+        return first or ()
+
+    def _carry_out(self, event: ts.Event, asks: list[ts.Simulate]) -> tuple[ts.Effect, ...]:
+        """One event: the state reduced, the widgets written, the effects carried out but the simulations (added
+        to ``asks``); an unexpected error becomes ``Faulted``."""
+        started = None
+        with self.lock:
+            if isinstance(event, ts.Simulated):
+                runs, started = self._arriving.pop(event.serial, ([], None))
+                self._runs.update((run.id, run) for run in runs)
+            effects: tuple[ts.Effect, ...] = ()
+            try:
+                old = self.state
+                self.state, effects = ts.reduce(old, event)
+                asks.extend(e for e in effects if isinstance(e, ts.Simulate))
+                self._sync_widgets(old, self.state)
+                for effect in effects:
+                    self._do(effect)
+            except Exception as error:
+                self._faulted(error, DOING.get(type(event), "drawing"))
+            wanted = set(self.state.runs.ids if self.state.runs is not None else ()) | {self.state.ghost}
+            self._runs = {i: run for i, run in self._runs.items() if i in wanted}
+            self._playing = self.state.playback.playing
+            if isinstance(event, ts.Simulated) and started is not None and self.state.runs is not None:
+                self.last_simulate_seconds = time.perf_counter() - started
+            return effects
+
+    def _faulted(self, error: BaseException, doing: str) -> None:
+        """An unexpected error in this tab: logged with the tab's id, shown in its status (``Faulted``); the tab
+        stays usable."""
+        with self.lock:
+            self.state, effects = ts.reduce(self.state, ts.Faulted(self._fault_words(error, doing)))
+            self._playing = False
+            for effect in effects:
+                try:
+                    self._do(effect)
+                except Exception:  # the status itself cannot be drawn: the log has it
+                    LOG.exception("tab %s: the status could not be shown", self.tab_id)
+
+    def _fault_words(self, error: BaseException, doing: str) -> str:
+        LOG.error("tab %s: %s: %s", self.tab_id, doing, error, exc_info=error)
+        return (f"vsdemo failed while {doing} ({type(error).__name__}: {error}); this tab still works: press Play "
+                "or change a setting to go on")
+
+    def _sync_widgets(self, old: ts.TabState, new: ts.TabState) -> None:
+        """The widgets that show a part of the state the state changed otherwise than through them (a lesson
+        opened: its camera image, its virtual link)."""
+        if new.view.rendered_view != old.view.rendered_view:
+            label = CAMERA_IMAGES["rendered" if new.view.rendered_view else "schematic"]
+            if self.camera_image.value != label:
+                self.camera_image.value = label
+        if new.view.virtual_link != self.panel.virtual_link.value:
+            with self.panel.syncing_widgets():
+                self.panel.virtual_link.value = new.view.virtual_link
+
+    def _do(self, effect: ts.Effect) -> None:
+        """Carry out one effect of the reducer (the lock held), reading the new state."""
+        if isinstance(effect, ts.Draw):
+            self._show(effect.k, plots=effect.plots, processing=effect.processing, images=effect.images)
+        elif isinstance(effect, ts.ShowStatus):
+            self._show_status()
+        elif isinstance(effect, ts.ShowRuns):
+            self._show_runs()
+        elif isinstance(effect, ts.ShowBusy):
+            self._show_busy()
+        elif isinstance(effect, ts.BuildScene):
+            with self.client.atomic():
+                self._build_scene()
+        elif isinstance(effect, ts.ShowLesson):
+            self._show_lesson(effect.name)
+        elif isinstance(effect, ts.ShowLinks):
+            with self.client.atomic():
+                self._show_links()
+        elif isinstance(effect, ts.ShowProcessing):
+            self._show_processing(effect.k)
+        elif isinstance(effect, ts.ShowTabs):
+            self._show_tabs(effect.k, effect.tabs)
+        elif isinstance(effect, ts.Follow):
+            self._follow(effect.k)
+        elif isinstance(effect, ts.FrameView):
+            self._frame_view(effect.preset)
+        elif isinstance(effect, ts.ApplyProjector):
+            self._apply_projector(effect.on)
+        elif isinstance(effect, ts.MoveStart):
+            start = self.base.cMo if effect.pose is None else pose_from_vector(effect.pose)
+            self.scene.move_start(views.start_gizmo_pose(self.base, start))
+        elif isinstance(effect, ts.WakePlayer):
+            self.player.wake()
+        elif not isinstance(effect, ts.Simulate):  # (run by ``dispatch``, once the effects are carried out)
+            raise TypeError(f"the session cannot carry out {effect!r}")
+
     # ------------------------------------------------------------------ lessons and settings
 
     @_guarded("opening a lesson")
@@ -222,12 +404,9 @@ class Session:
         try:
             scenario = load_scenario(path)
         except ScenarioError as error:
-            with self.lock:
-                self.error = error_message(error)
-                self._show_status()
+            self.dispatch(ts.Refused(error_message(error)))
             return
-        with self.lock:
-            self._open(scenario, path)
+        self._open(scenario, path)
 
     @_guarded("opening a link")
     def apply_link(self, query: str) -> None:
@@ -240,60 +419,52 @@ class Session:
                 raise ValueError(f'no lesson "{name}"; lessons: {", ".join(e.name for e in self.lessons)}')
             scenario = load_scenario(entry.path, overrides=overrides)
             _refuse_in_the_app(scenario)
-        except ScenarioError as error:
-            with self.lock:
-                self.error = f"this link cannot be opened: {error_message(error)}"
-                self._show_status()
-            return
-        except ValueError as error:
-            with self.lock:
-                self.error = f"this link cannot be opened: {error}"
-                self._show_status()
+        except (ScenarioError, ValueError) as error:
+            words = error_message(error) if isinstance(error, ScenarioError) else str(error)
+            self.dispatch(ts.Refused(f"this link cannot be opened: {words}"))
             return
         with self.lock:
-            self._open(scenario, entry.path, load_scenario(entry.path))
+            self._open(scenario, entry.path, load_scenario(entry.path), link=query)
             if self.panel.lesson.value != scenario.title:
                 with self.panel.syncing_widgets():
                     self.panel.lesson.value = scenario.title
 
-    def _open(self, scenario: Scenario, path: Path, file_scenario: Scenario | None = None) -> None:
-        """A new lesson: its scene, its settings in the widgets, its text, a fresh run (``file_scenario``: the
-        lesson as its file says, when ``scenario`` is it with a link's settings)."""
-        self.playing = False
-        self.generation += 1
+    def _open(self, scenario: Scenario, path: Path, file_scenario: Scenario | None = None,
+              link: str | None = None) -> None:
+        """A new lesson (``file_scenario``: the lesson as its file says, when ``scenario`` is it with a link's
+        settings): what it offers and its settings in the Setup folder, then ``LessonOpened`` with them."""
+        with self.lock, self.client.atomic():
+            self.base, self.lesson_scenario, self.lesson_path = scenario, scenario, Path(path)
+            # what a link's settings are counted from: the lesson's file as the Setup folder writes it
+            file_scenario = scenario if file_scenario is None else file_scenario
+            self.link_reference = scenario_for(file_scenario, Setup.from_scenario(file_scenario), None)
+            self.panel.set_lesson(scenario)
+            self.panel.write_setup(Setup.from_scenario(scenario))
+            # measured features: the learner sees the image they are measured on; else the coloured outline; a
+            # lesson that asks for it ([lesson] show = ["virtual_link"]) opens with its goal's link drawn
+            self.dispatch(ts.LessonOpened(Path(path).stem, self.panel.settings(), scene=_scene_key(scenario, scenario),
+                                          rendered_view=scenario.measurement.source == "image",
+                                          virtual_link="virtual_link" in scenario.lesson.show, link=link))
+
+    def _show_lesson(self, name: str) -> None:
+        """What the lesson shows besides its runs: its first-visit card, its text, its Basin tab."""
         if self.intro is not None:  # the first-visit card belongs to the default lesson
             self.intro.remove()
             self.intro = None
-        if Path(path).stem == DEFAULT_LESSON:  # where things are, what to do
+        if name == DEFAULT_LESSON:  # where things are, what to do
             self.intro = self.client.add_notification(INTRO_TITLE, INTRO, with_close_button=True)
-        with self._pending_lock:  # a drag still queued belongs to the old lesson
-            self._pending.pop("start", None)
-        self.base, self.lesson_path, self.start, self.error = scenario, Path(path), None, None
-        self.lesson_scenario, self.variant = scenario, None
-        # what a link's settings are counted from: the lesson's file as the Setup folder writes it
-        file_scenario = scenario if file_scenario is None else file_scenario
-        self.link_reference = scenario_for(file_scenario, Setup.from_scenario(file_scenario), None)
-        self.runs = []  # the old lesson's runs do not belong to the new scene
-        # measured features: the learner sees the image they are measured on; else the coloured outline
-        self.rendered_view = scenario.measurement.source == "image"
-        self.camera_image.value = CAMERA_IMAGES["rendered" if self.rendered_view else "schematic"]
-        # a lesson that asks for it ([lesson] show = ["virtual_link"]) opens with its goal's link drawn
-        self.show_link = "virtual_link" in scenario.lesson.show
-        with self.panel.syncing_widgets():
-            self.panel.virtual_link.value = self.show_link
         with self.client.atomic():
-            self._build_scene(scenario)
-            self.two_view_text.visible = two_views.has_readout(scenario)
+            self.two_view_text.visible = two_views.has_readout(self.base)
             self.two_view_text.content = ""  # the old lesson's words must not stay if this one cannot run
-            self.panel.set_lesson(scenario)
-            self.panel.write_setup(Setup.from_scenario(scenario))
-            self.panel.show_lesson(scenario.title, scenario)
-            self.basin.set_lesson(scenario, Path(path).stem)  # a running sweep of the old lesson is dropped
-            self._simulate()
-            self.frame_view("whole", scenario)  # a new lesson opens on its whole run
+            self.panel.show_lesson(self.base.title, self.base)
+            self.basin.set_lesson(self.base, name)  # a running sweep of the old lesson is dropped
 
-    def _build_scene(self, scenario: Scenario) -> None:
-        """The scene from scratch for ``scenario``: world, target, goal, start (robots come with the runs)."""
+    def _build_scene(self) -> None:
+        """The scene from scratch: world, target, goal, start (robots come with the runs), for the runs shown
+        (a setting moved the goal...), else the scene built last again (projector mode), else the lesson's."""
+        key, built = self._built
+        scenario = self.runs[0].scenario if self.runs else built if key == self.state.scene and built is not None \
+            else self.base
         camera = scenario.camera
         wMc_goal = views.goal_camera_pose(scenario)  # for a rig, its left camera
         start = scenario.cMo if self.start is None else pose_from_vector(self.start)  # a start dragged before
@@ -303,7 +474,7 @@ class Session:
                          views.start_gizmo_pose(scenario, start), rig=two_views.rig(scenario),
                          fixed_camera=moves == "target", tracking=moves == "camera and target")
         self.robots.forget()  # the reset took the robots with it
-        self._scene_built_for = _scene_keys(scenario)[1:]  # what the scene depends on, but the start (dragged)
+        self._built = (self.state.scene, scenario)
 
     @_guarded("choosing a variant")
     def choose_variant(self, name: str | None) -> None:
@@ -313,75 +484,66 @@ class Session:
             try:
                 base = self.lesson_scenario if name is None else self.lesson_scenario.variant(name)
             except ScenarioError as error:
-                self.error = error_message(error)
-                self._show_status()
+                self.dispatch(ts.Refused(error_message(error)))
                 return
-            self.playing = False
-            rebuild = _scene_keys(base) != _scene_keys(self.base)
-            self.base, self.variant = base, name
+            rebuild = _scene_keys(base) != _scene_keys(self.base)  # another target, goal, start or camera
+            self.base = base
             with self.client.atomic():
-                if rebuild:  # another target, goal, start or camera: the scene from scratch, no stale run in it
-                    self.runs = []
-                    self._build_scene(base)
                 # the feature types the variant's target can take (a variant may change the target)
                 self.panel.set_target_kind(base.target.kind, points_only=base.task_points is not None)
                 self.panel.write_setup(Setup.from_scenario(base), keep_comparison=True)
-                self._simulate()
+                scene = _scene_key(base, base) if rebuild else None
+                self.dispatch(ts.VariantChosen(name, self.panel.settings(), scene))
 
-    @_guarded("framing the 3D view")
-    def frame_view(self, preset: str = "whole", scenario: Scenario | None = None) -> None:
-        """Point the tab's 3D view at the run shown from ``preset`` (``views.VIEWPOINTS``): the lesson's target,
-        goal and start, the first run's camera path, a moving target's path and a planned path (the core says
-        from where: ``views.run_viewpoint``; a robot's whole run upright, ``views.robots.robot_viewpoint``)."""
-        with self.lock:
-            run = self.runs[0] if self.runs else None
-            scenario = scenario if scenario is not None else run.scenario if run is not None else self.base
-            drawing = run.robot if run is not None else None  # a robot run's URDF and joints
-            if drawing is not None and preset == "whole":
-                position, look_at, up = robot_viewpoint(run.scenario, drawing)
-            else:
-                path = also = direction = None
-                if run is not None:
-                    path = run.path
-                    others = [p for p in (run.target_path, run.planned.path if run.planned is not None else None)
-                              if p is not None]
-                    also = np.vstack(others) if others else None
-                    direction = run.planned.view_direction if run.planned is not None else None
-                up = drawing.up if drawing is not None else None
-                position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction)
-            camera = self.client.camera
-            camera.up_direction = tuple(float(v) for v in up)
-            camera.position = tuple(float(v) for v in position)
-            camera.look_at = tuple(float(v) for v in look_at)
+    def frame_view(self, preset: str = "whole") -> None:
+        """Point the tab's 3D view at the run shown from ``preset`` (``views.VIEWPOINTS``)."""
+        self.dispatch(ts.ResetView(preset))
 
-    @_guarded("switching projector mode")
+    def _frame_view(self, preset: str) -> None:
+        """The 3D view on the run shown from ``preset``: the lesson's target, goal and start, the first run's
+        camera path, a moving target's path and a planned path (the core says from where:
+        ``views.run_viewpoint``; a robot's whole run upright, ``views.robots.robot_viewpoint``)."""
+        run = self.runs[0] if self.runs else None
+        scenario = run.scenario if run is not None else self.base
+        drawing = run.robot if run is not None else None  # a robot run's URDF and joints
+        if drawing is not None and preset == "whole":
+            position, look_at, up = robot_viewpoint(run.scenario, drawing)
+        else:
+            path = also = direction = None
+            if run is not None:
+                path = run.path
+                others = [p for p in (run.target_path, run.planned.path if run.planned is not None else None)
+                          if p is not None]
+                also = np.vstack(others) if others else None
+                direction = run.planned.view_direction if run.planned is not None else None
+            up = drawing.up if drawing is not None else None
+            position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction)
+        camera = self.client.camera
+        camera.up_direction = tuple(float(v) for v in up)
+        camera.position = tuple(float(v) for v in position)
+        camera.look_at = tuple(float(v) for v in look_at)
+
     def set_projector(self, on: bool) -> None:
         """Projector mode (True): every text of the page, the 3D view's labels and the plots' axes
         ``PROJECTOR_SCALE`` times larger, the side panels wider; the scene and the plots drawn again."""
-        with self.lock:
-            self.projector = bool(on)
-            scale = PROJECTOR_SCALE if self.projector else 1.0
-            with self.client.atomic():
-                self.style.content = PROJECTOR_STYLE if self.projector else ""
-                self._size_panels()
-                self.scene.scene.label_scale = scale
-                self.plots.text_scale = scale
-                self.runs = []  # the scene from scratch, its labels at their new size
-                self._build_scene(self.base)
-                self._simulate()
+        self.dispatch(ts.SetProjector(bool(on)))
+
+    def _apply_projector(self, on: bool) -> None:
+        scale = PROJECTOR_SCALE if on else 1.0
+        with self.client.atomic():
+            self.style.content = PROJECTOR_STYLE if on else ""
+            self._size_panels()
+            self.scene.scene.label_scale = scale
+            self.plots.text_scale = scale
 
     def _size_panels(self) -> None:
         left, right = PANEL_WIDTHS["projector" if self.projector else "normal"]
         self.client.gui.main_panel.set_width(left)
         self.image_panel.set_width(right)
 
-    @_guarded("following the camera")
     def set_follow(self, follow: bool) -> None:
         """Keep the 3D view behind the current camera (True), or leave it where it is."""
-        with self.lock:
-            self.follow = bool(follow)
-            if self.runs:
-                self._follow(self.k)
+        self.dispatch(ts.SetFollow(bool(follow)))
 
     def _follow(self, k: int) -> None:
         """The 3D view behind run 0's camera at frame k, looking where it looks (with "Follow the camera")."""
@@ -399,113 +561,82 @@ class Session:
 
     @_guarded("changing a setting")
     def setup_changed(self) -> None:
-        """A Setup widget or the comparison changed: re-simulate (coalesced)."""
-        self._request(setup=True)
+        """A Setup widget or the comparison changed: re-simulate (coalesced); a value a widget does not offer
+        is refused."""
+        self.panel.setup_changed()
 
-    @_guarded("resetting the start")
     def reset_start(self) -> None:
-        with self.lock:
-            self.start = None
-            self.scene.move_start(views.start_gizmo_pose(self.base, self.base.cMo))
-        self._request(setup=True)
+        self.dispatch(ts.StartReset())
 
     @_guarded("loading a start")
     def load_start(self, start: tuple[float, ...]) -> None:
         """Start the main run from ``start`` (``start.cMo``: m, deg), as if the start camera were dragged there
         (the Basin tab's "Load this start")."""
-        with self.lock:
-            self.playing = False
-            generation = self.generation
-            self.scene.move_start(views.start_gizmo_pose(self.base, pose_from_vector(start)))
-        self._request(start=(generation, tuple(float(v) for v in start)))
+        self.dispatch(ts.StartLoaded(tuple(float(v) for v in start)))
 
     @_guarded("moving the start")
     def _start_moved(self, wxyz: np.ndarray, position: np.ndarray, phase: str) -> None:
         """The start gizmo moved (the start camera, or the target's start eye-to-hand); the scenario wants
         cMo as [t (m), theta-u (deg)]."""
-        if phase == "start":
-            self.pause()
         with self.lock:
             base, generation = self.base, self.generation
         cMo = views.start_from_gizmo(base, matrix_from_wxyz_position(wxyz, position))
-        self._request(start=(generation, tuple(float(v) for v in pose_to_vector(cMo))))
+        self.dispatch(ts.StartDragged(tuple(float(v) for v in pose_to_vector(cMo)),
+                                      phase if phase in ts.DRAG_PHASES else "update", generation))
 
-    def _request(self, **change: Any) -> None:
-        """Apply a change and re-simulate; while a re-simulation runs, later changes wait and merge."""
-        with self._pending_lock:
-            self._pending.update(change)
-            if self._busy:
-                return
-            self._busy = True
-        try:
-            while True:
-                with self._pending_lock:
-                    change, self._pending = self._pending, {}
-                    if not change:
-                        self._busy = False
-                        return
-                with self.lock:
-                    if self.closed.is_set():
-                        continue
-                    if "start" in change:
-                        generation, start = change["start"]
-                        if generation != self.generation:  # dragged in a lesson that is no longer open
-                            continue
-                        self.start = start
-                    self._show_busy()
-                    self._simulate()
-        except BaseException:
-            with self._pending_lock:
-                self._busy = False
-            raise
-
-    def _simulate(self) -> None:
-        """Run the scenario (and the comparison) from the current widgets, then redraw the runs."""
+    def _simulated(self, ask: ts.Simulate) -> ts.Event:
+        """Run the scenario (and the comparison) ``ask`` says; the answer to dispatch. Its scenarios are made
+        with the lock held, its runs simulated without it."""
         started = time.perf_counter()
         try:
-            setup = self.panel.read_setup()
-            scenario = self.scenario_for(setup, self.start)
-            _refuse_in_the_app(scenario)
-            runs = [Run(self._run_label(scenario, setup), scenario, simulate(scenario))]
-            rebuild = _scene_keys(scenario)[1:] != self._scene_built_for  # a lesson control moved the goal, ...
-            for label, change in self.panel.comparisons_picked():
-                if VARIANT_KEY in change:  # one of the lesson's variants, as the lesson sets it, from the same start
-                    second = with_start(self.lesson_scenario.variant(str(change[VARIANT_KEY])), self.start)
-                    second_label = label
-                    if second_label == runs[0].label:
-                        second_label += " (as the lesson sets it)"
-                else:
-                    second = scenario.with_overrides(change)
-                    second_label = run_label(second)
-                    if second_label in [run.label for run in runs]:  # a setting the label does not name: say which
-                        second_label += " (same settings)" if second.raw == scenario.raw else f" ({label})"
-                _refuse_in_the_app(second)
-                runs.append(Run(second_label, second, simulate(second)))
+            with self.lock:
+                if ask.epoch != self.state.epoch or self.closed.is_set():  # its answer would be dropped
+                    return ts.SimulationFailed(ask.serial, "no longer shown")
+                setup, compared = ask.settings[SETUP_KEY]
+                base = self.base
+                scenario = scenario_for(base, setup, ask.start)
+                _refuse_in_the_app(scenario)
+                wanted = [(self._run_label(scenario, setup, ask.variant), scenario)]
+                for label, change in compared:
+                    change = dict(change)
+                    if VARIANT_KEY in change:  # one of the lesson's variants, as the lesson sets it, from the start
+                        second = with_start(self.lesson_scenario.variant(str(change[VARIANT_KEY])), ask.start)
+                        second_label = label
+                        if second_label == wanted[0][0]:
+                            second_label += " (as the lesson sets it)"
+                    else:
+                        second = scenario.with_overrides(change)
+                        second_label = run_label(second)
+                        if second_label in [name for name, _ in wanted]:  # a setting the label does not name: say which
+                            second_label += " (same settings)" if second.raw == scenario.raw else f" ({label})"
+                    _refuse_in_the_app(second)
+                    wanted.append((second_label, second))
+                scene = _scene_key(base, scenario)  # a lesson control moved the goal, ...: another scene
+            runs = [_shared_run(label, s) for label, s in wanted]
         except ScenarioError as error:
-            self.error = error_message(error)
-            self._show_status()
-            return
+            return ts.SimulationFailed(ask.serial, error_message(error))
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as error:  # the core refused: say so, keep going
-            self.error = f"this setting cannot be simulated: {error}"
-            self._show_status()
-            return
-        self.simulations += 1
-        self.error = None
-        # the run shown before this change, drawn faded (its path, its error): "double the gain" becomes visible;
-        # none after a new lesson or a new scene (the runs were cleared) or a change of dt (another time axis)
-        if rebuild:  # the goal, the camera or the target changed: the scene from scratch, no run of the old one
-            self.runs = []
-            with self.client.atomic():
-                self._build_scene(runs[0].scenario)
-        previous = self.runs[0] if self.runs else None
-        self.ghost = previous if previous is not None and previous.scenario.raw != runs[0].scenario.raw and \
-            previous.result.dt == runs[0].result.dt else None
-        self.runs = runs
+            return ts.SimulationFailed(ask.serial, f"this setting cannot be simulated: {error}")
+        except Exception as error:
+            return ts.SimulationFailed(ask.serial, self._fault_words(error, "simulating the run"), fault=True)
+        try:
+            shown = ts.Runs(tuple(run.id for run in runs), max(int(run.result.iterations) for run in runs),
+                            runs[0].result.dt, frames_module.scenario_key("", runs[0].scenario))
+        except Exception as error:  # (an answer it is: else the tab would wait for it for ever)
+            return ts.SimulationFailed(ask.serial, self._fault_words(error, "simulating the run"), fault=True)
+        with self.lock:
+            self._arriving[ask.serial] = (runs, started)
+        return ts.Simulated(ask.serial, shown, time.monotonic(), scene)
+
+    def _show_runs(self) -> None:
+        """Draw the new runs: their paths, robots, target paths and plans, the ghost, the virtual links, the
+        plots, the link of the settings shown."""
+        runs, ghost = self.runs, self.ghost
         # the camera image can be the core's render only when every run's camera can be rendered
         self.camera_image.disabled = not all(run.drawing.renders for run in runs)
+        first = runs[0]
         with self.client.atomic():
             self.scene.show_runs([run.path for run in runs], [run.lMr for run in runs])
-            first = runs[0]
             self.robots.show_runs([run.robot for run in runs],
                                   robot_floor(first.scenario, first.robot) if first.robot is not None else None)
             if self.scene.world_floor is not None:
@@ -513,19 +644,16 @@ class Session:
             self.scene.show_target_paths([run.target_path if r == 0 or not _same_path(run, first) else None
                                           for r, run in enumerate(runs)])
             self.scene.show_plans([run.planned for run in runs])
-            self.scene.show_ghost(self.ghost.path if self.ghost is not None else None)
+            self.scene.show_ghost(ghost.path if ghost is not None else None)
             self._show_links()
             plan = first.planned
             self.plan_text.visible = plan is not None and bool(plan.readout)
             self.plan_text.content = plan.readout if plan is not None else ""
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs],
                                  [run.robot for run in runs], [run.depth for run in runs],
-                                 ghost=self.ghost.result if self.ghost is not None else None)
-            self.position = 0.0
-            self._show(0)
+                                 ghost=ghost.result if ghost is not None else None)
         sets, unsets = export.setting_changes(self.link_reference, first.scenario)
         self.share.show_link(export.link_query(self.lesson_path.stem, sets, unsets))
-        self.last_simulate_seconds = time.perf_counter() - started
 
     def _show_busy(self) -> None:
         """Say that the run is being simulated again (a fast one replaces these words before they are sent: a
@@ -533,74 +661,36 @@ class Session:
         self.panel.status.content = status_html([], "simulating the run again with the new settings…", None, ())
         self.client.flush()
 
-    def _run_label(self, scenario: Scenario, setup: Setup) -> str:
+    def _run_label(self, scenario: Scenario, setup: Setup, variant: str | None) -> str:
         """The shown run's name: the variant's label (saying when the Setup folder changed it), or its law."""
-        if self.variant is None:
+        if variant is None:
             return run_label(scenario)
-        label = self.lesson_scenario.lesson.variants[self.variant][0]
+        label = self.lesson_scenario.lesson.variants[variant][0]
         return label if setup == Setup.from_scenario(self.base) else f"{label} (Setup changed)"
 
     # ------------------------------------------------------------------ playback
 
-    @property
-    def last(self) -> int:
-        """The last frame of the playback (the longest run's last iteration)."""
-        return max((run.result.iterations for run in self.runs), default=0)
-
-    @_guarded("starting to play")
     def play(self) -> None:
-        with self.lock:
-            if self.k >= self.last:
-                self.position = 0.0
-                self._show(0)
-            self.position = float(self.k)
-            self._anchor = (time.monotonic(), self.position)
-            self.playing = True
-        self.player.wake()
+        self.dispatch(ts.Play(time.monotonic()))
 
-    @_guarded("pausing")
     def pause(self) -> None:
-        with self.lock:
-            self.playing = False
-            self._show(self.k)
+        self.dispatch(ts.Pause())
 
-    @_guarded("stepping")
     def step(self) -> None:
-        with self.lock:
-            self.playing = False
-            self.position = float(min(self.k + 1, self.last))
-            self._show(int(self.position))
+        self.dispatch(ts.Step())
 
-    @_guarded("rewinding")
     def rewind(self) -> None:
-        with self.lock:
-            self.playing = False
-            self.position = 0.0
-            self._show(0)
+        self.dispatch(ts.Rewind())
 
-    @_guarded("seeking")
     def seek(self, k: int) -> None:
-        with self.lock:
-            self.playing = False
-            self.position = float(min(max(k, 0), self.last))
-            self._show(int(self.position))
+        self.dispatch(ts.Seek(int(k)))
 
-    @_guarded("changing the speed")
     def set_speed(self, speed: float) -> None:
-        with self.lock:
-            if self.playing:  # on from where it is now, at the new speed
-                self._anchor = (time.monotonic(), self._due(time.monotonic()))
-            self.speed = speed
+        self.dispatch(ts.SetSpeed(speed, time.monotonic()))
 
-    @_guarded("drawing the virtual link")
     def set_virtual_link(self, shown: bool) -> None:
         """Draw the goal's virtual link of every run (True) or none."""
-        with self.lock:
-            self.show_link = bool(shown)
-            if self.runs:
-                with self.client.atomic():
-                    self._show_links()
-                    self._show(self.k, plots=False, processing=False)
+        self.dispatch(ts.SetVirtualLink(bool(shown)))
 
     def _show_links(self) -> None:
         """The virtual links of the runs (drawn when "Virtual link" is ticked); the checkbox shows when the
@@ -613,28 +703,22 @@ class Session:
         self.link_text.visible = shown
         self.link_text.content = link_legend(links[0]) if shown else ""  # type: ignore[arg-type]
 
-    @_guarded("changing the camera image")
     def set_rendered_view(self, rendered: bool) -> None:
         """Show the rendered camera image (True) or the schematic one, on the frustums and in the panel."""
-        with self.lock:
-            self.rendered_view = bool(rendered)
-            label = CAMERA_IMAGES["rendered" if rendered else "schematic"]
-            if self.camera_image.value != label:
-                self.camera_image.value = label
-            if self.runs:
-                self._show(self.k, plots=False)
+        self.dispatch(ts.SetRenderedView(bool(rendered)))
 
-    @_guarded("changing the processing layer")
-    def _processing_changed(self) -> None:
-        with self.lock:
-            if self.runs:
-                self._show_processing(self.k)
+    def set_shown_tabs(self, labels: str) -> None:
+        """The page shows these tabs of the image panel (labels joined by ``|``: ``page_script.py``). A hidden
+        tab is not drawn frame by frame; a tab that comes into view is drawn at the frame shown."""
+        self.dispatch(ts.TabsShown(shown_tabs(labels)))
 
-    def _due(self, now: float) -> float:
-        """The playback position (iterations) that the wall clock says is due at ``now``."""
-        t0, p0 = self._anchor
-        dt = self.runs[0].result.dt if self.runs else 1.0
-        return min(p0 + self.speed * (now - t0) / dt, float(self.last))
+    def _show_tabs(self, k: int, tabs: frozenset[str]) -> None:
+        if CAMERA_TAB in tabs:
+            frames_module.show_picture(self.image, self._panel(k, [run.frame(k) for run in self.runs]))
+        if FEATURES_TAB in tabs:
+            self.plots.show_until(k)
+        if PROCESSING_TAB in tabs:
+            self._show_processing(k)
 
     def backlog(self) -> int:
         """Messages waiting in this tab's viser buffer (its connection is behind when they pile up)."""
@@ -645,40 +729,13 @@ class Session:
 
     def play_frame(self, now: float, pace: Pace = CALM) -> bool:
         """The player's call: show the frame due at ``now`` (images, plots and the processing layer as often as
-        ``pace`` says; all of them at the last frame). False when there was nothing new to show."""
+        ``pace`` says; all of them at the last frame). False when there was nothing new to show, or it could
+        not be drawn (this tab's playback then stops, its status says why)."""
         with self.lock:
-            if not self.playing or self.closed.is_set() or not self.runs:
+            if not self.state.playback.playing or self.closed.is_set():
                 return False
-            self.position = self._due(now)
-            k, done = int(self.position), self.position >= self.last
-            if k == self.k and not done:
-                return False
-            self.served_at = now
-            due = {what: done or now - self._drawn_at[what] >= getattr(pace, what) for what in self._drawn_at}
-            for what, yes in due.items():
-                if yes:
-                    self._drawn_at[what] = now
-            try:
-                self._show(k, plots=due["plots"], processing=due["processing"], images=due["images"])
-            except Exception as error:  # a frame that cannot be drawn stops this tab's playback, says so
-                self.playing = False
-                self._report(error, "playing")
-                return False
-            if done:  # after the last frame is shown: whoever sees playing = False sees the end too
-                self.playing = False
-                self._show_status()  # the page's script reads that the tab no longer plays
-            return True
-
-    def _report(self, error: BaseException, doing: str) -> None:
-        """An unexpected error in this tab: logged with the tab's id, shown in its status (the session's lock
-        held); the tab stays usable."""
-        LOG.error("tab %s: %s: %s", self.tab_id, doing, error, exc_info=error)
-        self.error = self._fault = (f"vsdemo failed while {doing} ({type(error).__name__}: {error}); this tab "
-                                    "still works: press Play or change a setting to go on")
-        try:
-            self._show_status()
-        except Exception:  # the status itself cannot be drawn: the log has it
-            LOG.exception("tab %s: the status could not be shown", self.tab_id)
+            drawn = any(isinstance(effect, ts.Draw) for effect in self.dispatch(ts.Tick(now, pace)))
+            return drawn and not self.state.fault
 
     # ------------------------------------------------------------------ drawing
 
@@ -692,13 +749,13 @@ class Session:
             return
         started = time.perf_counter()
         k = int(min(max(k, 0), self.last))
-        self.k = k
         frames = [run.frame(k) for run in self.runs]
         first, f0 = self.runs[0], frames[0]
         # the images first, outside the atomic block: the tab's messages are held back only while they are sent
-        if images:
-            camera_images: list[np.ndarray | None] = [self._camera_image(run, f) for run, f in zip(self.runs, frames)]
-            panel = self.panel_picture(k, frames)
+        if images:  # drawn and encoded once per run and frame, for every tab that shows them
+            camera_images: list[EncodedPicture | None] = [self._camera_picture(run, f, r)
+                                                          for r, (run, f) in enumerate(zip(self.runs, frames))]
+            panel = self._panel(k, frames) if self._tab_shown(CAMERA_TAB) else None
         else:
             camera_images, panel = [None] * len(self.runs), None
         right_images, rays = two_views.scene_extras(self.runs, frames)
@@ -715,19 +772,24 @@ class Session:
                                   target_poses=targets, goal_pose=goal, plan_poses=plans)
             self.robots.show_frame(frames)
             if panel is not None:
-                self.image.image = panel
+                frames_module.show_picture(self.image, panel)
             two_views.show(self.two_view_text, self.scene, first, f0)
-            self.panel.show_timeline(k, self.last)
+            self.panel.show_timeline(k, self.last, first.scenario.start)
             self._show_status()
             self._follow(k)
-            if plots:
+            if plots and self._tab_shown(FEATURES_TAB):
                 self.plots.show_until(k)
-        if processing:
+        if processing and self._tab_shown(PROCESSING_TAB):
             with self.client.atomic():
                 self._show_processing(k)
         self.frames_shown += 1
         self.last_frame_seconds = time.perf_counter() - started
         self.frame_seconds = self.frame_seconds[-199:] + [self.last_frame_seconds]
+
+    def _panel(self, k: int, frames: list[int]) -> EncodedPicture:
+        """The image panel's picture at frame k, drawn and encoded once for every tab that shows these runs."""
+        return self.runs[0].picture(("panel", tuple(run.id for run in self.runs[1:]), k, self.last, self.rendered_view),
+                                    lambda: self.panel_picture(k, frames), frames_module.jpeg_quality(self.image))
 
     def panel_picture(self, k: int, frames: list[int] | None = None) -> np.ndarray:
         """The image panel's picture at playback frame k: the camera image with its tracks and readout (or a
@@ -747,6 +809,11 @@ class Session:
 
     def _background(self, run: Run, f: int) -> np.ndarray | None:
         return run.rendered(f) if self.rendered_view else None
+
+    def _camera_picture(self, run: Run, f: int, r: int) -> EncodedPicture:
+        """Run r's camera image at frame f as its frustum shows it, drawn and encoded once for every tab."""
+        quality = frames_module.jpeg_quality(self.scene.cameras[r]) if r < len(self.scene.cameras) else None
+        return run.picture(("camera", f, self.rendered_view), lambda: self._camera_image(run, f), quality)
 
     def _camera_image(self, run: Run, f: int) -> np.ndarray:
         camera = run.scenario.camera
@@ -801,9 +868,9 @@ class Session:
         else:
             readout, notes = "no run", ()
         error = self.error
-        if error and self.runs and error != self._fault:  # a refused setting: what the scene still shows
+        if error and self.runs and not self.state.fault:  # a refused setting: what the scene still shows
             error += " (the scene shows the last run that could be simulated)"
-        self.panel.status.content = status_html(statuses, readout, error, notes, playing=self.playing)
+        self.panel.status.content = status_html(statuses, readout, error, notes, playing=self.state.playback.playing)
 
     # ------------------------------------------------------------------ end
 
@@ -812,11 +879,19 @@ class Session:
         with the connection)."""
         self.closed.set()
         with self.lock:
-            self.playing = False
+            self.state = replace(self.state, runs=None, ghost=None,
+                                 playback=replace(self.state.playback, k=0, playing=False))
+            self._playing = False
             self.basin.token += 1  # a running sweep is dropped
-            self.runs = []
+            self._runs, self._arriving = {}, {}
         if self._own_player:
             self.player.stop()
+
+
+def _shared_run(label: str, scenario: Scenario) -> Run:
+    """The run of ``scenario`` labelled ``label``: simulated by the first tab that asks, shared by the others
+    (``frames.RUNS``)."""
+    return frames_module.RUNS.get(label, scenario, lambda: Run(label, scenario, simulate(scenario)))
 
 
 def _refuse_in_the_app(scenario: Scenario) -> None:

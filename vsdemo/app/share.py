@@ -27,7 +27,8 @@ import numpy as np
 import viser
 
 from .. import export
-from .page_script import LINK_LABEL
+from .page_script import LINK_LABEL, SHOWN_TABS_LABEL, SHOWN_TABS_SEPARATOR
+from .tab_state import Event, Refused, TabsShown
 
 if TYPE_CHECKING:
     from .session import Session
@@ -43,11 +44,23 @@ def file_stem(title: str, variant: str | None = None) -> str:
     return words[:80] or "vsdemo-run"
 
 
-class ShareFolder:
-    """The folder's buttons; each one sends its file to this tab's browser."""
+def shown_tabs(labels: str) -> frozenset[str]:
+    """The image panel's tabs a page shows, from what its script writes (labels joined by ``|``).
 
-    def __init__(self, gui: viser.GuiApi, session: "Session"):
+    >>> sorted(shown_tabs("Camera view| Features|"))
+    ['Camera view', 'Features']
+    """
+    return frozenset(label.strip() for label in labels.split(SHOWN_TABS_SEPARATOR) if label.strip())
+
+
+class ShareFolder:
+    """The folder's buttons; each one sends its file to this tab's browser, made from what the session shows
+    (read with its lock held). The page's link and the tabs it shows go to ``open_link`` and ``dispatch``."""
+
+    def __init__(self, gui: viser.GuiApi, session: "Session", dispatch: Callable[[Event], object],
+                 open_link: Callable[[str], None]):
         self.session = session
+        self.dispatch = dispatch
         self.sent: list[str] = []  # the names of the files sent, newest last
         with gui.add_folder("Keep and share", expand_by_default=False):
             buttons = {
@@ -65,13 +78,20 @@ class ShareFolder:
                 button.on_click(self._sender(make))
             self.link = gui.add_text(LINK_LABEL, "", hint="Put it after the page's address (http://host:port/) "
                                                           "to open this lesson with these settings")
+            #: written by the page's script (which hides its row): the image panel's tabs shown (page_script.py)
+            self.shown_tabs = gui.add_text(SHOWN_TABS_LABEL, "", hint="The tabs of the image panel this page shows "
+                                                                      "(the page writes it; nothing to type)")
         self._written = ""  # the link this folder wrote last (an update with another one came from the page)
+
+        @self.shown_tabs.on_update
+        def _(_: viser.GuiEvent) -> None:
+            dispatch(TabsShown(shown_tabs(str(self.shown_tabs.value))))
 
         @self.link.on_update
         def _(_: viser.GuiEvent) -> None:
             value = str(self.link.value)
             if value.strip() and value != self._written:
-                session.apply_link(value)
+                open_link(value)
 
     def show_link(self, query: str) -> None:
         """The link of the run shown (the session's lock held)."""
@@ -131,8 +151,7 @@ class ShareFolder:
             png = export.plots_png(session.plots.curves, session.runs[0].result.dt,
                                    ", ".join(run.label for run in session.runs))
         except ValueError as error:  # no matplotlib here: say so in the status
-            session.error = str(error)
-            session._show_status()
+            self.dispatch(Refused(str(error)))
             return None
         return f"{self._stem()}-plots.png", png
 

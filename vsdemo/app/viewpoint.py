@@ -6,28 +6,26 @@ whole run is seen upright, ``vsdemo.views.robots.robot_viewpoint``); a new
 lesson opens on the whole run. "Follow the camera" keeps the 3D view behind
 the current camera during playback and scrubbing. "Projector mode" makes the
 page readable from the back of a room: its text, the 3D labels and the plots'
-axes larger, the side panels wider (``Session.set_projector``). The session
-computes the viewpoints from the core (``Session.frame_view``); this folder
-holds widgets.
+axes larger, the side panels wider. This folder holds widgets: each sends its
+event (``tab_state``: ``ResetView``, ``SetFollow``, ``SetProjector``) to the
+tab's ``dispatch``; the session computes the viewpoints from the core.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Callable
 
 import viser
 
 from ..views import VIEWPOINTS
 from .page_script import PROJECTOR_LABEL
-
-if TYPE_CHECKING:
-    from .session import Session
+from .tab_state import Event, ResetView, SetFollow, SetProjector
 
 
 class ViewFolder:
-    """The widgets; their callbacks call the session."""
+    """The widgets; their callbacks send events to ``dispatch``."""
 
-    def __init__(self, gui: viser.GuiApi, session: "Session"):
+    def __init__(self, gui: viser.GuiApi, dispatch: Callable[[Event], object]):
         with gui.add_folder("Display", expand_by_default=False):
             self.viewpoint = gui.add_dropdown("Viewpoint", tuple(VIEWPOINTS.values()),
                                               initial_value=VIEWPOINTS["whole"],
@@ -41,19 +39,19 @@ class ViewFolder:
 
         @self.reset.on_click
         def _(_: viser.GuiEvent) -> None:
-            session.frame_view(self.preset)
+            dispatch(ResetView(self.preset))
 
         @self.viewpoint.on_update
         def _(_: viser.GuiEvent) -> None:
-            session.frame_view(self.preset)
+            dispatch(ResetView(self.preset))
 
         @self.follow.on_update
         def _(_: viser.GuiEvent) -> None:
-            session.set_follow(bool(self.follow.value))
+            dispatch(SetFollow(bool(self.follow.value)))
 
         @self.projector.on_update
         def _(_: viser.GuiEvent) -> None:
-            session.set_projector(bool(self.projector.value))
+            dispatch(SetProjector(bool(self.projector.value)))
 
     @property
     def preset(self) -> str:

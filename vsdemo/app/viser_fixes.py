@@ -1,4 +1,5 @@
-"""One fix to viser 1.1.1 that a server for a whole class needs: its message buffer's events, set from any thread.
+"""Two fixes to viser 1.1.1 that a server for a whole class needs: its message buffer's events, set from any
+thread; and a client's value of the wrong type, dropped with a warning rather than an error in the event loop.
 
 viser's ``AsyncMessageBuffer.push`` (called by every handle update, from
 whatever thread makes it) calls ``asyncio.Event.set()`` on its ``message_event``
@@ -7,25 +8,41 @@ walks the event's deque of waiters, which the event loop's thread changes when
 its window loop starts or stops waiting: under load the walk and the change
 meet, the pushing thread dies with ``RuntimeError: deque mutated during
 iteration`` (seen in a tab's player thread after minutes of 30 tabs playing),
-and the waiter may miss its wake-up. The direct call is redundant (viser also
-calls ``call_soon_threadsafe(event.set)`` wherever a waiter needs waking, and
-nothing reads the event synchronously), so a set from a thread that is not the
-loop's is handed to the loop instead. ``install()`` is idempotent and is called
-before the server is made (``server.App``).
+and the waiter may miss its wake-up. The direct call is redundant: viser also
+calls ``call_soon_threadsafe(event.set)`` wherever a waiter needs waking
+(after the push outside an atomic block, at the end of an atomic block, on
+flush and on close), and nothing reads the event synchronously. So a set
+from a thread that is not the loop's is dropped: the loop is woken by those
+calls. Handing it to the loop instead (what this fix did first) cost one
+``call_soon_threadsafe``, a write to the loop's wake-up pipe, per message:
+about 26 us each, 14 messages a frame, for thirty tabs. ``install()`` is
+idempotent and is called before the server is made (``server.App``).
+
+viser casts a GUI value a client sends (``float()`` for a number box) in its
+event loop, before any callback of ours: a client that speaks viser's
+protocol and sends a string, a list or nothing for a number (a browser never
+does) made the loop log "Task exception was never retrieved" with a
+traceback. ``install()`` wraps the handler of incoming messages: such a
+message is dropped, with one warning line on the "vsdemo.app" logger naming
+the client and the message, and the tab goes on as if it had not been sent.
 """
 
 from __future__ import annotations
 
 import asyncio
 import functools
+import logging
 
-from viser.infra import _async_message_buffer
+from viser.infra import _async_message_buffer, _infra
+
+LOG = logging.getLogger("vsdemo.app")
 
 _INSTALLED = "_vsdemo_thread_safe_events"
 
 
 class LoopEvent(asyncio.Event):
-    """An ``asyncio.Event`` of ``loop`` whose ``set()`` may be called from any thread."""
+    """An ``asyncio.Event`` of ``loop`` whose ``set()`` does nothing outside the loop's thread (viser wakes the
+    loop itself there: module docstring), and sets it in the loop's thread."""
 
     def __init__(self, loop: asyncio.AbstractEventLoop):
         super().__init__()
@@ -38,11 +55,6 @@ class LoopEvent(asyncio.Event):
             running = None
         if running is self._owner:
             super().set()
-            return
-        try:
-            self._owner.call_soon_threadsafe(super().set)
-        except RuntimeError:  # the loop is closed (the server stopped): nobody waits any more
-            pass
 
 
 def install() -> None:
@@ -60,3 +72,16 @@ def install() -> None:
 
     cls.__init__ = __init__  # type: ignore[method-assign]
     setattr(cls, _INSTALLED, True)
+
+    handler = _infra.WebsockMessageHandler
+    incoming = handler._handle_incoming_message
+
+    @functools.wraps(incoming)
+    async def _handle_incoming_message(self, client_id, message) -> None:  # type: ignore[no-untyped-def]
+        try:
+            await incoming(self, client_id, message)
+        except (TypeError, ValueError) as error:  # a value viser cannot cast: a client's mistake, not ours
+            LOG.warning("client %s sent a %s that viser cannot read (%s: %s); dropped", client_id,
+                        type(message).__name__, type(error).__name__, error)
+
+    handler._handle_incoming_message = _handle_incoming_message  # type: ignore[method-assign]
