@@ -582,8 +582,8 @@ def classroom(port: int, tabs: int, seconds: float = 8.0, host: str = "127.0.0.1
     runs end (at most 1.5 times that), and when each ended is reported.
 
     Returns the median and the minimum over tabs of the timeline updates and of the camera images received
-    per second, the median delay from Play to a tab's first update, when the runs ended, and the last
-    iteration each tab had seen.
+    per second while the tab played (until its run ended, or the window did), the median delay from Play to a
+    tab's first update, when the runs ended, and the last iteration each tab had seen.
     """
     clients = [LoadTab(port, host) for _ in range(tabs)]
     try:
@@ -596,14 +596,24 @@ def classroom(port: int, tabs: int, seconds: float = 8.0, host: str = "127.0.0.1
             from .panel import GAIN_LABEL
             for client, gain in zip(clients, gains):
                 client.set_input(GAIN_LABEL, gain)
-            wait_quiet(clients, quiet=0.5, timeout=120.0)  # every tab simulated its own run and drew it
+            # every tab simulated its own run and drew it (the server takes the 30 changes one after the other:
+            # a short lull between two of them is not the end)
+            wait_quiet(clients, quiet=2.0, timeout=120.0)
         pressed = time.monotonic()
         for client in clients:
             client.press("Play")
         time.sleep(seconds)
         end = time.monotonic()
-        rates = [c.updates_between(pressed, end) / (end - pressed) for c in clients]
-        images = [c.camera_images_between(pressed, end) / (end - pressed) for c in clients]
+        # each tab's rates over the time it played: a run shorter than the window (a higher gain) ends early,
+        # and a tab that shows its last frame receives no more updates
+        stops = []
+        for c in clients:
+            last, reached = c.timeline_max(), None
+            if last is not None:
+                reached = c.reached_at(last)
+            stops.append(min(end, reached) if reached is not None and reached > pressed + 0.5 else end)
+        rates = [c.updates_between(pressed, stop + 1e-6) / (stop - pressed) for c, stop in zip(clients, stops)]
+        images = [c.camera_images_between(pressed, stop + 1e-6) / (stop - pressed) for c, stop in zip(clients, stops)]
         firsts = [c.first_update_after(pressed) for c in clients]
         out: dict[str, Any] = {
             "tabs": tabs, "seconds": round(end - pressed, 2),
