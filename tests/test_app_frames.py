@@ -149,3 +149,14 @@ def test_the_tabs_shown_are_read_from_the_scripts_labels(app, labels, shown):
         assert session.shown_tabs == shown
     finally:
         tab.close()
+
+
+def test_when_the_last_tab_closes_the_images_the_tabs_shared_go_too(app):
+    from vsdemo.app.run import RENDERS
+
+    tab, session = open_tab(app)
+    session.set_rendered_view(True)
+    session.seek(5)
+    assert len(RENDERS._images) > 0
+    tab.close()
+    wait_for(lambda: not app.sessions and not RENDERS._images, what="the shared rendered images to go")

@@ -6,7 +6,9 @@ busy port is refused with a one-line message (viser alone would move to the
 next free port without saying so). Ctrl-C or SIGTERM stop it cleanly.
 
 One ``Player`` (``player.py``) plays every tab. When a tab closes, its session
-is dropped and the memory it used is handed back to the system
+is dropped (and when the last one closes, the rendered images and virtual
+links the tabs shared: ``run.RENDERS``, ``run.LINKS``) and the memory it used
+is handed back to the system
 (``release_memory``: glibc keeps freed blocks in its arenas otherwise, and a
 server that had 30 tabs would stay at its peak).
 """
@@ -30,6 +32,7 @@ from ..scenario import ScenarioError, load_scenario
 from . import viser_fixes
 from .basin_tab import shutdown_workers
 from .player import Player
+from .run import LINKS, RENDERS
 from .session import Session
 
 
@@ -129,6 +132,11 @@ class App:
         if session is not None:
             session.close()
             del session
+            with self._lock:
+                last = not self.sessions
+            if last:  # nobody left: the images the tabs shared go too (a class comes back to an idle server)
+                RENDERS.clear()
+                LINKS.clear()
             release_memory()
 
     def stop(self) -> None:
