@@ -119,23 +119,25 @@ def test_the_store_makes_a_run_once_for_tabs_that_ask_together():
 def test_a_hidden_tab_is_not_drawn_frame_by_frame_and_is_drawn_when_shown(app):
     tab, session = open_tab(app)
     try:
-        session.set_shown_tabs(CAMERA_TAB)
-        assert session.shown_tabs == {CAMERA_TAB}
         drawn_until = []
         session.plots.show_until = lambda k, _real=session.plots.show_until: (drawn_until.append(k), _real(k))[1]
+        session.set_shown_tabs(CAMERA_TAB)  # the page opens on it: its picture and the plots under it are drawn
+        assert session.shown_tabs == {CAMERA_TAB}
         made = session.processing.layers_made
+        session.seek(20)
+        assert drawn_until[-1] == 20 and session.processing.layers_made == made  # processing hidden: not made
+        session.set_shown_tabs(PROCESSING_TAB)
+        assert session.processing.layers_made == made + 1  # shown: made at the frame shown
+        drawn_until.clear()
+        panel = session.image._data
         session.seek(25)
         session.seek(30)
-        assert drawn_until == [] and session.processing.layers_made == made  # hidden: neither drawn
-        panel = session.image._data
-        session.set_shown_tabs(f"{FEATURES_TAB}")
-        assert drawn_until == [30]  # shown: drawn at the frame shown, once
-        session.seek(35)
-        assert drawn_until == [30, 35] and session.image._data is panel  # the camera view is hidden now
-        session.set_shown_tabs(f"{PROCESSING_TAB}")
-        assert session.processing.layers_made == made + 1
+        assert drawn_until == [] and session.image._data is panel  # camera view and plots hidden: not drawn
+        assert session.processing.layers_made == made + 3
+        session.set_shown_tabs(FEATURES_TAB)
+        assert drawn_until == [30] and session.image._data is panel  # the plots at the frame shown, once
         session.set_shown_tabs(CAMERA_TAB)
-        assert session.image._data is not panel  # the camera view drawn at frame 35 when it came back
+        assert session.image._data is not panel  # the camera view drawn at frame 30 when it came back
     finally:
         tab.close()
 

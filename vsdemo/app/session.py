@@ -105,6 +105,9 @@ INTRO = ("Left: pick a lesson, read its status, press Play (or Space). Middle: t
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 #: the image panel's tabs whose drawings change frame by frame (drawn only while shown: ``set_shown_tabs``)
 CAMERA_TAB, FEATURES_TAB, PROCESSING_TAB = "Camera view", "Features", "Image processing"
+#: the tabs that hold plots: the error, velocity and cond(L) plots are under the camera image, the features'
+#: plot in Features
+PLOT_TABS = frozenset((CAMERA_TAB, FEATURES_TAB))
 CAMERA_IMAGES = {"rendered": "rendered (vsdemo.vision.render)", "schematic": "schematic (projected outline)"}
 #: what the tab was doing when an event's effects raised (the words of its status message)
 DOING: dict[type, str] = {
@@ -715,7 +718,7 @@ class Session:
     def _show_tabs(self, k: int, tabs: frozenset[str]) -> None:
         if CAMERA_TAB in tabs:
             frames_module.show_picture(self.image, self._panel(k, [run.frame(k) for run in self.runs]))
-        if FEATURES_TAB in tabs:
+        if tabs & PLOT_TABS:
             self.plots.show_until(k)
         if PROCESSING_TAB in tabs:
             self._show_processing(k)
@@ -777,7 +780,7 @@ class Session:
             self.panel.show_timeline(k, self.last, first.scenario.start)
             self._show_status()
             self._follow(k)
-            if plots and self._tab_shown(FEATURES_TAB):
+            if plots and any(self._tab_shown(tab) for tab in PLOT_TABS):
                 self.plots.show_until(k)
         if processing and self._tab_shown(PROCESSING_TAB):
             with self.client.atomic():
