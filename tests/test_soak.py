@@ -32,6 +32,8 @@ def test_a_short_soak_reports_its_figures_and_passes_its_criteria():
     assert (report["rss_after_first_close_mb"], report["rss_after_last_close_mb"]) == (closes[0], closes[-1])
     assert report["rss_ratio"] == round(closes[-1] / closes[0], 3)
     assert report["passed"] == all(report["criteria"].values())
+    # the server stopped when told, and left no process of its own behind
+    assert not report["server_killed"] and report["processes_left_by_the_server"] == 0, report
     json.dumps(report)  # what `vsdemo bench --soak` prints
 
 

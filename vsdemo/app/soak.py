@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import collections
 import math
+import os
 import random
+import signal
 import socket
 import subprocess
 import sys
@@ -43,6 +45,8 @@ from .session import CAMERA_TAB
 PLAY_S = 5.0
 #: seconds a tab is given to receive its page, and to show a new timeline value once Play is pressed
 PAGE_TIMEOUT_S, PLAY_TIMEOUT_S = 120.0, 60.0
+#: seconds the server is given to stop (Ctrl-C's SIGTERM) before it is killed
+STOP_TIMEOUT_S = 60.0
 #: the memory after the last close may exceed the memory after the first by this fraction at most
 RSS_TOLERANCE = 0.25
 #: how many lines of the log the report quotes around each exception, and the most exceptions it quotes
@@ -67,8 +71,15 @@ class Server:
         with socket.socket() as probe:
             probe.bind(("127.0.0.1", 0))
             self.port = probe.getsockname()[1]
+        # a session of its own: its processes (the Basin tab's sweep worker) can be stopped with it (``stop``)
         self.process = subprocess.Popen([sys.executable, "-m", "vsdemo", "serve", "--port", str(self.port)],
-                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                        start_new_session=True)
+        #: seconds the server took to stop once told (SIGTERM), whether it had to be killed, and the processes
+        #: it started that were still running after it (killed then)
+        self.stop_seconds: float | None = None
+        self.killed = False
+        self.left: list[int] = []
         self.log: list[str] = []
         self._lock = threading.Lock()
         assert self.process.stdout is not None
@@ -110,13 +121,40 @@ class Server:
             last = now
         return last
 
-    def stop(self) -> None:
-        self.process.terminate()
-        try:
-            self.process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
+    def stop(self, timeout: float = STOP_TIMEOUT_S) -> None:
+        """SIGTERM, as Ctrl-C; after ``timeout`` s, SIGKILL. Then the processes the server started and left
+        behind (its sweep worker) are counted (``left``) and killed: none may outlive the soak."""
+        if self.process.poll() is None:
+            told = time.monotonic()
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.killed = True
+                self.process.kill()
+                self.process.wait()
+            self.stop_seconds = round(time.monotonic() - told, 1)
+        self.left = _group(self.process.pid)
+        for pid in self.left:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def _group(pgid: int) -> list[int]:
+    """The processes of process group ``pgid`` (the server's session: what it started)."""
+    members = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as stat:
+                    fields = stat.read().rsplit(")", 1)[1].split()
+            except OSError:  # gone meanwhile
+                continue
+            if int(fields[2]) == pgid:
+                members.append(int(entry))
+    return members
 
 
 def exceptions_in(lines: list[str]) -> list[list[str]]:
@@ -332,6 +370,9 @@ def soak(minutes: float = 30.0, tabs: int = 30, progress: Callable[[str], None] 
         "rss_after_last_close_mb": last,
         "rss_ratio": ratio,
         "rss_after_each_close_mb": rss_after_close,
+        "server_stop_s": server.stop_seconds,
+        "server_killed": server.killed,
+        "processes_left_by_the_server": len(server.left),
         "criteria": criteria,
         "passed": all(criteria.values()),
     }
