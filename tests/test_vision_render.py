@@ -242,3 +242,17 @@ def test_benchmark_render_reports_milliseconds():
     figures = render_figures(calls=1, repeats=1)
     assert {"plate_dots_ms", "plate_dots_distorted_ms", "checkerboard_ms", "sphere_mesh_ms"} <= figures.keys()
     assert all(v > 0 for v in figures.values())
+
+
+def test_a_large_target_gets_a_bounded_texture_and_its_dots_still_land_on_their_projections():
+    """A 5 m square (a page link can ask for one) once built a 10000 x 10000 texture: 1.3 GB for one image."""
+    from vsdemo.vision import render
+
+    render._TEXTURES.clear()
+    target, cMo = square(5.0), pose_from_vector([0.1, -0.2, 20.0, 5.0, -5.0, 30.0])
+    predicted = project_points(CAMERA, cMo, target.points)[0]
+    measured = measure_dots(render_target(CAMERA, target, cMo), CAMERA, predicted)
+    assert measured.ok, measured.lost
+    assert np.abs(measured.pixels - predicted).max() < 0.1
+    assert max(t.size for t in render._TEXTURES.values()) <= render.MAX_TEXTURE_PIXELS
+    assert render.texture_resolution((0.3, 0.3)) == render.DEFAULT_PX_PER_M

@@ -69,6 +69,10 @@ BACKGROUND_LEVEL = 170.0
 MESH_LIT_LEVEL = 100.0
 #: texture resolution used by ``render_target`` (pixels per metre of plate)
 DEFAULT_PX_PER_M = 2000.0
+#: the most texture pixels ``render_target`` builds for one plate: a larger plate gets a coarser texture
+#: (2000 x 2000 pixels still puts several texture pixels under each image pixel of a plate that fills the
+#: image), so a 5 m target costs a few megabytes, not a gigabyte
+MAX_TEXTURE_PIXELS = 4_000_000
 #: how close to the camera plane (m) geometry may come before it is clipped
 NEAR_M = 1e-3
 
@@ -79,6 +83,19 @@ NEAR_M = 1e-3
 def _texture_shape(plate_size: tuple[float, float], px_per_m: float) -> tuple[int, int]:
     width_m, height_m = plate_size
     return max(1, int(round(height_m * px_per_m))), max(1, int(round(width_m * px_per_m)))
+
+
+def texture_resolution(plate_size: tuple[float, float], px_per_m: float = DEFAULT_PX_PER_M) -> float:
+    """The pixels per metre ``render_target`` uses for a plate: ``px_per_m``, lowered to keep at most
+    ``MAX_TEXTURE_PIXELS`` texture pixels.
+
+    >>> texture_resolution((0.3, 0.3))
+    2000.0
+    >>> round(texture_resolution((5.0, 5.0)))
+    400
+    """
+    area_m2 = max(float(plate_size[0]) * float(plate_size[1]), 1e-12)
+    return float(min(px_per_m, np.sqrt(MAX_TEXTURE_PIXELS / area_m2)))
 
 
 def _texture_grid(shape: tuple[int, int], plate_size: tuple[float, float]) -> tuple[Array, Array]:
@@ -679,6 +696,7 @@ def render_target(camera: PinholeCamera, target: Target, cMo: ArrayLike, *, styl
     if target.kind == "circle":
         oMp = _circle_frame(np.asarray(target.center, dtype=float), np.asarray(target.normal, dtype=float))
         background = options.get("background", BACKGROUND_LEVEL)
+        px_per_m = texture_resolution((2.0 * target.radius, 2.0 * target.radius), px_per_m)
         texture = _cached_texture(("disc", target.radius, px_per_m, background),
                                   lambda: disc_texture(target.radius, px_per_m, surround_level=background))
         side = texture.shape[1] / px_per_m
@@ -694,6 +712,7 @@ def render_target(camera: PinholeCamera, target: Target, cMo: ArrayLike, *, styl
     margin = 3.0 * radius if plate_margin_m is None else float(plate_margin_m)
     half = np.abs(local[:, :2]).max(axis=0) + margin
     plate_size = (2.0 * float(half[0]), 2.0 * float(half[1]))
+    px_per_m = texture_resolution(plate_size, px_per_m)
     if style == "blob" and target.kind in ("square", "polygon"):
         key = ("blob", local.tobytes(), plate_size, px_per_m)
         texture = _cached_texture(key, lambda: blob_plate_texture(local, plate_size, px_per_m))
@@ -712,5 +731,5 @@ __all__: Sequence[str] = (
     "PLATE_LEVEL", "INK_LEVEL", "BACKGROUND_LEVEL", "dot_plate_texture", "blob_plate_texture", "disc_texture",
     "checkerboard_texture", "checkerboard_plate_size", "checkerboard_corners", "distort_normalized",
     "undistort_normalized", "plate_homography", "render_plate", "render_mesh", "render_points",
-    "render_target", "target_mesh", "default_dot_radius",
+    "render_target", "target_mesh", "default_dot_radius", "texture_resolution", "MAX_TEXTURE_PIXELS",
 )
