@@ -315,6 +315,24 @@ def test_moments_of_a_symmetric_target_are_undefined_not_garbage():
         assert np.isnan(feature.value(obs)[-1])
 
 
+def test_moments_of_a_polygon_far_off_centre_or_seen_edge_on_are_right_or_undefined_never_an_exception():
+    """A target near the camera plane projects far from the image centre; one seen edge-on has no area."""
+    cMo = pose([0.03, -0.02, 0.7], [0.2, -0.3, 0.4])
+    near = observe(cMo, cMo, POLYGON, CAMERA)
+    feature = PolygonMoments(POLYGON, np.array([0.0, 0.0, 1.0]), "moments")
+    reference = feature.value(near)
+    far = observe(cMo, cMo, POLYGON, CAMERA)
+    far.xy = near.xy + 1e6  # the same shape a million focal lengths away: r1, r2, alpha do not move
+    assert feature.value(far)[3:] == pytest.approx(reference[3:], rel=1e-4)
+    edge_on = observe(cMo, cMo, POLYGON, CAMERA)
+    edge_on.xy = np.column_stack([near.xy[:, 0], 2.0 * near.xy[:, 0]])  # all vertices on one line
+    for kind in ("moments", "cog_area_alpha"):
+        feature = PolygonMoments(POLYGON, np.array([0.0, 0.0, 1.0]), kind)
+        value = feature.value(edge_on)
+        assert np.isnan(value).all()
+        assert np.isnan(feature.interaction(value, feature.params(edge_on))).all()
+
+
 def test_raw_moment_rows_of_the_course_match_finite_differences():
     from vsdemo.features.moments import moment_interaction, plane_parameters
     rng = np.random.default_rng(13)

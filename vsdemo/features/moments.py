@@ -298,7 +298,8 @@ class PolygonMoments:
 
     def moments(self, obs: Observation) -> Array:
         """Centred moments mu_ij of the image polygon (to order 4 or 3)."""
-        return np.array(self._moments_of(obs.xy)[3])
+        mu = self._moments_of(obs.xy)[3]
+        return np.full((self.order + 2, self.order + 2), np.nan) if mu is None else np.array(mu)
 
     def _moments_of(self, xy: Array) -> tuple[float, float, float, list[list[float]]]:
         """(a, xg, yg, centred moments as nested lists: mu[i][j] = mu_ij) of the image polygon, remembered
@@ -313,7 +314,9 @@ class PolygonMoments:
             # area and centroid by the shoelace formulas (Python floats: a few vertices), then the centred
             # moments as the moments of the polygon moved to its centroid (exact, cheaper than the binomial
             # shift)
-            vertices = xy.tolist()
+            # about the first vertex: a polygon far from the image centre keeps its digits
+            x_ref, y_ref = (float(v) for v in xy[0])
+            vertices = (xy - (x_ref, y_ref)).tolist()
             twice_area = x_sum = y_sum = 0.0
             for (x0, y0), (x1, y1) in zip(vertices, vertices[1:] + vertices[:1]):
                 cross = x0 * y1 - x1 * y0
@@ -321,7 +324,10 @@ class PolygonMoments:
                 x_sum += (x0 + x1) * cross
                 y_sum += (y0 + y1) * cross
             signed = 0.5 * twice_area
-            xg, yg = x_sum / (6.0 * signed), y_sum / (6.0 * signed)
+            if not (math.isfinite(signed) and signed != 0.0):  # a polygon seen edge-on, or past float range
+                memo["key"], memo["region"] = key, (0.0, math.nan, math.nan, None)
+                return memo["region"]
+            xg, yg = x_ref + x_sum / (6.0 * signed), y_ref + y_sum / (6.0 * signed)
             mu = polygon_moments(xy - (xg, yg), self.order + 1).tolist()
             memo["key"], memo["region"] = key, (abs(signed), xg, yg, mu)
         return memo["region"]
@@ -346,6 +352,9 @@ class PolygonMoments:
         """(s, L): L is one product W R, with R the rows of (a, xg, yg) and of the centred moments
         and W the chain-rule coefficients of each feature (its gradient); without ``rates``, L is None."""
         a, xg, yg, mu = region
+        if mu is None:  # no area: every feature is undefined (the loop stops on a non-finite error)
+            size = 6 if self.kind == "moments" else 4
+            return np.full(size, np.nan), np.full((size, 6), np.nan) if rates else None
         alpha, d_alpha = _orientation(mu)
         if self.kind != "moments":
             value = np.array([xg, yg, a, alpha])
@@ -359,8 +368,10 @@ class PolygonMoments:
             return value, W @ R
         (I1, I2, I3, I4), gradient = _invariants(mu)
         spread = mu[2][0] + mu[0][2]
-        if d_alpha is None or min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED:
-            # a symmetric region: I2 or the odd-order moments vanish, r1, r2 (and alpha) are undefined
+        if (d_alpha is None or not spread > 0.0
+                or min(I2 / spread ** 2, I3 / spread ** 2.5, I4 / spread ** 2.5) <= UNDEFINED):
+            # a symmetric region: I2 or the odd-order moments vanish, r1, r2 (and alpha) are undefined;
+            # a region of no spread (mu20 + mu02 <= 0: degenerate, or numbers past float range) has none either
             return np.full(6, np.nan), np.full((6, 6), np.nan) if rates else None
         # r1 = ln(I1 / I2), r2 = ln(I3 / I4): logarithms, so that both rows are relative changes of similar size
         an = self.desired_depth * math.sqrt(self.desired_area / a)
