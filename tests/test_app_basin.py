@@ -354,3 +354,69 @@ def test_a_robot_lesson_says_why_it_has_no_map(app, stem):
         assert not basin.running and basin.table is None and "rides on a robot" in basin.status.content
     finally:
         tab.close()
+
+
+def _worker_pids(pool) -> list[int]:
+    return [process.pid for process in (pool._processes or {}).values()]
+
+
+def _gone(pid: int, seconds: float = 20.0) -> bool:
+    import os
+    import time
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as stat:
+                if stat.read().rsplit(")", 1)[1].split()[0] == "Z":  # dead, not yet reaped by its parent
+                    return True
+        except FileNotFoundError:
+            return True
+        try:  # our own child: reap it, or it stays a zombie that still answers signal 0
+            if os.waitpid(pid, os.WNOHANG)[0] == pid:
+                return True
+        except ChildProcessError:
+            pass
+        time.sleep(0.05)
+    return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the processes' state in /proc")
+def test_the_servers_stop_kills_a_worker_busy_with_a_chunk():
+    """A stop waited for the running chunk (some 50 s on a large sweep); now the worker is killed."""
+    import time
+
+    pool = basin_tab._worker_pool()
+    busy = pool.submit(time.sleep, 600)
+    assert wait_for(lambda: busy.running() and _worker_pids(pool), 60)
+    pids = _worker_pids(pool)
+    basin_tab.shutdown_workers()
+    assert all(_gone(pid) for pid in pids)
+    assert basin_tab._executor is None
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the processes' state in /proc")
+def test_a_worker_dies_with_a_killed_server():
+    """Killed as soon as its worker is given a chunk, before or after the worker has started: it goes too."""
+    import os
+    import signal
+    import subprocess
+
+    script = ("import time; from vsdemo.app import basin_tab; pool = basin_tab._worker_pool(); "
+              "f = pool.submit(time.sleep, 600)\n"
+              "while not (f.running() and pool._processes): time.sleep(0.05)\n"
+              "print(*[p.pid for p in pool._processes.values()], flush=True); time.sleep(600)")
+    server = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(word) for word in server.stdout.readline().split()]
+        assert pids
+        server.send_signal(signal.SIGKILL)
+        server.wait(30)
+        assert all(_gone(pid) for pid in pids), "a worker outlived its killed server"
+    finally:
+        server.kill()
+        for pid in locals().get("pids", []):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

@@ -118,24 +118,47 @@ def _worker_pool() -> ProcessPoolExecutor:
     with _executor_lock:
         if _executor is None:
             _executor = ProcessPoolExecutor(max_workers=SWEEP_WORKERS, mp_context=multiprocessing.get_context("spawn"),
-                                            initializer=_lower_priority)
+                                            initializer=_lower_priority, initargs=(os.getpid(),))
         return _executor
 
 
-def _lower_priority() -> None:
-    """A worker yields the processor to the server and the browsers (``SWEEP_NICENESS``)."""
+def _lower_priority(server_pid: int) -> None:
+    """A worker yields the processor to the server and the browsers (``SWEEP_NICENESS``), and dies with the
+    server: a server killed in the middle of a sweep would otherwise leave its worker computing a chunk no
+    one will read. (Linux's parent-death signal cannot do it: it follows the thread that started the worker,
+    a sweep's thread, which ends long before the server.)"""
     if hasattr(os, "nice"):
         os.nice(SWEEP_NICENESS)
+    threading.Thread(target=_exit_with, args=(server_pid,), name="vsdemo-exit-with-server", daemon=True).start()
+
+
+def _exit_with(server_pid: int, period_s: float = 0.5) -> None:
+    while os.getppid() == server_pid:  # an orphan is adopted by another process
+        time.sleep(period_s)
+    os._exit(0)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: pending chunks dropped, running ones killed (Python 3.14 has terminate_workers)."""
+    terminate = getattr(pool, "terminate_workers", None)
+    if terminate is not None:
+        terminate()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
 
 
 def shutdown_workers() -> None:
-    """Stop the sweep workers, dropping the chunks not started (for the server's stop; the next sweep spawns
-    them again)."""
+    """Stop the sweep workers, dropping the chunks not started and killing the running ones (for the server's
+    stop, which took some 50 s while a worker finished its chunk; the next sweep spawns them again)."""
     global _executor
     with _executor_lock:
         pool, _executor = _executor, None
     if pool is not None:
-        pool.shutdown(wait=False, cancel_futures=True)
+        _terminate(pool)
 
 
 def _drop_pool(broken: ProcessPoolExecutor) -> None:
