@@ -229,9 +229,11 @@ def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatc
         session.load_start((0.05, -0.03, 0.8, 4.0, -6.0, 40.0))
         wait_for(lambda: session.runs[0].scenario.start[5] == 40.0, what="the run from the loaded start")
         session.seek(25)
-        share = session.share
-        for make in (share.setup_file, share.data_file, share.result_file, share.image_file, share.plots_file):
-            share.send(make)
+        from vsdemo.app.share import BUTTONS
+        for label in BUTTONS:  # as the browser presses them
+            tab.click(label)
+        wait_for(lambda: len(sent) == len(BUTTONS), 60, "the five files")
+        assert sorted(session.files_sent) == sorted(sent)
         names = sorted(sent)
         assert sorted(n.rsplit(".", 1)[1] for n in names) == ["csv", "json", "png", "png", "toml"], names
         plots = cv2.imdecode(np.frombuffer(sent[next(n for n in names if n.endswith("-plots.png"))], np.uint8),

@@ -48,3 +48,23 @@ def test_changes_while_a_simulation_runs_wait_without_the_lock_and_give_one_more
         assert session.k == 0 and session.simulations == 3  # the lesson's run, then the two
     finally:
         tab.close()
+
+
+def test_no_folder_or_tab_of_the_page_holds_the_session():
+    """The folders and tabs get ``dispatch`` (or the Basin tab its ``BasinHooks``), never the session: only the
+    server (which makes the sessions) and the load tools that count what they draw name it."""
+    import ast
+
+    app_dir = Path(__file__).resolve().parent.parent / "vsdemo" / "app"
+    allowed = {"session.py", "server.py", "load.py", "soak.py"}
+    holders = []
+    for path in sorted(app_dir.glob("*.py")):
+        if path.name in allowed:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module == "session" and node.level == 1:
+                holders.append(f"{path.name}:{node.lineno} imports the session module")
+            elif isinstance(node, ast.Attribute) and node.attr == "session" and isinstance(node.value, ast.Name) \
+                    and node.value.id == "self":
+                holders.append(f"{path.name}:{node.lineno} keeps self.session")
+    assert holders == []

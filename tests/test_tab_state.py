@@ -505,6 +505,18 @@ LESSONS = ("ibvs-four-points", "rotation-180", "virtual-links")
 POSES = tuple((0.05 * i, -0.02 * i, 1.0 + 0.1 * i, 0.0, 0.0, 10.0 * i) for i in range(4))
 
 
+def test_a_file_asked_for_is_sent_of_the_frame_shown_and_nothing_without_a_run():
+    state = at(opened(), 25)
+    for kind in ts.FILE_KINDS:
+        after, effects = reduce(state, ts.FileAsked(kind))
+        assert after == state and effects == (ts.SendFile(kind, 25),)
+    failed, _ = reduce(TabState(), LessonOpened("ibvs-four-points", SETTINGS))
+    failed, _ = reduce(failed, SimulationFailed(failed.simulation.in_flight.serial, "gain: must be > 0"))
+    assert failed.runs is None and reduce(failed, ts.FileAsked("setup"))[1] == ()
+    with pytest.raises(ValueError, match="kind must be one of setup, data, result, image, plots"):
+        ts.FileAsked("video")
+
+
 def random_events(rng: random.Random, count: int) -> list[ts.Event]:
     """``count`` events a tab might see, in an order a tab might see them: the clock only moves on, the player
     ticks often while the tab plays, and most answers answer the simulation in flight (some answer nothing,
@@ -542,6 +554,7 @@ def random_events(rng: random.Random, count: int) -> list[ts.Event]:
                 lambda: SetRenderedView(rng.random() < 0.5), lambda: ResetView(), lambda: LayerChanged(),
                 lambda: TabsShown(frozenset(rng.sample(("Camera view", "Features", "Image processing"),
                                                        rng.randint(0, 3)))),
+                lambda: ts.FileAsked(rng.choice(ts.FILE_KINDS)),
             ))()
         events.append(event)
         state, _ = reduce(state, event)

@@ -11,7 +11,7 @@ as the lesson opens and the map appears by itself.
 Where the sweep runs: in a worker process (``SWEEP_WORKERS``, spawned once
 and shared by every tab, at a lower priority), chunk by chunk, so that the
 sweep never competes with the tabs for this process's GIL; a tab's own thread only waits for the
-sweep's progress and draws it, taking the session's lock for a progress
+sweep's progress and draws it, taking the tab's lock for a progress
 update only when it is free. Finished maps are kept in ``MAPS``, an
 in-process LRU keyed by the exact scenario and axes and shared by all tabs:
 thirty tabs opening the same lesson run its sweep once (a second tab asking
@@ -40,9 +40,10 @@ import re
 import threading
 import time
 from collections import OrderedDict
+from dataclasses import dataclass
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import Any, Callable, ContextManager, Sequence
 
 import numpy as np
 import viser
@@ -56,8 +57,6 @@ from ..sweep import (OUTCOMES, Axis, Plan, SweepError, SweepTable, centred_range
 from ..views.basin import basin_picture, board_pose, cell_at_ray, row_of_cell
 from .panel import error_message, with_start
 
-if TYPE_CHECKING:
-    from .session import Session
 
 #: the start parameters offered, by their ``start.cMo`` index
 PARAMETERS = {0: "x (m)", 1: "y (m)", 2: "distance Z (m)", 3: "θu_x (deg)", 4: "θu_y (deg)", 5: "θu_z, roll (deg)"}
@@ -275,11 +274,29 @@ MAPS = MapCache()
 # ---------------------------------------------------------------------------------------------- the tab
 
 
+@dataclass(frozen=True)
+class BasinHooks:
+    """What the Basin tab needs of its tab, and nothing more: the tab's lock (held while the Basin tab draws)
+    and whether it closed; its client (the board goes in its 3D scene, where its camera looks); the scenario
+    of the run the Setup folder makes now, with the start shown; the count of lessons opened (a sweep of an
+    older lesson is dropped); the main run started from a cell's start; and the context in which writing a
+    widget does not call back into the tab (``Panel.syncing_widgets``)."""
+
+    lock: threading.RLock
+    closed: threading.Event
+    client: viser.ClientHandle
+    scenario: Callable[[], Scenario]
+    generation: Callable[[], int]
+    load_start: Callable[[tuple[float, ...]], None]
+    syncing: Callable[[], ContextManager[None]]
+
+
 class BasinTab:
     """The widgets of the Basin tab, its sweep and its last map."""
 
-    def __init__(self, gui: viser.GuiApi, session: "Session"):
-        self.gui, self.session = gui, session
+    def __init__(self, gui: viser.GuiApi, tab: BasinHooks):
+        self.gui, self.tab = gui, tab
+        self.lesson: Scenario | None = None  # the lesson's scenario (where the board stands without a view)
         #: counts sweeps started and lessons opened: a watcher whose token is not the newest gives up
         self.token = 0
         self.thread: threading.Thread | None = None
@@ -336,7 +353,7 @@ class BasinTab:
         for widget in (self.cell_i, self.cell_j):
             @widget.on_update
             def _(_: viser.GuiEvent) -> None:
-                with self.session.lock:
+                with self.tab.lock:
                     self._show_cell()
 
         @self.load_button.on_click
@@ -346,11 +363,12 @@ class BasinTab:
     # ------------------------------------------------------------------ the lesson's defaults
 
     def set_lesson(self, scenario: Scenario, stem: str) -> None:
-        """A new lesson (the session's lock held): drop a running sweep, clear the map, its axes (its
+        """A new lesson (the tab's lock held): drop a running sweep, clear the map, its axes (its
         ``[lesson.basin]``'s, else ``DEFAULT_AXES``; ``stem``, the file's name, is not needed for them); start
         its sweep at once when its ``[lesson.basin]`` says ``open = true``. Every widget the last map filled
         goes back to what a new tab holds (a disabled cell input still shows its number)."""
         self._drop_job()
+        self.lesson = scenario
         self.table, self.error, self.done, self.total = None, None, 0, 0
         self.board = None  # the lesson's new scene took the old board with it
         start = tuple(float(v) for v in scenario.start)  # a robot's start joints: the camera pose they give
@@ -418,13 +436,13 @@ class BasinTab:
     def run(self) -> None:
         """Plan the sweep from the widgets and the shown run's scenario: its map from ``MAPS``, or its sweep
         in the worker process, watched by a thread of this tab."""
-        session = self.session
-        with session.lock:
+        tab = self.tab
+        with tab.lock:
             if self.refusal is not None:
                 self.status.content = self._status_html(self.refusal, error=True)
                 return
             try:
-                scenario = session.scenario_for(session.panel.read_setup(), session.start)
+                scenario = tab.scenario()
                 if "cMo" not in scenario.raw.get("start", {}):  # the camera pose a start given otherwise gives
                     scenario = with_start(scenario, tuple(float(v) for v in scenario.start))
                 if self.overrides:
@@ -439,7 +457,7 @@ class BasinTab:
                 return
             self._drop_job()
             self.job = job
-            token, generation = self.token, session.generation
+            token, generation = self.token, tab.generation()
             self.table, self.error, self.done, self.total = None, None, 0, job.total
             self.base_start = tuple(float(v) for v in scenario.start)
             self.image.visible = self.legend.visible = False
@@ -461,33 +479,32 @@ class BasinTab:
             job.release()
 
     def _stale(self, token: int, generation: int) -> bool:
-        session = self.session
-        return token != self.token or generation != session.generation or session.closed.is_set()
+        return token != self.token or generation != self.tab.generation() or self.tab.closed.is_set()
 
     def _watch(self, job: SweepJob, token: int, generation: int, kept: bool) -> None:
-        """This tab's thread: the job's progress while it runs (the session's lock taken only when free), then
+        """This tab's thread: the job's progress while it runs (the tab's lock taken only when free), then
         its map (``kept``: from ``MAPS``); gives up (and lets the job go) when the tab wants another map."""
-        session = self.session
+        lock = self.tab.lock
         started = time.monotonic()
         while not job.finished.wait(PROGRESS_PERIOD):
             if self._stale(token, generation):
                 if self.job is not job:
                     return  # _drop_job released it
-                with session.lock:  # the tab closed: nobody else will release it
+                with lock:  # the tab closed: nobody else will release it
                     if self.job is job:
                         self.job = None
                         job.release()
                 return
             self.done = job.done
-            if session.lock.acquire(blocking=False):
+            if lock.acquire(blocking=False):
                 try:
                     if not self._stale(token, generation):
                         self.progress.value = 100.0 * job.done / max(1, job.total)
                         self.status.content = self._status_html(
                             f"running: {job.done} / {job.total} starts, {time.monotonic() - started:.1f} s")
                 finally:
-                    session.lock.release()
-        with session.lock:
+                    lock.release()
+        with lock:
             if self._stale(token, generation):
                 return
             self.job = None
@@ -499,7 +516,7 @@ class BasinTab:
             self._show_table(job, kept)
 
     def _show_table(self, job: SweepJob, kept: bool = False) -> None:
-        """The finished map in the tab and in the 3D scene (the session's lock held)."""
+        """The finished map in the tab and in the 3D scene (the tab's lock held)."""
         table, plan = job.table, job.plan
         assert table is not None
         self.table, self.done = table, len(table)
@@ -517,7 +534,7 @@ class BasinTab:
         self.cell_i.disabled = False
         self.cell_j.disabled = len(counts) < 2
         self.load_button.disabled = False
-        with self.session.panel.syncing_widgets():
+        with self.tab.syncing():
             self.cell_i.value = int(np.argmin([abs(v - self.base_start[plan.axes[0].index])
                                                for v in plan.axes[0].values]))
             self.cell_j.value = int(np.argmin([abs(v - self.base_start[plan.axes[1].index])
@@ -572,11 +589,11 @@ class BasinTab:
     def _place_board(self, picture: np.ndarray) -> None:
         """Where a new map's board stands: in the bottom right of the tab's 3D view as it is now (the lesson's
         view before the browser has said where it looks)."""
-        camera = self.session.client.camera
+        camera = self.tab.client.camera
         try:
             view = (camera.position, camera.look_at, camera.up_direction, camera.fov, camera.aspect)
         except AssertionError:  # viser: no camera message from this tab yet
-            position, look_at = views.lesson_viewpoint(self.session.base)
+            position, look_at = views.lesson_viewpoint(self.lesson)
             view = (position, look_at, (0.0, -1.0, 0.0), BOARD_FOV, 1.0)
         self.board_pose, self.board_size = board_pose(picture.shape, *view)
 
@@ -584,7 +601,7 @@ class BasinTab:
         """The map as a board in the tab's 3D scene (re-made each time: a scene rebuilt by a variant or a lesson
         has removed the old one)."""
         wxyz = viser.transforms.SO3.from_matrix(self.board_pose[:3, :3]).wxyz
-        self.board = self.session.client.scene.add_image(
+        self.board = self.tab.client.scene.add_image(
             BOARD_NAME, picture, render_width=self.board_size[0], render_height=self.board_size[1], format="png",
             wxyz=wxyz, position=self.board_pose[:3, 3])
 
@@ -594,26 +611,26 @@ class BasinTab:
 
     def click(self, ray_origin: Sequence[float], ray_direction: Sequence[float]) -> None:
         """A click on the board: the cell its ray meets is picked, and the main run starts from it."""
-        with self.session.lock:
+        with self.tab.lock:
             if self.table is None:
                 return
             cell = cell_at_ray(ray_origin, ray_direction, self.board_pose, self.board_size, self.counts())
             if cell is None:
                 return
             self.clicks += 1
-            with self.session.panel.syncing_widgets():
+            with self.tab.syncing():
                 self.cell_i.value, self.cell_j.value = cell
             self._show_cell()
             start = self.cell_start(*cell)
-        self.session.load_start(start)
+        self.tab.load_start(start)
 
     def load_cell(self) -> None:
         """The main run from the picked cell's start."""
-        with self.session.lock:
+        with self.tab.lock:
             if self.table is None:
                 return
             start = self.cell_start(*self.cell())
-        self.session.load_start(start)
+        self.tab.load_start(start)
 
     # ------------------------------------------------------------------ words
 

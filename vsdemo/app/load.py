@@ -507,6 +507,13 @@ class LoadTab:
             raise RuntimeError(f"this tab has no {group!r} buttons (yet)")
         self._set_value(uuid, option)
 
+    def click(self, label: str) -> None:
+        """Click the button labelled ``label`` as the browser does (viser's client sends the value True)."""
+        uuid = self.uuid_of(label)
+        if uuid is None:
+            raise RuntimeError(f"this tab has no {label!r} button (yet)")
+        self.send(_messages.GuiUpdateMessage(uuid, {"value": True}))
+
     def set_input(self, label: str, value: Any) -> None:
         """Change the GUI input labelled ``label`` as the browser does (any value: the server must check it)."""
         uuid = self.uuid_of(label)

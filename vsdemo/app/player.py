@@ -30,12 +30,25 @@ import logging
 import threading
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Iterable, Sequence
-
-if TYPE_CHECKING:
-    from .session import Session
+from typing import Callable, Iterable, Protocol, Sequence
 
 LOG = logging.getLogger("vsdemo.app")
+
+
+class Playable(Protocol):
+    """What the player needs of a tab (a ``Session``), and nothing more."""
+
+    tab_id: int
+
+    @property
+    def playing(self) -> bool: ...
+
+    @property
+    def served_at(self) -> float: ...
+
+    def backlog(self) -> int: ...
+
+    def play_frame(self, now: float, pace: "Pace") -> bool: ...
 
 #: the most playback frames a tab is sent per second
 FRAME_RATE = 25.0
@@ -78,7 +91,7 @@ class Tick:
     busy: bool
 
 
-def play_tick(playing: Sequence["Session"], busy: bool, clock: Callable[[], float] = time.monotonic) -> Tick:
+def play_tick(playing: Sequence[Playable], busy: bool, clock: Callable[[], float] = time.monotonic) -> Tick:
     """One tick: each playing tab, the oldest served first, is asked for the frame due at the clock's time,
     until ``BUSY_SHARE`` of the period is spent. The first is asked however late it is (every tick moves one
     tab at least); a tab whose buffer holds more than ``BACKLOG`` messages is reached but not drawn (it goes
@@ -87,19 +100,19 @@ def play_tick(playing: Sequence["Session"], busy: bool, clock: Callable[[], floa
     started = clock()
     pace = BUSY if busy else CALM
     reached = behind = frames = 0
-    for session in sorted(playing, key=lambda s: s.served_at):
+    for tab in sorted(playing, key=lambda s: s.served_at):
         now = clock()
         if reached and now - started > BUSY_SHARE * PERIOD:
             break
         reached += 1
-        if session.backlog() > BACKLOG:  # its connection is behind: let it catch up
+        if tab.backlog() > BACKLOG:  # its connection is behind: let it catch up
             behind += 1
             continue
         try:
-            if session.play_frame(now, pace):
+            if tab.play_frame(now, pace):
                 frames += 1
         except Exception:  # play_frame shows its own errors; this is a last line of defence
-            LOG.exception("tab %s: the player could not draw a frame", getattr(session, "tab_id", "?"))
+            LOG.exception("tab %s: the player could not draw a frame", tab.tab_id)
     return Tick(started, pace, reached, behind, frames, busy=reached < len(playing))
 
 
@@ -112,7 +125,7 @@ def rest(elapsed: float) -> float:
 class Player:
     """The thread that plays every tab: ``wake()`` when a tab starts playing, ``stop()`` at the end."""
 
-    def __init__(self, sessions: Callable[[], Iterable["Session"]], name: str = "vsdemo-player"):
+    def __init__(self, sessions: Callable[[], Iterable[Playable]], name: str = "vsdemo-player"):
         self._sessions = sessions
         self._wake = threading.Event()
         self._stop = threading.Event()

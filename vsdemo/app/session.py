@@ -28,8 +28,11 @@ and its figures under the image; an on-line depth estimate adds the depth plot; 
 goal's free motions (all from ``vsdemo.views``: ``time_varying.py``, ``virtual_links.py``).
 
 After a change of a setting the run shown before it stays drawn faded (its path, its error: the "ghost").
-"Keep and share" (``share.py``) sends the run as files and holds its link; "Display" (``viewpoint.py``)
-frames the 3D view and switches projector mode; the page's script (``page_script.py``) adds keys and opens
+The folders and tabs hold no session: the Setup folder (``panel.py``), "Keep and share" (``share.py``: its
+buttons dispatch ``FileAsked``, and the session sends the file ``share.make_file`` makes of what it shows,
+``share.Shown``) and "Display" (``viewpoint.py``: frames the 3D view, switches projector mode) only
+dispatch events; the Basin tab (``basin_tab.py``) is given ``BasinHooks``: the tab's lock, its client, the
+scenario of the Setup folder, a start to load; the page's script (``page_script.py``) adds keys and opens
 links (``apply_link``). A tab opened on the default lesson shows a "Start here" card.
 
 The camera image (frustum and panel) is either the schematic outline or the
@@ -82,10 +85,10 @@ from .run import Run, simulate
 from .player import CALM, Pace, Player
 from .plots import Plots
 from .processing_tab import ProcessingTab
-from .basin_tab import BasinTab
+from .basin_tab import BasinHooks, BasinTab
 from .scene import SceneView, matrix_from_wxyz_position
 from .page_script import page_script_html
-from .share import ShareFolder, shown_tabs
+from .share import ShareFolder, Shown, make_file, shown_tabs
 from .viewpoint import ViewFolder
 
 
@@ -219,7 +222,8 @@ class Session:
             self.panel = Panel(client.gui, self.dispatch, self.lessons, self.base.title,
                                open_lesson=self.open_lesson_by_title, choose_variant=self.choose_variant)
             #: "Keep and share": the run shown as a scenario file, CSV, JSON, a picture (``share.py``)
-            self.share = ShareFolder(client.gui, self, self.dispatch, self.apply_link)
+            self.share = ShareFolder(client.gui, self.dispatch, self.apply_link)
+            self.files_sent: list[str] = []  # the names of the files sent to this tab, newest last
             #: "Display": Reset view, its viewpoints, Follow the camera, Projector mode (``viewpoint.py``)
             self.view = ViewFolder(client.gui, self.dispatch)
             self.image_panel = client.gui.add_panel()
@@ -245,7 +249,9 @@ class Session:
                 self.processing = ProcessingTab(client.gui, lambda: self.dispatch(ts.LayerChanged()))
             with basin_tab:
                 #: the convergence basin around the shown start (``basin_tab.py``)
-                self.basin = BasinTab(client.gui, self)
+                self.basin = BasinTab(client.gui, BasinHooks(
+                    self.lock, self.closed, client, lambda: self.scenario_for(self.panel.read_setup(), self.start),
+                    lambda: self.generation, self.load_start, self.panel.syncing_widgets))
 
             @self.camera_image.on_update
             def _(_: viser.GuiEvent) -> None:
@@ -395,8 +401,21 @@ class Session:
             self.scene.move_start(views.start_gizmo_pose(self.base, start))
         elif isinstance(effect, ts.WakePlayer):
             self.player.wake()
+        elif isinstance(effect, ts.SendFile):
+            self._send_file(effect.kind, effect.k)
         elif not isinstance(effect, ts.Simulate):  # (run by ``dispatch``, once the effects are carried out)
             raise TypeError(f"the session cannot carry out {effect!r}")
+
+    def _send_file(self, kind: str, k: int) -> None:
+        shown = Shown(self.lesson_scenario.title, self.lesson_path.name, self.variant, tuple(self.runs), k,
+                      self.plots.curves, self.panel_picture)
+        try:
+            name, content = make_file(kind, shown)
+        except ValueError as error:  # (no matplotlib for the plots, say): the status says so
+            self.dispatch(ts.Refused(str(error)))
+            return
+        self.client.send_file_download(name, content, save_immediately=True)
+        self.files_sent.append(name)
 
     # ------------------------------------------------------------------ lessons and settings
 

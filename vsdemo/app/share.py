@@ -12,15 +12,18 @@
   the page's address, it opens the page on this run (the page's script hands
   it over, ``page_script.py``); typed or pasted into the box, it opens too.
 
-Files go to the browser with viser's ``send_file_download`` (saved at once).
-A compared run is not in the files: they hold the run the Setup folder makes.
+A button dispatches ``FileAsked``; the tab's presenter makes the file of what
+it shows (``make_file`` of a ``Shown``: pure, tested without a browser) and
+sends it with viser's ``send_file_download`` (saved at once). A compared run is
+not in the files: they hold the run the Setup folder makes.
 """
 
 from __future__ import annotations
 
 import datetime
 import re
-from typing import TYPE_CHECKING, Callable
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import cv2
 import numpy as np
@@ -28,10 +31,7 @@ import viser
 
 from .. import export
 from .page_script import LINK_LABEL, SHOWN_TABS_LABEL, SHOWN_TABS_SEPARATOR
-from .tab_state import Event, Refused, TabsShown
-
-if TYPE_CHECKING:
-    from .session import Session
+from .tab_state import FILE_KINDS, Event, FileAsked, TabsShown
 
 
 def file_stem(title: str, variant: str | None = None) -> str:
@@ -53,29 +53,27 @@ def shown_tabs(labels: str) -> frozenset[str]:
     return frozenset(label.strip() for label in labels.split(SHOWN_TABS_SEPARATOR) if label.strip())
 
 
-class ShareFolder:
-    """The folder's buttons; each one sends its file to this tab's browser, made from what the session shows
-    (read with its lock held). The page's link and the tabs it shows go to ``open_link`` and ``dispatch``."""
+#: the folder's buttons: label -> (the file's kind, ``tab_state.FILE_KINDS``; its tooltip)
+BUTTONS: dict[str, tuple[str, str]] = {
+    "Download setup (.toml)": ("setup", "The settings of this run as a scenario file: vsdemo run FILE simulates "
+                                        "exactly this run"),
+    "Download data (.csv)": ("data", "One row per iteration: time, error, cond(L), camera pose, features, command"),
+    "Download result (.json)": ("result", "The JSON that vsdemo run --json writes"),
+    "Save camera image (.png)": ("image", "The camera image as shown, at this iteration"),
+    "Save plots (.png)": ("plots", "The error, velocity, cond(L) and feature plots of the runs shown, whole"),
+}
 
-    def __init__(self, gui: viser.GuiApi, session: "Session", dispatch: Callable[[Event], object],
-                 open_link: Callable[[str], None]):
-        self.session = session
-        self.dispatch = dispatch
-        self.sent: list[str] = []  # the names of the files sent, newest last
+
+class ShareFolder:
+    """The folder's buttons (each dispatches ``FileAsked``: the presenter makes the file with ``make_file`` and
+    sends it), the page's link (shown with ``show_link``; one typed or pasted goes to ``open_link``) and the
+    image panel's tabs the page shows (written by the page's script, dispatched as ``TabsShown``)."""
+
+    def __init__(self, gui: viser.GuiApi, dispatch: Callable[[Event], object], open_link: Callable[[str], None]):
         with gui.add_folder("Keep and share", expand_by_default=False):
-            buttons = {
-                "Download setup (.toml)": (self.setup_file, "The settings of this run as a scenario file: "
-                                                            "vsdemo run FILE simulates exactly this run"),
-                "Download data (.csv)": (self.data_file, "One row per iteration: time, error, cond(L), camera "
-                                                         "pose, features, command"),
-                "Download result (.json)": (self.result_file, "The JSON that vsdemo run --json writes"),
-                "Save camera image (.png)": (self.image_file, "The camera image as shown, at this iteration"),
-                "Save plots (.png)": (self.plots_file, "The error, velocity, cond(L) and feature plots of the "
-                                                       "runs shown, whole"),
-            }
-            for label, (make, hint) in buttons.items():
+            for label, (kind, hint) in BUTTONS.items():
                 button = gui.add_button(label, icon=viser.Icon.DOWNLOAD, hint=hint)
-                button.on_click(self._sender(make))
+                button.on_click(lambda _, kind=kind: dispatch(FileAsked(kind)))
             self.link = gui.add_text(LINK_LABEL, "", hint="Put it after the page's address (http://host:port/) "
                                                           "to open this lesson with these settings")
             #: written by the page's script (which hides its row): the image panel's tabs shown (page_script.py)
@@ -94,73 +92,54 @@ class ShareFolder:
                 open_link(value)
 
     def show_link(self, query: str) -> None:
-        """The link of the run shown (the session's lock held)."""
+        """The link of the run shown."""
         self._written = query
         if self.link.value != query:
             self.link.value = query
 
-    def _sender(self, make: Callable[[], tuple[str, bytes] | None]) -> Callable[[viser.GuiEvent], None]:
-        def send(_: viser.GuiEvent) -> None:
-            self.send(make)
-        return send
 
-    def send(self, make: Callable[[], tuple[str, bytes] | None]) -> None:
-        with self.session.lock:
-            made = make()
-        if made is None:  # no run to keep (the settings were refused): the status already says why
-            return
-        name, content = made
-        self.session.client.send_file_download(name, content, save_immediately=True)
-        self.sent.append(name)
+# ---------------------------------------------------------------------------------------------- the files
 
-    # ------------------------------------------------------------------ the files (the session's lock held)
 
-    def _run(self):
-        runs = self.session.runs
-        return runs[0] if runs else None
+@dataclass(frozen=True)
+class Shown:
+    """What a tab shows that its files are made of: the lesson's title and file, the variant, the runs (the
+    first is the run the Setup folder makes), the frame shown, the plots' curves, and how the camera image
+    is drawn at a frame (``picture(k)``: RGB)."""
 
-    def _stem(self) -> str:
-        session = self.session
-        return file_stem(session.lesson_scenario.title, session.variant)
+    title: str
+    lesson_file: str
+    variant: str | None
+    runs: tuple[Any, ...]
+    k: int
+    curves: Any
+    picture: Callable[[int], np.ndarray]
 
-    def setup_file(self) -> tuple[str, bytes] | None:
-        run = self._run()
-        if run is None:
-            return None
-        name = f"{self._stem()}.toml"
-        session = self.session
+
+def make_file(kind: str, shown: Shown) -> tuple[str, bytes]:
+    """The file of ``kind`` (``tab_state.FILE_KINDS``) of what ``shown`` shows: its name and its bytes.
+    Raises ValueError with the words for the status when it cannot be made (no matplotlib for the plots)."""
+    if not shown.runs:
+        raise ValueError("no run to keep: the settings were refused (the status says why)")
+    run, stem = shown.runs[0], file_stem(shown.title, shown.variant)
+    if kind == "setup":
+        name = f"{stem}.toml"
         header = (f"vsdemo setup: {run.scenario.title}\n"
                   f"saved from the web app on {datetime.date.today().isoformat()}: lesson file "
-                  f"{session.lesson_path.name} with the page's settings ({run.label})\n"
+                  f"{shown.lesson_file} with the page's settings ({run.label})\n"
                   f"simulate it again: vsdemo run {name}")
         return name, export.scenario_toml(run.scenario, header).encode("utf-8")
-
-    def data_file(self) -> tuple[str, bytes] | None:
-        run = self._run()
-        return None if run is None else (f"{self._stem()}.csv", export.result_csv(run.result).encode("utf-8"))
-
-    def result_file(self) -> tuple[str, bytes] | None:
-        run = self._run()
-        return None if run is None else (f"{self._stem()}.json", export.result_json(run.result).encode("utf-8"))
-
-    def plots_file(self) -> tuple[str, bytes] | None:
-        session = self.session
-        if not session.runs:
-            return None
-        try:
-            png = export.plots_png(session.plots.curves, session.runs[0].result.dt,
-                                   ", ".join(run.label for run in session.runs))
-        except ValueError as error:  # no matplotlib here: say so in the status
-            self.dispatch(Refused(str(error)))
-            return None
-        return f"{self._stem()}-plots.png", png
-
-    def image_file(self) -> tuple[str, bytes] | None:
-        session = self.session
-        if not session.runs:
-            return None
-        picture = session.panel_picture(session.k)
+    if kind == "data":
+        return f"{stem}.csv", export.result_csv(run.result).encode("utf-8")
+    if kind == "result":
+        return f"{stem}.json", export.result_json(run.result).encode("utf-8")
+    if kind == "plots":
+        png = export.plots_png(shown.curves, run.result.dt, ", ".join(r.label for r in shown.runs))
+        return f"{stem}-plots.png", png
+    if kind == "image":
+        picture = shown.picture(shown.k)
         ok, png = cv2.imencode(".png", cv2.cvtColor(np.ascontiguousarray(picture), cv2.COLOR_RGB2BGR))
         if not ok:
-            return None
-        return f"{self._stem()}-iteration-{session.k}.png", png.tobytes()
+            raise ValueError("the camera image could not be written as a PNG")
+        return f"{stem}-iteration-{shown.k}.png", png.tobytes()
+    raise ValueError(f"no file of kind {kind!r}: one of {', '.join(FILE_KINDS)}")

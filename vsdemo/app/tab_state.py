@@ -84,6 +84,8 @@ DRAG_PHASES = ("start", "update", "end")
 #: what a tick may redraw besides the poses, in the order of ``Playback.drawn_at`` (the fields of ``Pace``)
 PACED = ("images", "plots", "processing")
 
+#: the files "Keep and share" makes of the run shown (``share.make_file``)
+FILE_KINDS = ("setup", "data", "result", "image", "plots")
 #: a start pose as the scenario's ``start.cMo`` holds it: x, y, z (m), theta-u x, y, z (deg)
 Pose = tuple[float, ...]
 
@@ -472,14 +474,25 @@ class LayerChanged:
     """The Image processing tab's layer changed."""
 
 
+@dataclass(frozen=True)
+class FileAsked:
+    """A button of "Keep and share": the run shown as a file of ``kind`` (``FILE_KINDS``)."""
+
+    kind: str
+
+    def __post_init__(self) -> None:
+        if self.kind not in FILE_KINDS:
+            raise ValueError(f"FileAsked: kind must be one of {', '.join(FILE_KINDS)}, got {self.kind!r}")
+
+
 Event = Union[Play, Pause, Step, StepBack, Rewind, Seek, SetSpeed, Tick, SettingChanged, StartDragged, StartLoaded,
               StartReset, LessonOpened, VariantChosen, Simulated, SimulationFailed, Refused, Faulted, SetFollow,
-              SetProjector, SetVirtualLink, SetRenderedView, TabsShown, ResetView, LayerChanged]
+              SetProjector, SetVirtualLink, SetRenderedView, TabsShown, ResetView, LayerChanged, FileAsked]
 #: the events that are a student's actions: each clears a fault shown (the session's ``_guarded``); a tick,
 #: an answer, a refusal and a fault are not
 ACTIONS = (Play, Pause, Step, StepBack, Rewind, Seek, SetSpeed, SettingChanged, StartDragged, StartLoaded, StartReset,
            LessonOpened, VariantChosen, SetFollow, SetProjector, SetVirtualLink, SetRenderedView, TabsShown,
-           ResetView, LayerChanged)
+           ResetView, LayerChanged, FileAsked)
 
 
 # ---------------------------------------------------------------------------------------------- effects
@@ -597,8 +610,16 @@ class WakePlayer:
     """Wake the server's player: this tab plays."""
 
 
+@dataclass(frozen=True)
+class SendFile:
+    """Send the run shown, at frame ``k``, to the browser as a file of ``kind`` (``share.make_file``)."""
+
+    kind: str
+    k: int
+
+
 Effect = Union[Simulate, ShowBusy, BuildScene, ShowLesson, ShowRuns, Draw, ShowStatus, ShowLinks, ShowProcessing,
-               ShowTabs, Follow, FrameView, ApplyProjector, MoveStart, WakePlayer]
+               ShowTabs, Follow, FrameView, ApplyProjector, MoveStart, WakePlayer, SendFile]
 Outcome = tuple[TabState, tuple[Effect, ...]]
 
 
@@ -893,6 +914,12 @@ def _layer_changed(state: TabState, _: LayerChanged) -> Outcome:
     return state, (ShowProcessing(state.playback.k),) if state.runs is not None else ()
 
 
+def _file_asked(state: TabState, event: FileAsked) -> Outcome:
+    """A file of the run shown, at the frame shown; without a run there is nothing to keep (the status
+    already says why)."""
+    return state, (SendFile(event.kind, state.playback.k),) if state.runs is not None else ()
+
+
 _RULES: dict[type, Callable[[TabState, object], Outcome]] = {
     Play: _play, Pause: _pause, Step: _step, StepBack: _step_back, Rewind: _rewind, Seek: _seek,
     SetSpeed: _set_speed, Tick: _tick, SettingChanged: _setting_changed, StartDragged: _start_dragged,
@@ -901,5 +928,5 @@ _RULES: dict[type, Callable[[TabState, object], Outcome]] = {
     Refused: _refused, Faulted: _faulted, SetFollow: _set_follow, SetProjector: _set_projector,
     SetVirtualLink: _set_virtual_link, SetRenderedView: _set_rendered_view, TabsShown: _tabs_shown,
     ResetView: _reset_view,
-    LayerChanged: _layer_changed,
+    LayerChanged: _layer_changed, FileAsked: _file_asked,
 }
