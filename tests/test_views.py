@@ -391,3 +391,39 @@ def test_the_camera_image_has_pixel_axes_every_100_px():
     assert not np.all(picture[3, 150] == border)  # between two ticks: the background
     for v in (100, 200, 300, 400):
         assert np.all(picture[v, 3] == border) and np.all(picture[v, -4] == border)
+
+
+def test_the_panel_picture_as_svg_draws_what_the_raster_draws_in_fewer_bytes():
+    """The same drawing calls go to OpenCV (the JPEG) or to SVG elements (the overlay primitives)."""
+    import xml.etree.ElementTree as ElementTree
+
+    import cv2
+
+    from vsdemo.app import image_view
+
+    track = np.array([[[100.0, 80.0], [500.0, 90.0]], [[120.0, 100.0], [480.0, 110.0]],
+                      [[140.0, 120.0], [460.0, 130.0]]])  # 2 points over 3 frames, camera pixels
+    frame = image_view.ViewFrame(640, 480, (image_view.Trace("IBVS", track, np.array([True, True])),),
+                                 np.array([[320.0, 240.0], [400.0, 240.0]]), readout=("iteration 2 / 2",))
+    svg = image_view.image_view_svg(frame)
+    raster = image_view.image_view(frame)
+    root = ElementTree.fromstring(svg)
+    ns = "{http://www.w3.org/2000/svg}"
+    assert root.get("viewBox") == f"0 0 {raster.shape[1]} {raster.shape[0]}"
+    scale = raster.shape[1] / 640
+    discs = [c for c in root.iter(ns + "circle") if c.get("fill", "none") != "none"]
+    assert len(discs) == 2
+    for i, (disc, point) in enumerate(zip(discs, track[-1])):
+        x, y = float(disc.get("cx")), float(disc.get("cy"))
+        assert (x, y) == tuple(np.round(point * scale))
+        assert tuple(raster[int(y), int(x)]) == image_view.palette.point_color(i)  # the raster's disc there
+    paths = [[tuple(map(int, p.split(","))) for p in line.get("points").split()] for line in root.iter(ns + "polyline")
+             if line.get("stroke-width") == "2"]
+    assert [(100 * scale, 80 * scale), (120 * scale, 100 * scale), (140 * scale, 120 * scale)] in [
+        [tuple(map(float, p)) for p in path] for path in paths]
+    assert "iteration 2 / 2" in [t.text for t in root.iter(ns + "text")]
+    ok, jpeg = cv2.imencode(".jpeg", raster, [cv2.IMWRITE_JPEG_QUALITY, 85])
+    assert ok and len(svg.encode()) < len(jpeg)
+    with pytest.raises(ValueError, match="rendered background"):
+        image_view.image_view_svg(image_view.ViewFrame(640, 480, (), np.zeros((0, 2)),
+                                                       background=np.zeros((480, 640), np.uint8)))

@@ -30,7 +30,9 @@ module only scales them to the canvas and draws.
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass, field
+from typing import Union
 
 import cv2
 import numpy as np
@@ -129,17 +131,106 @@ def _px(points: np.ndarray, scale: float) -> np.ndarray:
     return np.round(np.clip(points * scale, -FAR, FAR)).astype(np.int32)
 
 
-def _polyline(canvas: np.ndarray, points: np.ndarray, scale: float, color: palette.RGB, thickness: int,
+class RasterPainter:
+    """Draws on an RGB uint8 canvas with OpenCV, anti-aliased: the pictures as JPEG or PNG."""
+
+    def __init__(self, canvas: np.ndarray):
+        self.canvas = canvas
+        self.height, self.width = canvas.shape[:2]
+
+    def polylines(self, paths: list[np.ndarray], closed: bool, color: palette.RGB, thickness: int) -> None:
+        cv2.polylines(self.canvas, [path.reshape(-1, 1, 2) for path in paths], closed, color, thickness, cv2.LINE_AA)
+
+    def line(self, p0: tuple[int, int], p1: tuple[int, int], color: palette.RGB, thickness: int,
+             smooth: bool = True) -> None:
+        cv2.line(self.canvas, p0, p1, color, thickness, cv2.LINE_AA if smooth else cv2.LINE_8)
+
+    def fill_polygon(self, points: np.ndarray, color: palette.RGB) -> None:
+        cv2.fillPoly(self.canvas, [points.reshape(-1, 1, 2)], color, lineType=cv2.LINE_AA)
+
+    def circle(self, centre: tuple[int, int], radius: int, color: palette.RGB, thickness: int) -> None:
+        """A ring ``thickness`` wide, or a disc (thickness -1)."""
+        cv2.circle(self.canvas, centre, radius, color, thickness, cv2.LINE_AA)
+
+    def rectangle(self, p0: tuple[int, int], p1: tuple[int, int], color: palette.RGB, thickness: int) -> None:
+        cv2.rectangle(self.canvas, p0, p1, color, thickness)
+
+    def text(self, text: str, origin: tuple[int, int], scale: float, color: palette.RGB) -> None:
+        """Text on a dark box (the canvas darkened to a quarter under it)."""
+        (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
+        x, y = origin
+        box = self.canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]
+        np.right_shift(box, 2, out=box)
+        cv2.putText(self.canvas, text, origin, FONT, scale, color, 1, cv2.LINE_AA)
+
+
+def _rgb(color: palette.RGB) -> str:
+    return "#%02x%02x%02x" % tuple(int(c) for c in color[:3])
+
+
+class SvgPainter:
+    """The same drawing as SVG elements (``svg()``): the overlay primitives the browser draws itself, which a
+    schematic picture sends in fewer bytes than its JPEG while its trajectories are short."""
+
+    def __init__(self, width: int, height: int, background: palette.RGB):
+        self.width, self.height = width, height
+        self._parts = [f'<rect width="{width}" height="{height}" fill="{_rgb(background)}"/>']
+
+    @staticmethod
+    def _points(path: np.ndarray) -> str:
+        return " ".join(f"{x},{y}" for x, y in path.tolist())
+
+    def polylines(self, paths: list[np.ndarray], closed: bool, color: palette.RGB, thickness: int) -> None:
+        tag = "polygon" if closed else "polyline"
+        for path in paths:
+            self._parts.append(f'<{tag} points="{self._points(path)}" fill="none" stroke="{_rgb(color)}" '
+                               f'stroke-width="{thickness}"/>')
+
+    def line(self, p0: tuple[int, int], p1: tuple[int, int], color: palette.RGB, thickness: int,
+             smooth: bool = True) -> None:
+        self._parts.append(f'<line x1="{p0[0]}" y1="{p0[1]}" x2="{p1[0]}" y2="{p1[1]}" stroke="{_rgb(color)}" '
+                           f'stroke-width="{thickness}"/>')
+
+    def fill_polygon(self, points: np.ndarray, color: palette.RGB) -> None:
+        self._parts.append(f'<polygon points="{self._points(points)}" fill="{_rgb(color)}"/>')
+
+    def circle(self, centre: tuple[int, int], radius: int, color: palette.RGB, thickness: int) -> None:
+        paint = f'fill="{_rgb(color)}"' if thickness < 0 else \
+            f'fill="none" stroke="{_rgb(color)}" stroke-width="{thickness}"'
+        self._parts.append(f'<circle cx="{centre[0]}" cy="{centre[1]}" r="{radius}" {paint}/>')
+
+    def rectangle(self, p0: tuple[int, int], p1: tuple[int, int], color: palette.RGB, thickness: int) -> None:
+        self._parts.append(f'<rect x="{p0[0]}" y="{p0[1]}" width="{p1[0] - p0[0]}" height="{p1[1] - p0[1]}" '
+                           f'fill="none" stroke="{_rgb(color)}" stroke-width="{thickness}"/>')
+
+    def text(self, text: str, origin: tuple[int, int], scale: float, color: palette.RGB) -> None:
+        (w, h), base = cv2.getTextSize(text, FONT, scale, 1)  # the box OpenCV's text would take
+        x, y = origin
+        self._parts.append(f'<rect x="{x - 4}" y="{y - h - 5}" width="{w + 8}" height="{h + base + 8}" '
+                           f'fill="#000" fill-opacity="0.75"/>'
+                           f'<text x="{x}" y="{y}" font-size="{round(30 * scale, 1)}" fill="{_rgb(color)}">'
+                           f'{html.escape(text)}</text>')
+
+    def svg(self) -> str:
+        return (f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {self.width} {self.height}" '
+                f'width="100%" font-family="Helvetica, Arial, sans-serif" stroke-linecap="round" '
+                f'stroke-linejoin="round">' + "".join(self._parts) + "</svg>")
+
+
+Painter = Union[RasterPainter, SvgPainter]
+
+
+def _polyline(p: Painter, points: np.ndarray, scale: float, color: palette.RGB, thickness: int,
               closed: bool = False, dashed: bool = False) -> None:
     points = np.asarray(points, dtype=float)
     if len(points) < 2 or not np.all(np.isfinite(points)):
         return
     if not dashed:
-        cv2.polylines(canvas, [_px(points, scale).reshape(-1, 1, 2)], closed, color, thickness, cv2.LINE_AA)
+        p.polylines([_px(points, scale)], closed, color, thickness)
         return
     if closed:
         points = np.vstack([points, points[:1]])
-    # dashes of DASH canvas pixels along the polyline, all drawn by one OpenCV call
+    # dashes of DASH canvas pixels along the polyline, all drawn by one call
     scaled = np.clip(points * scale, -FAR, FAR)
     s_along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(scaled, axis=0), axis=1))])
     total = float(s_along[-1])
@@ -148,24 +239,24 @@ def _polyline(canvas: np.ndarray, points: np.ndarray, scale: float, color: palet
     starts = np.arange(0.0, total, 2 * DASH)
     ts = np.minimum(starts[:, None] + np.linspace(0.0, DASH, 3)[None, :], total).reshape(-1)
     pieces = np.column_stack([np.interp(ts, s_along, scaled[:, 0]), np.interp(ts, s_along, scaled[:, 1])])
-    pieces = np.round(pieces).astype(np.int32).reshape(len(starts), 3, 1, 2)
-    cv2.polylines(canvas, list(pieces), False, color, thickness, cv2.LINE_AA)
+    pieces = np.round(pieces).astype(np.int32).reshape(len(starts), 3, 2)
+    p.polylines(list(pieces), False, color, thickness)
 
 
-def _draw_outline(canvas: np.ndarray, outline: ImageOutline | None, scale: float, lines: bool = True,
+def _draw_outline(p: Painter, outline: ImageOutline | None, scale: float, lines: bool = True,
                   fill: palette.RGB = palette.PLATE) -> None:
     """The target as the camera sees it: filled plate or body, outlines, line pieces (point colours)."""
     if outline is None:
         return
     if outline.plate is not None and np.all(np.isfinite(outline.plate)):
-        cv2.fillPoly(canvas, [_px(outline.plate, scale).reshape(-1, 1, 2)], fill, lineType=cv2.LINE_AA)
+        p.fill_polygon(_px(outline.plate, scale), fill)
     for points in outline.outlines:
-        _polyline(canvas, points, scale, (150, 150, 140), 1, closed=True)
+        _polyline(p, points, scale, (150, 150, 140), 1, closed=True)
     if lines:
         for segment in outline.lines:
-            _polyline(canvas, segment, scale, (120, 120, 120), 1)
+            _polyline(p, segment, scale, (120, 120, 120), 1)
     for i, segment in enumerate(outline.segments):
-        _polyline(canvas, segment, scale, palette.point_color(i), max(2, int(round(6 * scale))))
+        _polyline(p, segment, scale, palette.point_color(i), max(2, int(round(6 * scale))))
 
 
 def _inside(point: np.ndarray, width: int, height: int) -> bool:
@@ -184,7 +275,7 @@ def camera_view(width: int, height: int, outline: ImageOutline | None, points: n
         canvas, scale = _image_canvas(background, out_width)
     else:
         canvas, scale = _canvas(width, height, out_width)
-        _draw_outline(canvas, outline, scale, lines=False, fill=fill)
+        _draw_outline(RasterPainter(canvas), outline, scale, lines=False, fill=fill)
     if point_target:
         radius = max(3, int(round(9 * scale)))
         for i, (point, front) in enumerate(zip(points, in_front)):
@@ -196,15 +287,15 @@ def camera_view(width: int, height: int, outline: ImageOutline | None, points: n
     return canvas
 
 
-def _cross(canvas: np.ndarray, centre: tuple[int, int], size: int, color: palette.RGB, thickness: int) -> None:
+def _cross(p: Painter, centre: tuple[int, int], size: int, color: palette.RGB, thickness: int) -> None:
     x, y = centre
-    cv2.line(canvas, (x - size, y - size), (x + size, y + size), color, thickness, cv2.LINE_AA)
-    cv2.line(canvas, (x - size, y + size), (x + size, y - size), color, thickness, cv2.LINE_AA)
+    p.line((x - size, y - size), (x + size, y + size), color, thickness)
+    p.line((x - size, y + size), (x + size, y - size), color, thickness)
 
 
-def _outside_marker(canvas: np.ndarray, point: np.ndarray, color: palette.RGB) -> None:
+def _outside_marker(p: Painter, point: np.ndarray, color: palette.RGB) -> None:
     """A triangle at the image border pointing towards a feature outside the image."""
-    h, w = canvas.shape[:2]
+    h, w = p.height, p.width
     margin = 16
     centre = np.array([w / 2.0, h / 2.0])
     direction = point - centre
@@ -217,10 +308,9 @@ def _outside_marker(canvas: np.ndarray, point: np.ndarray, color: palette.RGB) -
     unit = direction / np.linalg.norm(direction)
     normal = np.array([-unit[1], unit[0]])
     base = tip - 18 * unit
-    triangle = np.array([tip + 4 * unit, base + 9 * normal, base - 9 * normal])
-    cv2.fillPoly(canvas, [np.round(triangle).astype(np.int32).reshape(-1, 1, 2)], color, cv2.LINE_AA)
-    cv2.polylines(canvas, [np.round(triangle).astype(np.int32).reshape(-1, 1, 2)], True, (255, 255, 255), 1,
-                  cv2.LINE_AA)
+    triangle = np.round(np.array([tip + 4 * unit, base + 9 * normal, base - 9 * normal])).astype(np.int32)
+    p.fill_polygon(triangle, color)
+    p.polylines([triangle], True, (255, 255, 255), 1)
 
 
 #: what OpenCV's Hershey fonts cannot draw (they print "?"), in the letters they have
@@ -242,40 +332,35 @@ def ascii_text(text: str) -> str:
 PIXEL_TICK = 100
 
 
-def _pixel_axes(canvas: np.ndarray, width: int, height: int, scale: float) -> None:
+def _pixel_axes(p: Painter, width: int, height: int, scale: float) -> None:
     """Ticks every ``PIXEL_TICK`` image pixels on the four borders, labelled in px along the top (u, right of
     the readout) and the right border (v, between the readout and the legend)."""
-    h, w = canvas.shape[:2]
+    h, w = p.height, p.width
     step = PIXEL_TICK * (2 if max(width, height) > 1000 else 1)
     labelled = []
     for u in range(step, int(width), step):
         x = int(round(u * scale))
-        cv2.line(canvas, (x, 0), (x, 6), palette.IMAGE_BORDER, 1)
-        cv2.line(canvas, (x, h - 7), (x, h - 1), palette.IMAGE_BORDER, 1)
+        p.line((x, 0), (x, 6), palette.IMAGE_BORDER, 1, smooth=False)
+        p.line((x, h - 7), (x, h - 1), palette.IMAGE_BORDER, 1, smooth=False)
         if 0.55 * w < x < w - 60:
             labelled.append((u, x))
     for i, (u, x) in enumerate(labelled):
-        _text(canvas, f"{u} px" if i == len(labelled) - 1 else f"{u}", (x - 10, 20), 0.38)
+        _text(p, f"{u} px" if i == len(labelled) - 1 else f"{u}", (x - 10, 20), 0.38)
     for v in range(step, int(height), step):
         y = int(round(v * scale))
-        cv2.line(canvas, (0, y), (6, y), palette.IMAGE_BORDER, 1)
-        cv2.line(canvas, (w - 7, y), (w - 1, y), palette.IMAGE_BORDER, 1)
+        p.line((0, y), (6, y), palette.IMAGE_BORDER, 1, smooth=False)
+        p.line((w - 7, y), (w - 1, y), palette.IMAGE_BORDER, 1, smooth=False)
         if 0.15 * h < y < 0.85 * h:
-            _text(canvas, f"{v}", (w - 36, y + 4), 0.38)
+            _text(p, f"{v}", (w - 36, y + 4), 0.38)
 
 
-def _text(canvas: np.ndarray, text: str, origin: tuple[int, int], scale: float = 0.5,
+def _text(p: Painter, text: str, origin: tuple[int, int], scale: float = 0.5,
           color: tuple[int, int, int] = (255, 255, 255)) -> None:
     """Text on a dark box, readable on the plate and on the background alike."""
-    text = ascii_text(text)
-    (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
-    x, y = origin
-    box = canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]
-    np.right_shift(box, 2, out=box)  # darken to a quarter, in place
-    cv2.putText(canvas, text, origin, FONT, scale, color, 1, cv2.LINE_AA)
+    p.text(ascii_text(text), origin, scale, color)
 
 
-def _draw_overlay(canvas: np.ndarray, overlay: Overlay, scale: float, color: palette.RGB | None,
+def _draw_overlay(p: Painter, overlay: Overlay, scale: float, color: palette.RGB | None,
                   dashed: bool) -> None:
     """A feature vector's picture: primitive i in point colour i (or the run's colour), desired ones dashed."""
     def pick(i: int) -> palette.RGB:
@@ -283,52 +368,68 @@ def _draw_overlay(canvas: np.ndarray, overlay: Overlay, scale: float, color: pal
 
     width = 2
     for i, segment in enumerate(overlay.lines):
-        _polyline(canvas, segment, scale, pick(i), width, dashed=dashed)
+        _polyline(p, segment, scale, pick(i), width, dashed=dashed)
     for i, curve in enumerate(overlay.curves):
-        _polyline(canvas, curve, scale, pick(i), width, closed=True, dashed=dashed)
+        _polyline(p, curve, scale, pick(i), width, closed=True, dashed=dashed)
     for i, segment in enumerate(overlay.segments):
-        _polyline(canvas, segment, scale, pick(i), width + (0 if dashed else 1), dashed=dashed)
+        _polyline(p, segment, scale, pick(i), width + (0 if dashed else 1), dashed=dashed)
     for i, axis in enumerate(overlay.axes):
-        _polyline(canvas, axis, scale, pick(i), width, dashed=dashed)
+        _polyline(p, axis, scale, pick(i), width, dashed=dashed)
     if overlay.axes.size:  # the centre of gravity of a region: a ring
         for i, centre in enumerate(overlay.centres):
             if np.all(np.isfinite(centre)):
-                cv2.circle(canvas, tuple(_px(centre, scale)), 6, pick(i), 2, cv2.LINE_AA)
+                p.circle(tuple(_px(centre, scale)), 6, pick(i), 2)
 
 
 def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     """The annotated camera image of the panel. RGB uint8, ``out_width`` pixels wide."""
-    rendered = frame.background is not None
-    if rendered:
+    if frame.background is not None:
         canvas, scale = _image_canvas(frame.background, out_width)
     else:
         canvas, scale = _canvas(frame.width, frame.height, out_width)
-    h, w = canvas.shape[:2]
+    _draw_view(RasterPainter(canvas), frame, scale)
+    return canvas
+
+
+def image_view_svg(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> str:
+    """The same annotated picture as an SVG document (``out_width`` user units wide), for a schematic frame
+    (one with a rendered ``background`` is a photograph: JPEG only)."""
+    if frame.background is not None:
+        raise ValueError("image_view_svg: a frame with a rendered background is drawn as JPEG")
+    scale = out_width / frame.width
+    painter = SvgPainter(out_width, int(round(frame.height * scale)), palette.IMAGE_BACKGROUND)
+    _draw_view(painter, frame, scale)
+    return painter.svg()
+
+
+def _draw_view(p: Painter, frame: ViewFrame, scale: float) -> None:
+    rendered = frame.background is not None
+    h, w = p.height, p.width
     if not rendered:
-        _draw_outline(canvas, frame.outline, scale, fill=frame.fill)
+        _draw_outline(p, frame.outline, scale, fill=frame.fill)
     comparing = len(frame.traces) > 1
     if frame.desired_overlay is not None:
-        _draw_overlay(canvas, frame.desired_overlay, scale, None, dashed=True)
+        _draw_overlay(p, frame.desired_overlay, scale, None, dashed=True)
     for overlay, color in frame.overlays:
-        _draw_overlay(canvas, overlay, scale, color, dashed=False)
+        _draw_overlay(p, overlay, scale, color, dashed=False)
 
     for segment, color, dashed in frame.lines:
         if segment is not None:
-            _polyline(canvas, segment, scale, color, 1, dashed=dashed)
+            _polyline(p, segment, scale, color, 1, dashed=dashed)
     for point, label, color in frame.marks:
-        _mark(canvas, point, scale, label, color)
+        _mark(p, point, scale, label, color)
 
     for track, color in frame.planned:
         for i in range(track.shape[1]):
             path = track[:, i]
             path = path[np.all(np.isfinite(path), axis=1)]
-            _polyline(canvas, path, scale, color or palette.point_color(i), 1, dashed=True)
+            _polyline(p, path, scale, color or palette.point_color(i), 1, dashed=True)
             if len(path):  # where the plan ends: the goal's point
-                cv2.circle(canvas, tuple(_px(path[-1], scale)), 4, color or palette.point_color(i), 1, cv2.LINE_AA)
+                p.circle(tuple(_px(path[-1], scale)), 4, color or palette.point_color(i), 1)
 
     for i, point in enumerate(frame.desired):
         if np.all(np.isfinite(point)):
-            _cross(canvas, tuple(_px(point, scale)), 8 if frame.point_target else 6, palette.point_color(i), 2)
+            _cross(p, tuple(_px(point, scale)), 8 if frame.point_target else 6, palette.point_color(i), 2)
 
     for trace in frame.traces:
         for i in range(trace.points.shape[1]):
@@ -336,7 +437,7 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
             path = trace.points[:, i]
             path = path[np.all(np.isfinite(path), axis=1)]
             if len(path) > 1:
-                cv2.polylines(canvas, [_px(path, scale).reshape(-1, 1, 2)], False, color, 2, cv2.LINE_AA)
+                p.polylines([_px(path, scale)], False, color, 2)
 
     for trace in frame.traces:
         current = trace.points[-1]
@@ -349,20 +450,20 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
                 size = 7 if frame.point_target else 4
                 ring = trace.color if comparing and trace.color else (255, 255, 255)
                 if rendered and frame.point_target:  # a ring: the rendered dot stays visible inside
-                    cv2.circle(canvas, centre, size + 5, ring, 1, cv2.LINE_AA)
-                    cv2.circle(canvas, centre, size + 3, color, 2, cv2.LINE_AA)
+                    p.circle(centre, size + 5, ring, 1)
+                    p.circle(centre, size + 3, color, 2)
                 else:
-                    cv2.circle(canvas, centre, size, color, -1, cv2.LINE_AA)
-                    cv2.circle(canvas, centre, size + 1, ring, 2, cv2.LINE_AA)
+                    p.circle(centre, size, color, -1)
+                    p.circle(centre, size + 1, ring, 2)
             else:
-                _outside_marker(canvas, point * scale, trace.color or color)
+                _outside_marker(p, point * scale, trace.color or color)
 
-    cv2.rectangle(canvas, (1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 2)
-    _pixel_axes(canvas, frame.width, frame.height, scale)
+    p.rectangle((1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 2)
+    _pixel_axes(p, frame.width, frame.height, scale)
 
     y = 22
     for line in frame.readout:
-        _text(canvas, line, (8, y))
+        _text(p, line, (8, y))
         y += 20
     has_overlay = any(not o.empty for o, _ in frame.overlays)
     key = "o current   x desired   - image trajectory" if frame.point_target else \
@@ -375,32 +476,31 @@ def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
     y = h - 10 - 19 * (len(legend) - 1)
     for text, color in legend:
         if comparing and text.startswith("features:"):
-            _text(canvas, text, (10, y), 0.45)
+            _text(p, text, (10, y), 0.45)
         elif comparing:
-            cv2.line(canvas, (10, y - 5), (34, y - 5), color, 3, cv2.LINE_AA)
-            _text(canvas, text, (40, y), 0.45)
+            p.line((10, y - 5), (34, y - 5), color, 3)
+            _text(p, text, (40, y), 0.45)
         else:
-            _text(canvas, text, (10, y), 0.45)
+            _text(p, text, (10, y), 0.45)
         y += 19
     behind = [i + 1 for t in frame.traces for i, f in enumerate(t.in_front) if not f]
     if behind:
-        _text(canvas, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),
+        _text(p, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),
               (8, h // 2), 0.5, (255, 120, 120))
-    return canvas
 
 
-def _mark(canvas: np.ndarray, point: np.ndarray, scale: float, label: str, color: palette.RGB) -> None:
+def _mark(p: Painter, point: np.ndarray, scale: float, label: str, color: palette.RGB) -> None:
     """A labelled diamond (an epipole), or a border arrow with the label when the point is off the canvas."""
-    h, w = canvas.shape[:2]
+    h, w = p.height, p.width
     if not np.all(np.isfinite(point)):
         return
     x, y = (float(c) for c in np.clip(np.asarray(point, dtype=float) * scale, -FAR, FAR))
     if 0 <= x <= w and 0 <= y <= h:
         diamond = np.array([[x, y - 7], [x + 7, y], [x, y + 7], [x - 7, y]])
-        cv2.polylines(canvas, [np.round(diamond).astype(np.int32).reshape(-1, 1, 2)], True, color, 2, cv2.LINE_AA)
-        _text(canvas, label, (int(min(x + 10, w - 90)), int(max(y - 8, 14))), 0.42, color)
+        p.polylines([np.round(diamond).astype(np.int32)], True, color, 2)
+        _text(p, label, (int(min(x + 10, w - 90)), int(max(y - 8, 14))), 0.42, color)
     else:
-        _outside_marker(canvas, np.array([x, y]), color)
+        _outside_marker(p, np.array([x, y]), color)
 
 
 @dataclass(frozen=True)
@@ -425,56 +525,57 @@ def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readou
     images = []
     for side in ("left", "right"):
         canvas, scale = _canvas(width, height, half)
+        p = RasterPainter(canvas)
         first = traces[0].frame if traces else None
         if first is not None:
             true_line = getattr(first, f"true_line_in_{side}")
             nominal_line = getattr(first, f"nominal_line_in_{side}")
             if nominal_line is not None:
-                _polyline(canvas, nominal_line, scale, (170, 170, 170), 1, dashed=True)
+                _polyline(p, nominal_line, scale, (170, 170, 170), 1, dashed=True)
             if true_line is not None:
-                _polyline(canvas, true_line, scale, (255, 220, 90), 1)
+                _polyline(p, true_line, scale, (255, 220, 90), 1)
             desired_line = first.desired_line_in_right if side == "right" else None
             if desired_line is not None:  # where the true rig can put the right point when the left one is at s*
-                _polyline(canvas, desired_line, scale, palette.point_color(0), 1)
+                _polyline(p, desired_line, scale, palette.point_color(0), 1)
             desired = getattr(first, f"{side}_desired")
             if np.all(np.isfinite(desired)):
-                _cross(canvas, tuple(_px(desired, scale)), 6, palette.point_color(0), 2)
+                _cross(p, tuple(_px(desired, scale)), 6, palette.point_color(0), 2)
         for trace in traces:
             frame = trace.frame
             color = trace.color or palette.point_color(0)
             path = getattr(frame, f"{side}_track")
             path = path[np.all(np.isfinite(path), axis=1)]
             if len(path) > 1:
-                cv2.polylines(canvas, [_px(path, scale).reshape(-1, 1, 2)], False, color, 2, cv2.LINE_AA)
+                p.polylines([_px(path, scale)], False, color, 2)
             point = getattr(frame, side)
             if not np.all(np.isfinite(point)):
                 continue
             if _inside(point, width, height):
                 centre = tuple(_px(point, scale))
-                cv2.circle(canvas, centre, 5, color, -1, cv2.LINE_AA)
-                cv2.circle(canvas, centre, 6, (255, 255, 255), 1, cv2.LINE_AA)
+                p.circle(centre, 5, color, -1)
+                p.circle(centre, 6, (255, 255, 255), 1)
             else:
-                _outside_marker(canvas, point * scale, color)
-        h, w = canvas.shape[:2]
-        cv2.rectangle(canvas, (1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 1)
-        _text(canvas, f"{side} camera", (6, 16), 0.42)
+                _outside_marker(p, point * scale, color)
+        p.rectangle((1, 1), (p.width - 2, p.height - 2), palette.IMAGE_BORDER, 1)
+        _text(p, f"{side} camera", (6, 16), 0.42)
         images.append(canvas)
     top = np.hstack(images)
     bottom = np.empty((strip, top.shape[1], 3), np.uint8)
     bottom[:] = (36, 36, 40)
+    strip_painter = RasterPainter(bottom)
     y = 18
-    _text(bottom, "x desired  o current  - trajectory  - epipolar line (true rig)  -- (nominal rig)", (6, y), 0.38)
+    _text(strip_painter, "x desired  o current  - trajectory  - epipolar line (true rig)  -- (nominal rig)", (6, y), 0.38)
     y += 19
-    _text(bottom, "red, right image: true epipolar line of the desired left point (x off it: unreachable)",
+    _text(strip_painter, "red, right image: true epipolar line of the desired left point (x off it: unreachable)",
           (6, y), 0.38)
     y += 19
     for line in readout:
-        _text(bottom, line, (6, y), 0.42)
+        _text(strip_painter, line, (6, y), 0.42)
         y += 19
     if len(traces) > 1:
         for trace in traces:
-            cv2.line(bottom, (8, y - 5), (30, y - 5), trace.color or palette.point_color(0), 3, cv2.LINE_AA)
-            _text(bottom, trace.label, (36, y), 0.42)
+            strip_painter.line((8, y - 5), (30, y - 5), trace.color or palette.point_color(0), 3)
+            _text(strip_painter, trace.label, (36, y), 0.42)
             y += 19
     return np.vstack([top, bottom])
 
@@ -482,10 +583,10 @@ def stereo_view(width: int, height: int, traces: tuple[StereoTrace, ...], readou
 def layer_view(image: np.ndarray, legend: tuple[str, ...], heading: str, out_width: int = VIEW_WIDTH) -> np.ndarray:
     """A layer of the image-processing chain (RGB, camera size) scaled to the panel, heading and legend on it."""
     canvas, _ = _image_canvas(image, out_width)
-    h = canvas.shape[0]
-    _text(canvas, heading, (8, 22))
-    y = h - 10 - 19 * (len(legend) - 1)
+    p = RasterPainter(canvas)
+    _text(p, heading, (8, 22))
+    y = p.height - 10 - 19 * (len(legend) - 1)
     for line in legend:
-        _text(canvas, line, (8, y), 0.45)
+        _text(p, line, (8, y), 0.45)
         y += 19
     return canvas
