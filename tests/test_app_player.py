@@ -311,3 +311,18 @@ def test_the_server_installs_the_fix_on_every_message_buffer():
         assert isinstance(buffer.message_event, LoopEvent) and isinstance(buffer.flush_event, LoopEvent)
     finally:
         loop.close()
+
+
+def test_a_server_process_limits_glibcs_malloc_arenas_unless_the_environment_says():
+    """Per-thread arenas grew the soak's server 14 MB a cycle; 2 arenas keep it within 1 MB (server.py)."""
+    import os
+    import subprocess
+    import sys
+
+    code = "from vsdemo.app.server import limit_malloc_arenas as limit; print(limit())"
+    env = {k: v for k, v in os.environ.items() if k != "MALLOC_ARENA_MAX"}
+    took = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    said = subprocess.run([sys.executable, "-c", code], env={**env, "MALLOC_ARENA_MAX": "4"}, capture_output=True,
+                          text=True, check=True)
+    expected = "True" if sys.platform.startswith("linux") else "False"
+    assert (took.stdout.strip(), said.stdout.strip()) == (expected, "False")

@@ -384,17 +384,48 @@ def app_frame_figures(frames: int = 40, lessons: tuple[str, ...] = APP_LESSONS) 
                 frame_ms.append(session.last_frame_seconds * 1e3)
                 session.seek(int(k))  # a scrub: everything, plots included
                 seek_ms.append(session.last_frame_seconds * 1e3)
+            jpeg_kb, svg_kb = _panel_bytes(session, frames)
             resimulate_ms = []
             for gain in (0.6, 0.7, 0.8, 0.9, 1.1):
                 session.panel.gain.value = gain
                 resimulate_ms.append(session.last_simulate_seconds * 1e3)
             out[name] = {"frame_ms": round(statistics.median(frame_ms), 2),
                          "seek_ms": round(statistics.median(seek_ms), 2),
-                         "resimulate_ms": round(statistics.median(resimulate_ms), 1)}
+                         "resimulate_ms": round(statistics.median(resimulate_ms), 1),
+                         "panel_jpeg_kb": round(statistics.median(jpeg_kb), 1),
+                         "panel_svg_kb": round(statistics.median(svg_kb), 1) if svg_kb else None,
+                         "panel_svg_kb_max": round(max(svg_kb), 1) if svg_kb else None,
+                         "panel_svg_smaller": (f"{sum(s < j for s, j in zip(svg_kb, jpeg_kb))} of {len(svg_kb)} "
+                                               "frames") if svg_kb else "no schematic frame"}
         finally:
             ws.close()
             app.stop()
     return out
+
+
+def _panel_bytes(session: Any, frames: int) -> tuple[list[float], list[float]]:
+    """The image panel's picture at ``frames`` frames of the tab's run: its JPEG (the panel's quality) and,
+    for a schematic frame, its overlay primitives as SVG (``image_view.image_view_svg``), in KB."""
+    import cv2
+
+    from .app import frames as frames_module
+    from .app import image_view, two_views
+
+    quality = frames_module.jpeg_quality(session.image) or frames_module.VISER_JPEG_QUALITY
+    jpeg_kb, svg_kb = [], []
+    with session.lock:
+        for k in np.linspace(0, session.last, frames).astype(int):
+            at = [run.frame(int(k)) for run in session.runs]
+            picture = session.panel_picture(int(k), at)
+            ok, jpeg = cv2.imencode(".jpeg", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR),
+                                    [int(cv2.IMWRITE_JPEG_QUALITY), quality])
+            jpeg_kb.append(len(jpeg) / 1e3)
+            if two_views.panel_image(session.runs, at, int(k), session.last) is not None:
+                continue  # a two-view lesson's own picture (two images side by side): not drawn as SVG yet
+            view = session._view_frame(int(k), at)
+            if view.background is None:
+                svg_kb.append(len(image_view.image_view_svg(view).encode()) / 1e3)
+    return jpeg_kb, svg_kb
 
 
 def batched_step_seconds(runs: int, iterations: int, repeats: int = 3, exact: bool = False) -> float:

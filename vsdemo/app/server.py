@@ -16,9 +16,10 @@ server that had 30 tabs would stay at its peak).
 from __future__ import annotations
 
 import ctypes
-import errno
 import ctypes.util
+import errno
 import gc
+import os
 import signal
 import socket
 import sys
@@ -161,6 +162,30 @@ def _malloc_trim() -> "ctypes._CFuncPtr | None":
 _TRIM = _malloc_trim()
 
 
+#: glibc's ``mallopt`` parameter for the most malloc arenas (``M_ARENA_MAX`` in <malloc.h>)
+M_ARENA_MAX = -8
+#: the arenas a server process may use: glibc gives each thread that meets contention an arena of its own
+#: (up to 8 per core), and a thread's freed memory stays in its arena, beyond ``malloc_trim``'s reach when
+#: fragmented. The soak's cycles of 30 tabs (viser's handler threads, the player, the tabs' simulations)
+#: grew the server by 14 MB a cycle with the default and by 1 MB with 2 arenas (5 cycles: 275 -> 330 MB
+#: against 252 -> 258 MB), at no cost in speed: the threads hold the GIL while they allocate anyway.
+SERVER_ARENAS = 2
+
+
+def limit_malloc_arenas(arenas: int = SERVER_ARENAS) -> bool:
+    """Ask glibc to use at most ``arenas`` malloc arenas (True when it took it; False on another C library,
+    or when ``MALLOC_ARENA_MAX`` is set in the environment, which then decides). Call it before the
+    server's threads start."""
+    if os.environ.get("MALLOC_ARENA_MAX"):
+        return False
+    name = ctypes.util.find_library("c")
+    try:
+        mallopt = ctypes.CDLL(name).mallopt if name else None
+    except (OSError, AttributeError):
+        return False
+    return bool(mallopt is not None and mallopt(M_ARENA_MAX, int(arenas)) == 1)
+
+
 def release_memory() -> None:
     """Collect what a closed tab left (its runs, images, plots) and give the freed memory back to the system."""
     gc.collect()
@@ -181,6 +206,7 @@ def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
     # the handlers first: viser answers HTTP before the app has finished starting, and a Ctrl-C then must
     # still stop it cleanly
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    limit_malloc_arenas()
     try:
         app = App(lesson_path, host=host, port=port)
     except (PortBusy, CannotBind, ScenarioError) as error:
