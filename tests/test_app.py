@@ -249,7 +249,7 @@ def test_keep_and_share_sends_files_that_reproduce_the_run_shown(app, monkeypatc
         assert sent[next(n for n in names if n.endswith(".csv"))].decode().count("\n") == shown.iterations + 2
         picture = cv2.imdecode(np.frombuffer(sent[next(n for n in names if "iteration" in n)], np.uint8),
                                cv2.IMREAD_COLOR)
-        assert picture.shape[:2] == np.asarray(session.image.image).shape[:2]
+        assert picture.shape[:2] == np.asarray(session.panel_shown).shape[:2]
         assert "iteration-25" in next(n for n in names if n.endswith(".png"))
     finally:
         tab.close()
@@ -636,12 +636,14 @@ def test_the_rendered_camera_image_replaces_the_schematic_one_on_the_frustum_and
         assert not session.rendered_view and session.camera_image.value == CAMERA_IMAGES["schematic"]
         session.seek(30)
         frustum_schematic = np.array(session.scene.cameras[0].image)
-        panel_schematic = np.array(session.image.image)
+        panel_schematic = np.array(session.panel_shown)
+        assert session.panel_shown.goes_as_svg and session.image_svg.visible and not session.image.visible
         tab.set_value(session.camera_image, CAMERA_IMAGES["rendered"])  # as the browser sends the pick
         wait_for(lambda: session.rendered_view, what="the rendered view")
         with session.lock:
             frustum = np.array(session.scene.cameras[0].image)
-            panel = np.array(session.image.image)
+            panel = np.array(session.panel_shown)
+            assert not session.panel_shown.goes_as_svg and session.image.visible and not session.image_svg.visible
         assert frustum.shape == frustum_schematic.shape and not np.array_equal(frustum, frustum_schematic)
         assert panel.shape == panel_schematic.shape and not np.array_equal(panel, panel_schematic)
         run = session.runs[0]
@@ -758,7 +760,7 @@ def test_a_stereo_lesson_shows_both_cameras_both_images_and_the_seven_laws(app):
         # the start gizmo is the end-effector frame
         np.testing.assert_allclose(session.scene.start.position, inverse(run.scenario.cMo)[:3, 3], atol=1e-9)
         session.seek(450)
-        image = session.image.image
+        image = np.asarray(session.panel_shown)
         assert image.shape[1] == 480 and image.shape[0] > 180  # two 240 x 180 images and the text strip
         left, right = image[:180, :240], image[:180, 240:]
         assert left.std() > 5 and right.std() > 5

@@ -41,9 +41,10 @@ def test_tabs_on_the_same_lesson_share_one_run_and_send_the_same_bytes(app):
         assert a.runs[0] is b.runs[0]  # one simulation, one copy of the frames
         for session in (a, b):
             session.seek(40)
-        assert a.image._data is b.image._data  # the panel's picture: one JPEG for both tabs
+        assert a.panel_shown is b.panel_shown  # the panel's picture: one JPEG and one SVG for both tabs
+        assert a.panel_shown.goes_as_svg and a.image_svg.content is b.image_svg.content is a.panel_shown.svg
         assert a.scene.cameras[0]._image_data is b.scene.cameras[0]._image_data
-        assert frames.PICTURES.run_bytes(a.runs[0].id) >= len(a.image._data) + len(a.scene.cameras[0]._image_data)
+        assert frames.PICTURES.run_bytes(a.runs[0].id) >= a.panel_shown.nbytes + len(a.scene.cameras[0]._image_data)
         b.panel.gain.value = 0.9  # a setting of its own: a run of its own, the other tab's untouched
         wait_for(lambda: b.runs and b.runs[0] is not a.runs[0], what="tab b's own run")
         assert b.runs[0].scenario.control.gain == 0.9 and a.runs[0].scenario.control.gain != 0.9
@@ -129,15 +130,15 @@ def test_a_hidden_tab_is_not_drawn_frame_by_frame_and_is_drawn_when_shown(app):
         session.set_shown_tabs(PROCESSING_TAB)
         assert session.processing.layers_made == made + 1  # shown: made at the frame shown
         drawn_until.clear()
-        panel = session.image._data
+        panel = session.panel_shown
         session.seek(25)
         session.seek(30)
-        assert drawn_until == [] and session.image._data is panel  # camera view and plots hidden: not drawn
+        assert drawn_until == [] and session.panel_shown is panel  # camera view and plots hidden: not drawn
         assert session.processing.layers_made == made + 3
         session.set_shown_tabs(FEATURES_TAB)
-        assert drawn_until == [30] and session.image._data is panel  # the plots at the frame shown, once
+        assert drawn_until == [30] and session.panel_shown is panel  # the plots at the frame shown, once
         session.set_shown_tabs(CAMERA_TAB)
-        assert session.image._data is not panel  # the camera view drawn at frame 30 when it came back
+        assert session.panel_shown is not panel  # the camera view drawn at frame 30 when it came back
     finally:
         tab.close()
 

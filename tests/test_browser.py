@@ -183,10 +183,13 @@ def type_into(page, label: str, value: str) -> None:
     box.press("Enter")
 
 
-# the source of the visible <img> of the right-hand panel (the image of the open tab)
+# what the right-hand panel's picture of the open tab is: the source of its visible <img>, or its SVG (the
+# camera view's schematic picture goes as overlay primitives when they are smaller: session.PANEL_SVG_ID)
 PANEL_IMAGE_JS = """() => {
     const images = [...document.querySelectorAll('img')].filter(i => i.offsetParent !== null && i.width > 200);
-    return images.length ? images[images.length - 1].src : '';
+    if (images.length) return images[images.length - 1].src;
+    const svgs = [...document.querySelectorAll('#vs-panel-svg')].filter(d => d.getBoundingClientRect().width > 200);
+    return svgs.length ? svgs[svgs.length - 1].innerHTML : '';
 }"""
 PROCESSING_JS = "() => document.querySelector('#vs-processing')?.innerText ?? ''"
 

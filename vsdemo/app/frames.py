@@ -12,7 +12,11 @@ images frame by frame, so a class cost thirty times one tab. Here:
   keeps a run only as long as some tab holds it (weak references), so the
   frames of a lesson nobody shows any more are freed with it.
 - ``EncodedPicture`` is a picture as the browser receives it: its JPEG (or
-  PNG) bytes, made once per frame (``Run.picture``) and kept in ``PICTURES``,
+  PNG) bytes and, for the image panel's schematic picture, its overlay
+  primitives as SVG (``image_view.image_view_svg``): the panel sends
+  whichever is smaller (``goes_as_svg``; the primitives are a third to a half
+  of the JPEG's bytes on the lessons' frames, ``vsdemo bench`` says per
+  lesson). It is made once per frame (``Run.picture``) and kept in ``PICTURES``,
   a cache of at most ``PICTURE_BUDGET_MB`` for the whole server, least
   recently used dropped first (thirty tabs on thirty settings would hold
   thirty runs' frames otherwise: about 35 MB each for the default lesson);
@@ -63,6 +67,13 @@ class EncodedPicture:
     data: bytes
     format: str
     shape: tuple[int, ...]
+    #: the same picture as overlay primitives (an HTML element holding an SVG), or None (a photograph)
+    svg: str | None = None
+
+    @property
+    def goes_as_svg(self) -> bool:
+        """Is the picture sent as its primitives (they take fewer bytes than its JPEG)?"""
+        return self.svg is not None and len(self.svg.encode("utf-8")) < len(self.data)
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         decoded = cv2.imdecode(np.frombuffer(self.data, np.uint8), cv2.IMREAD_UNCHANGED)
@@ -75,11 +86,12 @@ class EncodedPicture:
 
     @property
     def nbytes(self) -> int:
-        return len(self.data)
+        return len(self.data) + (len(self.svg) if self.svg is not None else 0)
 
 
-def encode(image: np.ndarray, jpeg_quality: int | None = None) -> EncodedPicture:
-    """An (H, W, 3) uint8 RGB picture as JPEG bytes (RGBA as PNG, as viser's "auto" format does)."""
+def encode(image: np.ndarray, jpeg_quality: int | None = None, svg: str | None = None) -> EncodedPicture:
+    """An (H, W, 3) uint8 RGB picture as JPEG bytes (RGBA as PNG, as viser's "auto" format does), with its
+    overlay primitives ``svg`` when it has them."""
     image = np.ascontiguousarray(image)
     if image.dtype != np.uint8:
         image = np.clip(image, 0, 255).astype(np.uint8)
@@ -93,7 +105,7 @@ def encode(image: np.ndarray, jpeg_quality: int | None = None) -> EncodedPicture
         kind = "jpeg"
     if not ok:
         raise ValueError(f"the picture of shape {image.shape} could not be encoded")
-    return EncodedPicture(data.tobytes(), kind, tuple(image.shape))
+    return EncodedPicture(data.tobytes(), kind, tuple(image.shape), svg)
 
 
 def jpeg_quality(handle: Any) -> int | None:

@@ -156,10 +156,13 @@ class Run:
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))
 
-    def picture(self, key: tuple, make: Callable[[], np.ndarray], jpeg_quality: int | None = None) -> EncodedPicture:
+    def picture(self, key: tuple, make: Callable[[], np.ndarray], jpeg_quality: int | None = None,
+                make_svg: Callable[[], str | None] | None = None) -> EncodedPicture:
         """The picture ``key`` of this run (e.g. its camera image at a frame), drawn by ``make()`` and encoded on
-        first use, then kept (``frames.PICTURES``): the tabs that show this run send the same bytes."""
-        return PICTURES.get(self.id, (*key, jpeg_quality), lambda: encode(make(), jpeg_quality))
+        first use (with its primitives, ``make_svg()``, when given), then kept (``frames.PICTURES``): the tabs
+        that show this run send the same bytes."""
+        return PICTURES.get(self.id, (*key, jpeg_quality),
+                            lambda: encode(make(), jpeg_quality, make_svg() if make_svg is not None else None))
 
     @property
     def moves_target(self) -> bool:

@@ -107,6 +107,8 @@ INTRO = ("Left: pick a lesson, read its status, press Play (or Space). Middle: t
          "the velocities. Change a setting in Setup and watch both at once. Press ? for the keys.")
 #: the camera-image choices: the image rendered by the core, or the outline drawn from the projected geometry
 #: the image panel's tabs whose drawings change frame by frame (drawn only while shown: ``set_shown_tabs``)
+#: the HTML id of the panel's picture when it goes as SVG (the browser tests find it by it)
+PANEL_SVG_ID = "vs-panel-svg"
 CAMERA_TAB, FEATURES_TAB, PROCESSING_TAB = "Camera view", "Features", "Image processing"
 #: the tabs that hold plots: the error, velocity and cond(L) plots are under the camera image, the features'
 #: plot in Features
@@ -238,6 +240,10 @@ class Session:
                          "blur), or the target's projected outline drawn in colours")
                 self.image = client.gui.add_image(np.zeros((480, 640, 3), np.uint8), label=None,
                                                   jpeg_quality=85)
+                #: the same picture as its overlay primitives (SVG), shown instead when they are smaller
+                self.image_svg = client.gui.add_html("", visible=False)
+                #: the panel's picture last shown (as JPEG or as SVG)
+                self.panel_shown: EncodedPicture | None = None
                 #: the two-view readout (a rig, epipolar geometry, homography candidates), per frame
                 self.two_view_text = client.gui.add_markdown("", visible=False)
                 #: a planned reference's figures (the run's ``planning`` section), per run
@@ -736,7 +742,7 @@ class Session:
 
     def _show_tabs(self, k: int, tabs: frozenset[str]) -> None:
         if CAMERA_TAB in tabs:
-            frames_module.show_picture(self.image, self._panel(k, [run.frame(k) for run in self.runs]))
+            self._show_panel(self._panel(k, [run.frame(k) for run in self.runs]))
         if tabs & PLOT_TABS:
             self.plots.show_until(k)
         if PROCESSING_TAB in tabs:
@@ -794,7 +800,7 @@ class Session:
                                   target_poses=targets, goal_pose=goal, plan_poses=plans)
             self.robots.show_frame(frames)
             if panel is not None:
-                frames_module.show_picture(self.image, panel)
+                self._show_panel(panel)
             two_views.show(self.two_view_text, self.scene, first, f0)
             self.panel.show_timeline(k, self.last, first.scenario.start)
             self._show_status()
@@ -811,7 +817,32 @@ class Session:
     def _panel(self, k: int, frames: list[int]) -> EncodedPicture:
         """The image panel's picture at frame k, drawn and encoded once for every tab that shows these runs."""
         return self.runs[0].picture(("panel", tuple(run.id for run in self.runs[1:]), k, self.last, self.rendered_view),
-                                    lambda: self.panel_picture(k, frames), frames_module.jpeg_quality(self.image))
+                                    lambda: self.panel_picture(k, frames), frames_module.jpeg_quality(self.image),
+                                    lambda: self.panel_svg(k, frames))
+
+    def _show_panel(self, picture: EncodedPicture) -> None:
+        """The panel's picture as its overlay primitives or as its JPEG, whichever is smaller (``frames.py``):
+        one of the two widgets shows it, the other is hidden and keeps what it had."""
+        svg = picture.goes_as_svg
+        if svg:
+            if self.image_svg.content is not picture.svg:
+                self.image_svg.content = picture.svg
+        else:
+            frames_module.show_picture(self.image, picture)
+        if self.image_svg.visible != svg:
+            self.image_svg.visible = svg
+        if self.image.visible == svg:
+            self.image.visible = not svg
+        self.panel_shown = picture
+
+    def panel_svg(self, k: int, frames: list[int] | None = None) -> str | None:
+        """The image panel's schematic picture at frame k as SVG in an HTML element; None for a picture that is
+        a photograph (the rendered view) or a two-view lesson's own picture."""
+        frames = [run.frame(k) for run in self.runs] if frames is None else frames
+        if self.rendered_view or two_views.panel_image(self.runs, frames, k, self.last) is not None:
+            return None
+        svg = image_view.image_view_svg(self._view_frame(k, frames))
+        return f'<div id="{PANEL_SVG_ID}" style="line-height:0">{svg}</div>'
 
     def panel_picture(self, k: int, frames: list[int] | None = None) -> np.ndarray:
         """The image panel's picture at playback frame k: the camera image with its tracks and readout (or a
