@@ -20,10 +20,11 @@ ROOT = Path(__file__).resolve().parent.parent
 LESSON = ROOT / "lessons" / "ibvs-four-points.toml"
 
 
-def vsdemo(*args, cwd=ROOT):
+def vsdemo(*args, cwd=ROOT, timeout=600):
+    """``vsdemo ARGS`` in a subprocess (the timeout only catches a hang: a loaded machine is slow, not wrong)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, "-m", "vsdemo", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, env=env, timeout=120)
+                          cwd=cwd, env=env, timeout=timeout)
 
 
 def test_run_prints_a_summary_and_exits_0():
