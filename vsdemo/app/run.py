@@ -29,6 +29,7 @@ from ..scenario import Scenario, ScenarioError
 from ..views.robots import RobotDrawing, robot_drawing
 from ..sim import Result
 from ..sim import simulate as core_simulate
+from ..status import Status, describe
 from ..targets import Target
 from . import palette
 from .frames import PICTURES, EncodedPicture, encode
@@ -152,6 +153,15 @@ class Run:
         #: the depth estimate against the true depths (``views.DepthErrors``), else None
         self.depth = views.depth_errors(scenario, result)
         self._link: tuple[views.VirtualLinkDrawing | None] | None = None
+        self._statuses: dict[int, Status] = {}
+
+    def status(self, f: int) -> Status:
+        """The status words of this run at frame f (``vsdemo.status.describe``), worked out once for every tab
+        that shows the run (a frame's words read the run up to f: a tenth of a playback frame's time)."""
+        status = self._statuses.get(f)
+        if status is None:
+            status = self._statuses[f] = describe(self.result, f)
+        return status
 
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))

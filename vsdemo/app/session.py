@@ -72,7 +72,7 @@ from ..limits import APP_MAX_ITERATIONS
 from ..robots.registry import moving, rig_setup
 from ..scenario import Scenario, ScenarioError, load_scenario
 from .. import export, views
-from ..status import describe, error_words, format_condition
+from ..status import error_words, format_condition
 from . import frames as frames_module
 from . import image_view, palette, two_views
 from . import tab_state as ts
@@ -904,7 +904,7 @@ class Session:
         if self.runs:
             comparing = len(self.runs) > 1
             for run in self.runs:
-                statuses.append((run.label if comparing else "", describe(run.result, run.frame(self.k))))
+                statuses.append((run.label if comparing else "", run.status(run.frame(self.k))))
             first = self.runs[0].result
             f0 = self.runs[0].frame(self.k)
             readout = (f"iteration {self.k} of {self.last} · t = {self.k * first.dt:.2f} s · "
