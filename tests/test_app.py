@@ -473,6 +473,44 @@ def test_an_error_while_playing_is_shown_in_the_tab_and_the_tab_recovers(app, mo
         tab.close()
 
 
+def test_a_server_started_by_a_tool_stops_when_the_tool_is_killed():
+    """The bench and the soak start servers of their own (``server.stopping_with_me``): a benchmark killed by a
+    timeout left its server serving. The tool here starts one, prints its pid, and is killed."""
+    port = free_port()
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    tool = ("import subprocess, sys, time; from vsdemo.app.server import stopping_with_me\n"
+            f"server = subprocess.Popen([sys.executable, '-m', 'vsdemo', 'serve', '--port', '{port}'], "
+            "env=stopping_with_me(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+            "print(server.pid, flush=True); time.sleep(600)")
+    process = subprocess.Popen([sys.executable, "-c", tool], cwd=ROOT, env=env, stdout=subprocess.PIPE, text=True)
+    pid = int(process.stdout.readline())
+    try:
+        wait_for(lambda: _serves(port), 60, "the tool's server")
+        process.kill()
+        process.wait(30)
+        wait_for(lambda: not _alive(pid), 60, "the server to stop with its tool")
+    finally:
+        process.kill()
+        if _alive(pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+def _serves(port: int) -> bool:
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2):
+            return True
+    except OSError:
+        return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
 def test_vsdemo_serve_stops_cleanly_on_sigint_and_refuses_a_busy_port():
     port = free_port()
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}

@@ -420,3 +420,37 @@ def test_a_worker_dies_with_a_killed_server():
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+def test_every_tab_that_shows_a_map_holds_its_board_in_the_3d_view_and_the_board_follows_the_view():
+    """The second tab is served the map from the cache: it holds its board too, in the bottom right of its
+    view, and a viewpoint picked later takes the board along (it stayed where the map came)."""
+    MAPS.clear()
+    computed = MAPS.computed
+    app = App(find_lesson("local-minimum"), port=free_port())
+    tabs = []
+    try:
+        for count in (1, 2):  # one after the other: the second tab's map comes from the cache
+            tabs.append(Tab(app.port))
+            wait_for(lambda: len(app.sessions) == count, timeout=60, what="the tab's session")
+            session = list(app.sessions.values())[-1]
+            wait_for(lambda: finished(session) and session.runs, timeout=300, what="the tab's map and run")
+        assert MAPS.computed == computed + 1
+        from vsdemo.app.tab_state import ResetView
+        from vsdemo.views.basin import board_pose
+
+        for tab, session in zip(tabs, app.sessions.values()):
+            wait_for(lambda: BOARD_NAME in session.client.scene._handle_from_node_name
+                     and BOARD_NAME in tab.mirror.nodes, timeout=30, what="the board in the tab's 3D scene")
+            for preset in (None, "above"):  # the view the first run framed, then another viewpoint
+                if preset is not None:
+                    session.dispatch(ResetView(preset))
+                with session.lock:  # the board in the bottom right of the view
+                    camera, basin = session.client.camera, session.basin
+                    where, _ = board_pose(basin.image.image.shape, camera.position, camera.look_at,
+                                          camera.up_direction, camera.fov, camera.aspect)
+                    np.testing.assert_allclose(basin.board_pose, where, atol=1e-9)
+    finally:
+        for tab in tabs:
+            tab.close()
+        app.stop()

@@ -713,3 +713,13 @@ def test_an_error_while_playing_is_shown_and_the_next_play_goes_on():
     state, _ = reduce(state, Tick(T0 + 1.2))
     assert state.playback.k > 5 and state.error is None
     assert math.isfinite(state.playback.anchor_time)
+
+
+def test_the_speed_tooltip_says_what_1x_plays():
+    """"1x: real time": one second of the run per second of the wall clock (the tooltip said one period)."""
+    from vsdemo.app.panel import SPEED_HINT
+
+    assert SPEED_HINT.startswith("1x: real time (one second of the run per second of the clock)")
+    state, _ = reduce(playing(opened()), SetSpeed(SPEEDS["1x (real time)"], T0))
+    state, _ = reduce(state, Tick(T0 + 1.0))
+    assert state.playback.k == round(1.0 / DT)  # 25 iterations of 0.04 s in one second

@@ -521,7 +521,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except ValueError as error:  # ScenarioError, SweepError, a malformed --set
         return _fail(str(error))
     needs = [("pyarrow", "the Parquet table")] if args.out and not args.out.endswith((".csv", "-")) else []
-    needs += [("matplotlib", "the map")] if args.map else []
     for module, what in needs:
         try:
             __import__(module)

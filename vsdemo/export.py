@@ -190,15 +190,12 @@ PICTURE_PLOTS = ("error", "translation", "rotation", "condition", "features")
 def plots_png(plots: Mapping[str, Any], dt: float, title: str = "") -> bytes:
     """The plots of a run (``views.plots.PlotCurves`` by name, as the app shows them) as one PNG, drawn with
     matplotlib: each with its title, its axis label and unit, its ticks, time in seconds (``dt`` per sample)."""
-    try:
-        import matplotlib
+    # a Figure of its own, not pyplot's: no backend is chosen for the process (a notebook keeps its inline plots)
+    from matplotlib.figure import Figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as error:
-        raise ValueError("saving the plots needs matplotlib (python3 -m pip install matplotlib)") from error
     shown = [plots[name] for name in PICTURE_PLOTS if name in plots]
-    figure, axes = plt.subplots(len(shown), 1, figsize=(8, 2.6 * len(shown)), squeeze=False)
+    figure = Figure(figsize=(8, 2.6 * len(shown)))
+    axes = figure.subplots(len(shown), 1, squeeze=False)
     for axis, plot in zip(axes[:, 0], shown):
         comparing = len(set(plot.runs)) > 1
         per_run = len(plot.curves) // max(1, len(set(plot.runs)))
@@ -223,5 +220,4 @@ def plots_png(plots: Mapping[str, Any], dt: float, title: str = "") -> bytes:
     figure.tight_layout()
     out = io.BytesIO()
     figure.savefig(out, format="png", dpi=110)
-    plt.close(figure)
     return out.getvalue()

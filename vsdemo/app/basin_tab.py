@@ -586,16 +586,27 @@ class BasinTab:
                                   f'{html.escape(values)}: <b style="color:{colour}">{html.escape(label)}</b> '
                                   f'after {int(self.table.columns["iterations"][row])} iterations</div>')
 
-    def _place_board(self, picture: np.ndarray) -> None:
-        """Where a new map's board stands: in the bottom right of the tab's 3D view as it is now (the lesson's
-        view before the browser has said where it looks)."""
+    def _place_board(self, picture: np.ndarray, looking: tuple | None = None) -> None:
+        """Where a new map's board stands: in the bottom right of the tab's 3D view as it is now, or as
+        ``looking`` (position, look_at, up) puts it (the lesson's view before the browser has said where it
+        looks)."""
         camera = self.tab.client.camera
         try:
-            view = (camera.position, camera.look_at, camera.up_direction, camera.fov, camera.aspect)
+            lens = (camera.fov, camera.aspect)
+            view = (camera.position, camera.look_at, camera.up_direction) if looking is None else looking
         except AssertionError:  # viser: no camera message from this tab yet
-            position, look_at = views.lesson_viewpoint(self.lesson)
-            view = (position, look_at, (0.0, -1.0, 0.0), BOARD_FOV, 1.0)
-        self.board_pose, self.board_size = board_pose(picture.shape, *view)
+            lens = (BOARD_FOV, 1.0)
+            view = looking if looking is not None else (*views.lesson_viewpoint(self.lesson), (0.0, -1.0, 0.0))
+        self.board_pose, self.board_size = board_pose(picture.shape, *view, *lens)
+
+    def reframe(self, position: Sequence[float], look_at: Sequence[float], up: Sequence[float]) -> None:
+        """The tab's 3D view was framed again (the tab's lock held): the board of the map shown moves to the
+        bottom right of the new view. A map served from the cache comes before the tab's first run, whose
+        framing then took the view away from the board."""
+        if self.table is None:
+            return
+        self._place_board(basin_picture(self.table.outcome, self.counts()), (position, look_at, up))
+        self._show_cell()
 
     def _show_board(self, picture: np.ndarray) -> None:
         """The map as a board in the tab's 3D scene (re-made each time: a scene rebuilt by a variant or a lesson

@@ -35,6 +35,7 @@ from viser import _messages
 
 from .page_script import SHOWN_TABS_LABEL
 from .session import CAMERA_TAB
+from .server import stopping_with_me
 
 #: the slider whose value is the playback frame (``panel.Panel.timeline``)
 TIMELINE = "Iteration"
@@ -688,7 +689,7 @@ def classroom_figures(tab_counts: tuple[int, ...] = (1, 10, 30), seconds: float 
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     server = subprocess.Popen([sys.executable, "-m", "vsdemo", "serve", "--port", str(port)],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=stopping_with_me())
     try:
         assert server.stdout is not None
         for line in server.stdout:  # viser's address box, then vsdemo's own line

@@ -79,6 +79,8 @@ BROYDEN_STARTS = {"desired": "from L(s*)", "learned": "from the learned L"}
 DEPTHS = {"true": "true depths Z", "desired": "desired depths Z*", "constant": "one constant depth",
           "estimated": "depths estimated on line"}
 GAINS = {"constant": "constant λ", "adaptive": "adaptive λ(||e||)"}
+#: the Speed dropdown's tooltip (``tab_state.Playback.due``: speed x (seconds of wall clock) / dt iterations)
+SPEED_HINT = "1x: real time (one second of the run per second of the clock); 2x: twice as fast"
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x (real time)": 1.0, "2x": 2.0, "4x": 4.0, "10x": 10.0}
 DEFAULT_SPEED = "2x"
 #: the one key of a tab's settings (``tab_state.Settings``): the Setup folder (a ``Setup``) and Compare's picks
@@ -312,7 +314,7 @@ class Panel:
         self.timeline = gui.add_slider("Iteration", min=0, max=1, step=1, initial_value=0.0,
                                        hint="Scrub to any iteration of the run")
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=DEFAULT_SPEED,
-                                      hint="1x: one control period dt of simulated time per second of real time")
+                                      hint=SPEED_HINT)
         self.variant = gui.add_dropdown("Variant", (LESSON_RUN,), initial_value=LESSON_RUN, visible=False,
                                         hint="The lesson's named variants (its schemes): the run shown, with "
                                              "the Setup folder's settings")

@@ -34,6 +34,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 from .load import classroom
 from .nginx import nginx_config
+from .server import stopping_with_me
 
 #: where nginx is when it is not on the PATH (a user's PATH often lacks the sbin directories)
 NGINX_PLACES = ("/usr/sbin/nginx", "/usr/local/sbin/nginx", "/usr/local/nginx/sbin/nginx")
@@ -63,7 +64,8 @@ class Server:
     def __init__(self, port: int, lesson: str | None = None):
         self.port = port
         command = [sys.executable, "-m", "vsdemo", "serve", *([lesson] if lesson else []), "--port", str(port)]
-        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                        env=stopping_with_me())
         self.lines: list[str] = []
         self.serving = threading.Event()
         threading.Thread(target=self._read, daemon=True, name="vsdemo-serve-output").start()

@@ -193,6 +193,21 @@ def release_memory() -> None:
         _TRIM(0)
 
 
+#: the environment variable that names the process a ``vsdemo serve`` stops with (the load tools and the soak
+#: start servers of their own: a benchmark killed by a timeout must not leave its server running)
+STOP_WITH_ENV = "VSDEMO_STOP_WITH"
+
+
+def stopping_with_me() -> dict[str, str]:
+    """The environment for a ``vsdemo serve`` subprocess that stops when this process ends."""
+    return {**os.environ, STOP_WITH_ENV: str(os.getpid())}
+
+
+def _parent_gone() -> bool:
+    watched = os.environ.get(STOP_WITH_ENV, "")
+    return watched.isdigit() and os.getppid() != int(watched)
+
+
 def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
     """Run the web app until Ctrl-C / SIGTERM. Returns the exit code: 0, 1 when the port is busy, 2 for an
     address or a lesson the user must change."""
@@ -217,7 +232,8 @@ def serve(lesson_path: Path, host: str = "127.0.0.1", port: int = 8080) -> int:
     print(f"vsdemo: serving {app.lesson_path.stem} at {app.url}  (Ctrl-C to stop)", flush=True)
     try:
         while not stop.wait(0.5):
-            pass
+            if _parent_gone():  # the tool that started this server is gone: stop as Ctrl-C would
+                break
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -417,7 +417,7 @@ class Session:
                       self.plots.curves, self.panel_picture)
         try:
             name, content = make_file(kind, shown)
-        except ValueError as error:  # (no matplotlib for the plots, say): the status says so
+        except ValueError as error:  # a file that cannot be made (a PNG encoder's failure): the status says so
             self.dispatch(ts.Refused(str(error)))
             return
         self.client.send_file_download(name, content, save_immediately=True)
@@ -550,6 +550,7 @@ class Session:
         camera.up_direction = tuple(float(v) for v in up)
         camera.position = tuple(float(v) for v in position)
         camera.look_at = tuple(float(v) for v in look_at)
+        self.basin.reframe(position, look_at, up)  # a map shown stays in the bottom right of the new view
 
     def set_projector(self, on: bool) -> None:
         """Projector mode (True): every text of the page, the 3D view's labels and the plots' axes

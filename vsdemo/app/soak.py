@@ -40,6 +40,7 @@ from .load import LoadTab, _rss_mb, wait_until
 from .page_script import SHOWN_TABS_LABEL
 from .panel import GAIN_LABEL
 from .session import CAMERA_TAB
+from .server import stopping_with_me
 
 #: seconds the tabs of a cycle play (and re-simulate what was changed) before they close
 PLAY_S = 5.0
@@ -74,7 +75,7 @@ class Server:
         # a session of its own: its processes (the Basin tab's sweep worker) can be stopped with it (``stop``)
         self.process = subprocess.Popen([sys.executable, "-m", "vsdemo", "serve", "--port", str(self.port)],
                                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                        start_new_session=True)
+                                        start_new_session=True, env=stopping_with_me())
         #: seconds the server took to stop once told (SIGTERM), whether it had to be killed, and the processes
         #: it started that were still running after it (killed then)
         self.stop_seconds: float | None = None
