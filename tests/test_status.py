@@ -188,3 +188,33 @@ def test_a_local_minimum_levels_off_before_it_stops():
 def test_an_exponential_decay_never_levels_off():
     result = vsdemo.simulate(load_lesson("ibvs-four-points"))
     assert all(describe(result, k).kind == "converging" for k in range(1, result.iterations))
+
+
+def test_a_run_that_tracks_a_moving_target_says_tracking_and_its_steady_error_never_error_growing():
+    """The status read "error growing" in orange at every iteration from 100 to 599 of this lesson, and ended
+    "not converged at max_iterations" (issue 23): a tracking error rises and falls as the target moves."""
+    from vsdemo.lessons import load_lesson
+    from vsdemo.status import describe, steady_window
+
+    result = vsdemo.simulate(load_lesson("tracking-moving-target"))
+    assert result.tracking and result.stop_reason == "max_iterations"
+    during = [describe(result, k) for k in range(1, result.iterations)]
+    assert {s.kind for s in during} == {"tracking"} and {s.severity for s in during} == {"ok"}
+    assert all(s.headline.startswith("tracking the moving target: ||e|| = ") for s in during)
+    final = describe(result, result.iterations)
+    window = steady_window(result)
+    last = result.error_norm[-window:]
+    assert (final.kind, final.severity) == ("tracking", "ok")
+    assert f"steady error ||e|| = {np.mean(last):.3g} on average, at most {np.max(last):.3g}" in final.headline
+    assert f"(the last {window} iterations)" in final.headline and "not converged" not in final.headline
+
+
+def test_a_planned_reference_is_followed_not_converged_or_diverging_on_the_way():
+    from vsdemo.lessons import load_lesson
+    from vsdemo.status import describe
+
+    result = vsdemo.simulate(load_lesson("helical-path-planning"))
+    kinds = {describe(result, k).kind for k in range(1, result.iterations, 7)}
+    assert kinds <= {"tracking", "local_minimum"} and "tracking" in kinds
+    assert describe(result, 50).headline.startswith("following the planned reference s*(t): ||e|| = ")
+    assert describe(result, result.iterations).kind == "converged"

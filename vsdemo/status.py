@@ -155,6 +155,16 @@ def _tracking_error(result: Result) -> bool:
     return result.tracking or "planning" in result.sections
 
 
+def _following(result: Result) -> str:
+    """What a run with a tracking error does, in words."""
+    return "tracking the moving target" if result.tracking else "following the planned reference s*(t)"
+
+
+def steady_window(result: Result) -> int:
+    """The last iterations a tracking run's steady error is averaged over: the last tenth, at least 10."""
+    return int(min(result.iterations + 1, max(10, (result.iterations + 1) // 10)))
+
+
 def fixed_camera(result: Result) -> bool:
     """Does the run move the target before a fixed camera (eye-to-hand: ``Result.moving`` is "target")?"""
     return result.moving == "target"
@@ -299,6 +309,12 @@ def _final(result: Result) -> tuple[str, str, str]:
     if result.local_minimum:
         return ("local_minimum", f"local minimum: the camera stopped with ||e|| = {result.final_error_norm:.3g} "
                 f"{after}", "failure")
+    if result.tracking and reason == "max_iterations":  # a target that keeps moving: the run has no end
+        window = steady_window(result)
+        last = np.asarray(result.error_norm[-window:], dtype=float)
+        return ("tracking", f"{_following(result)} for {n} iterations (t = {t:.2f} s): steady error "
+                f"||e|| = {float(np.mean(last)):.3g} on average, at most {float(np.max(last)):.3g} "
+                f"(the last {window} iterations)", "ok")
     floor = noise_floor(result)
     if floor is not None:
         level, window, source = floor
@@ -360,6 +376,9 @@ def describe(result: Result, k: int) -> Status:
         return Status("local_minimum", f"local minimum: velocity ~ 0 while ||e|| = {norm:.3g}", warnings, "failure")
     if k == 0:  # nothing has happened yet: no claim about where the run goes
         return Status("start", f"start: {error_words(result, norm)}", warnings, "warning" if warnings else "ok")
+    if _tracking_error(result):  # e is a tracking error: it rises and falls as the reference moves
+        return Status("tracking", f"{_following(result)}: {error_words(result, norm)}", warnings,
+                      "warning" if warnings else "ok")
     if norm > float(result.error_norm[k - 1]):
         return Status("diverging", f"error growing: {error_words(result, norm)}", warnings, "warning")
     if levelling(result, k):
