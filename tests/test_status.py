@@ -218,3 +218,15 @@ def test_a_planned_reference_is_followed_not_converged_or_diverging_on_the_way()
     assert kinds <= {"tracking", "local_minimum"} and "tracking" in kinds
     assert describe(result, 50).headline.startswith("following the planned reference s*(t): ||e|| = ")
     assert describe(result, result.iterations).kind == "converged"
+
+
+@pytest.mark.parametrize("name", ["virtual-links", "trajectory-following", "ibvs-four-points"])
+def test_a_normal_approach_and_an_intended_advance_are_no_warning(name):
+    """"advancing into the target" was shown on a normal approach (virtual-links) and on the motion a
+    lesson asks for (trajectory-following); it stays for the half turn with L(s*) (the test above)."""
+    from vsdemo.lessons import load_lesson
+    from vsdemo.status import describe
+
+    result = vsdemo.simulate(load_lesson(name))
+    for k in range(0, result.iterations + 1, 5):
+        assert not any("advancing" in w or "into the camera" in w for w in describe(result, k).warnings), k

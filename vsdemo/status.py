@@ -77,6 +77,10 @@ def format_condition(cond: float) -> str:
     return f"{cond:.3g}"
 
 
+#: advancing along the optical axis warns only while the error is at least this share of its start value
+ADVANCING_ERROR_SHARE = 0.1
+
+
 def motion_along_optical_axis(v: np.ndarray) -> str | None:
     """``"retreating"`` (vz < 0) or ``"advancing"`` (vz > 0) when the twist is a pure optical-axis translation.
 
@@ -191,12 +195,12 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
         if fixed_camera(result) and motion == "retreating":
             out.append(f"the target moves away along the optical axis (as a camera retreating at vz = "
                        f"{v[2]:+.3g} m/s, no rotation)")
-        elif fixed_camera(result) and motion == "advancing":
+        elif fixed_camera(result) and motion == "advancing" and _past_the_goal_depth(result, k):
             out.append(f"the target moves into the camera along the optical axis (as a camera advancing at "
                        f"vz = {v[2]:+.3g} m/s, no rotation)")
         elif motion == "retreating":
             out.append(f"retreating along the optical axis (vz = {v[2]:+.3g} m/s, no rotation)")
-        elif motion == "advancing":
+        elif motion == "advancing" and _past_the_goal_depth(result, k):
             out.append(f"advancing along the optical axis into the target (vz = {v[2]:+.3g} m/s, no rotation)")
     cond = float(result.condition[k])
     if math.isfinite(cond) and cond > NEAR_SINGULAR_CONDITION:
@@ -215,6 +219,17 @@ def warnings_at(result: Result, k: int, describe_motion: bool = True) -> tuple[s
             out.append(f"part of the {result.scenario.target.kind} outside the image "
                        f"({outside} of {result.n_points} sample points)")
     return tuple(out)
+
+
+def _past_the_goal_depth(result: Result, k: int) -> bool:
+    """Is the target's origin already as close along the optical axis as at the goal (or closer), with most
+    of the error still to go? Advancing then runs into the target (the half turn with L(s*)). Advancing
+    from farther is the approach a nearer goal asks for, and advancing with the error nearly gone (the last
+    micrometres at the goal, or a camera that follows its trajectory with the task held) is no warning."""
+    goal_depth = float(result.scenario.cdMo[2, 3])
+    e0 = float(result.error_norm[0])
+    return (float(result.cMo[k][2, 3]) <= goal_depth * (1.0 + 1e-9)
+            and e0 > 0.0 and float(result.error_norm[k]) >= ADVANCING_ERROR_SHARE * e0)
 
 
 def _rig(result: Result) -> bool:
