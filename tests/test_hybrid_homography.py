@@ -396,3 +396,20 @@ def test_lesson_printed_rows_make_ln_rho_z_grow_by_one_plus_lambda_dt(lesson):
     rows_12, row_3, row_3_flipped = printed_rows_against_finite_differences()
     assert rows_12 < RELATIVE_TOLERANCE and row_3_flipped < RELATIVE_TOLERANCE < row_3
     assert "give exactly the opposite of their third rows" in text
+
+
+def test_the_features_plot_and_the_image_legend_name_what_the_scheme_regulates():
+    """The plot was titled "2.5D: image point, log depth, θu" over Euler angles, and the image legend printed
+    "PBVS (thetau)" (issue 23): the hybrid task names its own features, the SVG keeps the Greek letters."""
+    from vsdemo.app import image_view
+    from vsdemo.views import plots
+
+    lesson = load_lesson("hybrid-homography")
+    for variant, rotation, labels in ((None, "Euler angles of R_d^c", ("phi_z", "theta_y", "psi_x")),
+                                      ("hybrid-thetau", "θu of R_d^c", ("tux", "tuy", "tuz"))):
+        result = vsdemo.simulate(lesson.variant(variant) if variant else lesson)
+        plot = plots.feature_error_plot([result], ["run"])
+        assert plot.title == f"Feature errors s - s*: image point, ln ρ_z, {rotation}"
+        assert plot.names == ("Xd - X", "Yd - Y", "ln rho_z", *labels)
+    frame = image_view.ViewFrame(640, 480, (), np.zeros((0, 2)), legend=(("PBVS (θu)", (255, 0, 0)),))
+    assert "PBVS (θu)" in image_view.image_view_svg(frame)

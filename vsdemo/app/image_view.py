@@ -156,7 +156,8 @@ class RasterPainter:
         cv2.rectangle(self.canvas, p0, p1, color, thickness)
 
     def text(self, text: str, origin: tuple[int, int], scale: float, color: palette.RGB) -> None:
-        """Text on a dark box (the canvas darkened to a quarter under it)."""
+        """Text on a dark box (the canvas darkened to a quarter under it), in the letters OpenCV has."""
+        text = ascii_text(text)
         (w, h), base = cv2.getTextSize(text, FONT, scale, 1)
         x, y = origin
         box = self.canvas[max(y - h - 5, 0):y + base + 3, max(x - 4, 0):x + w + 4]
@@ -204,7 +205,7 @@ class SvgPainter:
                            f'fill="none" stroke="{_rgb(color)}" stroke-width="{thickness}"/>')
 
     def text(self, text: str, origin: tuple[int, int], scale: float, color: palette.RGB) -> None:
-        (w, h), base = cv2.getTextSize(text, FONT, scale, 1)  # the box OpenCV's text would take
+        (w, h), base = cv2.getTextSize(ascii_text(text), FONT, scale, 1)  # the box OpenCV's text would take
         x, y = origin
         self._parts.append(f'<rect x="{x - 4}" y="{y - h - 5}" width="{w + 8}" height="{h + base + 8}" '
                            f'fill="#000" fill-opacity="0.75"/>'
@@ -356,8 +357,9 @@ def _pixel_axes(p: Painter, width: int, height: int, scale: float) -> None:
 
 def _text(p: Painter, text: str, origin: tuple[int, int], scale: float = 0.5,
           color: tuple[int, int, int] = (255, 255, 255)) -> None:
-    """Text on a dark box, readable on the plate and on the background alike."""
-    p.text(ascii_text(text), origin, scale, color)
+    """Text on a dark box, readable on the plate and on the background alike (OpenCV's letters spell Greek
+    out, ``ascii_text``; the SVG keeps it)."""
+    p.text(text, origin, scale, color)
 
 
 def _draw_overlay(p: Painter, overlay: Overlay, scale: float, color: palette.RGB | None,

@@ -107,6 +107,10 @@ class Task:
         self.dim = len(self.labels)
         #: the unit of each component of s and e (the features' ``units``; "" for a dimensionless one)
         self.units = tuple(unit for f in self.features for unit in getattr(f, "units", ("",) * len(f.labels)))
+        #: the features' own names joined, when every feature names itself (the hybrid scheme's, whose error is
+        #: not the one its ``features.type`` describes), else None: the plots then name the features.type
+        names = [getattr(f, "name", None) for f in self.features]
+        self.name = ", ".join(names) if all(isinstance(n, str) for n in names) else None
         self.uses_image = any(f.uses_image for f in self.features)
         self.has_depths = any(f.params_are_depths for f in self.features)
         #: the rank of L by design when a feature declares it (a sphere's ellipse: 3), else None (full rank);

@@ -139,6 +139,8 @@ class HomographyPointError:
     labels: tuple[str, ...] = ("Xd - X", "Yd - Y", "ln rho_z")
     uses_image = True
     params_are_depths = False
+    #: what the plots call it (``Task.name``)
+    name = "image point, ln ρ_z"
 
     def value(self, obs: Observation) -> Array:
         m = _measured(obs, self.desired_xy, self.normal_hint)
@@ -181,6 +183,11 @@ class HomographyRotationError:
             raise ValueError(f"the hybrid rotation error must be one of {HYBRID_ROTATIONS}, not {self.rotation!r}")
         labels = ("phi_z", "theta_y", "psi_x") if self.rotation == "euler" else ("tux", "tuy", "tuz")
         object.__setattr__(self, "labels", labels)
+
+    @property
+    def name(self) -> str:
+        """What the plots call it (``Task.name``)."""
+        return "Euler angles of R_d^c" if self.rotation == "euler" else "θu of R_d^c"
 
     def value(self, obs: Observation) -> Array:
         m = _measured(obs, self.desired_xy, self.normal_hint)

@@ -210,7 +210,7 @@ class Simulation:
             command_series=command_series, command_labels=platform.command_labels,
             command_name=platform.command_name, joints=np.array(joints) if has_joints else None, series=series,
             reports=p.reports, wMc=wMc, wMo=wMo, moving=platform.moving, world=platform.world,
-            error_units=task.units,
+            error_units=task.units, feature_name=task.name,
         )
 
 

@@ -83,6 +83,8 @@ class Result:
     #: the unit of each component of e, from the task's features ("" for normalised coordinates and other
     #: dimensionless values, "px", "m", "rad"; for a Result made by hand, "" each)
     error_units: tuple[str, ...] = ()
+    #: what the task's features call themselves (``Task.name``), or None: named by ``scenario.features``
+    feature_name: str | None = None
 
     def __post_init__(self) -> None:
         if not self.error_units:

@@ -327,7 +327,8 @@ def feature_error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves: 
     error = np.asarray(first.error, dtype=float)
     curves = tuple(error[:, j] for j in range(error.shape[1]))
     floor = PIXEL_FLOOR if unit == "px" else FEATURE_FLOOR
-    title = f"Feature errors s - s*: {feature_name(feature_type)}" + (f" ({labels[0]})" if len(results) > 1 else "")
+    named = first.feature_name or feature_name(feature_type)
+    title = f"Feature errors s - s*: {named}" + (f" ({labels[0]})" if len(results) > 1 else "")
     return PlotCurves(title, f"s - s* ({unit})", linear_ticks(error, floor), curves, tuple(first.feature_labels),
                       (0,) * len(curves), tuple(range(len(curves))))
 
