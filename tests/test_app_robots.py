@@ -219,6 +219,12 @@ def test_compare_two_scara_variants_runs_both_schemes_with_two_robots_and_their_
         session.panel.lesson.value = SCARA.title
         assert session.panel.variant.visible
         assert session.panel.variant.options == (LESSON_RUN, *VARIANTS.values())
+        # the lesson's own run is D (the variant that changes nothing): the legend says so, not its law
+        assert SCARA.lesson.own_variant == "D" and session.runs[0].label == VARIANTS["D"]
+        session.panel.gain.value = 2.0  # the Setup folder changed: no longer D as the lesson sets it
+        assert session.runs[0].label == "IBVS, L-hat current"
+        session.panel.gain.value = float(SCARA.control.gain)
+        assert session.runs[0].label == VARIANTS["D"]
         assert tuple(session.panel.compare_with.options[:len(VARIANTS)]) == tuple(VARIANTS.values())
         session.panel.variant.value = VARIANTS["A"]
         assert session.error is None
@@ -260,7 +266,7 @@ def test_compare_two_scara_variants_runs_both_schemes_with_two_robots_and_their_
         assert len(session.plots.command_second.series) == 1 + 4 and len(session.plots.velocity.series) == 1 + 4
         # the lesson's own run again, compared with the picked variant
         session.panel.variant.value = LESSON_RUN
-        assert session.runs[0].label == "IBVS, L-hat current" and session.runs[0].result.iterations == 262
+        assert session.runs[0].label == VARIANTS["D"] and session.runs[0].result.iterations == 262  # D: its own run
         assert session.runs[1].label.startswith(VARIANTS["D"])
     finally:
         tab.close()

@@ -242,11 +242,6 @@ def _variant_words(scenario: Scenario, name: str) -> str:
     return f"variant {label}" if label.startswith(name) else f"variant {name} ({label})"
 
 
-def _lessons_own_variant(scenario: Scenario) -> str | None:
-    """The variant that changes nothing (scara-four-schemes' "D"), which the lesson's own run therefore is."""
-    return next((name for name, (_, changes) in scenario.lesson.variants.items() if not changes), None)
-
-
 def _load(args: argparse.Namespace) -> tuple[Scenario, str | None]:
     """The scenario a command runs: FILE (a file or a lesson's name), its --variant, then --set and --unset
     on top; and the variant it is in words, for the summary line (None for a scenario without variants).
@@ -271,7 +266,7 @@ def _load(args: argparse.Namespace) -> tuple[Scenario, str | None]:
     scenario = chosen.with_overrides(overrides) if overrides else chosen
     if variant is not None:
         return scenario, _variant_words(base, variant)
-    own = _lessons_own_variant(base)
+    own = base.lesson.own_variant
     return scenario, (f"{_variant_words(base, own)}, the lesson's own run" if own and not overrides else None)
 
 

@@ -297,6 +297,12 @@ class LessonConfig:
     #: keys of LESSON_CONTROL_KEYS, those of the Setup folder pointed to there
     controls: tuple[str, ...] = ()
 
+    @property
+    def own_variant(self) -> str | None:
+        """The variant that changes nothing (scara-four-schemes' "D"), which the lesson's own run therefore is;
+        None when every variant changes something."""
+        return next((name for name, (_, changes) in self.variants.items() if not changes), None)
+
 
 @dataclass(frozen=True)
 class PlanningConfig:

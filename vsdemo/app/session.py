@@ -691,9 +691,12 @@ class Session:
         self.client.flush()
 
     def _run_label(self, scenario: Scenario, setup: Setup, variant: str | None) -> str:
-        """The shown run's name: the variant's label (saying when the Setup folder changed it), or its law."""
+        """The shown run's name: the variant's label (saying when the Setup folder changed it), the label of the
+        variant that changes nothing for the lesson's own run (scara-four-schemes' D), or its law."""
         if variant is None:
-            return run_label(scenario)
+            variant = self.lesson_scenario.lesson.own_variant
+            if variant is None or setup != Setup.from_scenario(self.base):
+                return run_label(scenario)
         label = self.lesson_scenario.lesson.variants[variant][0]
         return label if setup == Setup.from_scenario(self.base) else f"{label} (Setup changed)"
 
