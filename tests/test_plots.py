@@ -280,3 +280,22 @@ def test_the_app_hides_the_rotation_plot_for_joint_commands_and_brings_it_back(p
     plots.show_runs([free], ["IBVS"])
     assert plots.rotation.visible and plots.velocity.title == "Camera translation v (m/s)"
     assert plots.rotation.title == "Camera rotation ω (rad/s)"
+
+
+def test_an_error_under_the_log_axis_is_drawn_on_its_bottom_line_and_the_title_says_so():
+    """trajectory-following's error leaves the bottom of the log axis at 6.8 s: "stays near zero" was an empty
+    plot (issue 23)."""
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+    from vsdemo.views import plots
+
+    result = vsdemo.simulate(load_lesson("trajectory-following"))
+    plot = plots.error_plot([result], ["run"])
+    low = plot.ticks.low
+    assert (result.error_norm < low).any()  # the run does go under the axis
+    curve = plot.curves[0]
+    assert np.all(curve[np.isfinite(curve)] >= low)
+    under = result.error_norm < low
+    np.testing.assert_array_equal(curve[under], low)
+    np.testing.assert_array_equal(curve[~under], result.error_norm[~under])
+    assert plot.title.endswith("on the bottom line")

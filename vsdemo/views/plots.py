@@ -258,8 +258,25 @@ def error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves:  # type:
         curves = tuple(_relative(np.asarray(r.error_norm, dtype=float)) for r in runs)
         title = "||e(t)|| / ||e(0)|| (log scale): the runs regulate different features"
         axis = "||e||/||e₀|| (unitless)"
-    return PlotCurves(title, axis, log_ticks(np.concatenate(curves)), curves, names,
-                      tuple(range(len(runs))), (0,) * len(runs))
+    ticks = log_ticks(np.concatenate(curves))
+    curves, floored = on_the_floor(curves, ticks.low)
+    if floored:
+        title += f"; values under {_log_label(1, round(math.log10(ticks.low)), False)} on the bottom line"
+    return PlotCurves(title, axis, ticks, curves, names, tuple(range(len(runs))), (0,) * len(runs))
+
+
+def on_the_floor(curves: Sequence[Array], low: float) -> tuple[tuple[Array, ...], bool]:
+    """The curves of a log plot with every value under its axis' bottom ``low`` (and every zero) drawn on the
+    bottom line, where it stays visible (an error that has reached 1e-13 left the plot empty: issue 23); and
+    whether any was. Non-finite values stay as they are (the curve has a gap there)."""
+    out, floored = [], False
+    for curve in curves:
+        c = np.array(curve, dtype=float)
+        under = np.isfinite(c) & (c < low)
+        floored = floored or bool(under.any())
+        c[under] = low
+        out.append(c)
+    return tuple(out), floored
 
 
 def ghost_error(plot: PlotCurves, results: Sequence, ghost) -> Array | None:  # type: ignore[no-untyped-def,type-arg]
@@ -277,7 +294,8 @@ def ghost_error(plot: PlotCurves, results: Sequence, ghost) -> Array | None:  # 
     if ghost is None or not same_features([*results, ghost]):
         return None
     norms = np.asarray(ghost.error_norm, dtype=float)
-    return _relative(norms) if plot.axis_label.startswith("||e||/") else norms
+    curve = _relative(norms) if plot.axis_label.startswith("||e||/") else norms
+    return on_the_floor([curve], plot.ticks.low)[0][0]  # as the runs' curves: under the axis, on its bottom line
 
 
 def _relative(norms: Array) -> Array:
