@@ -299,3 +299,25 @@ def test_an_error_under_the_log_axis_is_drawn_on_its_bottom_line_and_the_title_s
     np.testing.assert_array_equal(curve[under], low)
     np.testing.assert_array_equal(curve[~under], result.error_norm[~under])
     assert plot.title.endswith("on the bottom line")
+
+
+def test_a_diverging_compared_run_does_not_flatten_the_others_velocity_plot():
+    """A run that diverged at hundreds of m/s flattened the others' curves (issue 23): the axis is ranged on
+    the others, the runaway drawn at its edge and named in the title; a run ten times faster is not clipped."""
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+    from vsdemo.views import plots
+
+    lesson = load_lesson("ibvs-four-points")
+    calm = vsdemo.simulate(lesson)
+    runaway = vsdemo.simulate(load_lesson("rotation-180"))  # retreats to 1000 m/s
+    v, _ = plots.twist_plots([calm, runaway], ["four points", "half turn"])
+    calm_peak = np.abs(calm.command[:, :3]).max()
+    assert v.ticks.high - v.ticks.low < 10 * calm_peak  # the calm run's scale
+    assert "② off the scale (up to 1.04e+03 m/s), drawn at its edge" in v.title
+    for curve, member in zip(v.curves, v.runs):
+        assert np.all((curve >= v.ticks.low) & (curve <= v.ticks.high)) or member == 0
+    fast = vsdemo.simulate(lesson.with_overrides({"control.gain": 4.9}))
+    v, _ = plots.twist_plots([calm, fast], ["λ = 0.5", "λ = 4.9"])
+    assert "off the scale" not in v.title
+    assert max(v.ticks.high, -v.ticks.low) >= np.abs(fast.command[:, :3]).max()  # the faster run fits whole

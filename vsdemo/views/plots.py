@@ -329,11 +329,44 @@ def twist_plots(results: Sequence, labels: Sequence[str]) -> tuple[PlotCurves, P
                 names.append(f"{name} {run_mark(r)}" if comparing else name)
                 members.append(r)
                 components.append(c)
-        values = np.concatenate(curves) if curves else np.zeros(0)
-        out.append(PlotCurves(f"{mover} {what} ({unit}){key}", f"{what.split()[-1]} ({unit})",
-                              linear_ticks(values, floor), tuple(curves), tuple(names), tuple(members),
-                              tuple(components)))
+        title = f"{mover} {what} ({unit}){key}"
+        ticks, curves, off = scaled_to_the_others(curves, members, floor)
+        if off:
+            title += "; " + ", ".join(f"{run_mark(r)} off the scale (up to {peak:.3g} {unit})" for r, peak in off) \
+                + ", drawn at its edge"
+        out.append(PlotCurves(title, f"{what.split()[-1]} ({unit})", ticks, tuple(curves), tuple(names),
+                              tuple(members), tuple(components)))
     return out[0], out[1]
+
+
+#: a compared run whose largest value is this many times the others' is plotted at the edge of their scale (a
+#: run that diverged: a gain ten times larger gives velocities ten times larger, which the plot must show)
+OFF_SCALE_RATIO = 100.0
+
+
+def scaled_to_the_others(curves: Sequence[Array], members: Sequence[int], floor: float
+                         ) -> tuple[AxisTicks, list[Array], list[tuple[int, float]]]:
+    """The axis of a plot of several runs' curves (``members``: each curve's run), ranged on the runs that are
+    not ``OFF_SCALE_RATIO`` times larger than all the others, when the others show something (a compared run
+    that diverged at -200 m/s flattened the others' curves: issue 23); the curves of a run off that scale
+    clipped to its edges. Returns
+    the ticks, the curves, and (run, its largest magnitude) of each run off the scale."""
+    runs = sorted(set(members))
+    peaks = {}
+    for r in runs:
+        values = np.concatenate([np.abs(np.asarray(c, dtype=float)) for c, m in zip(curves, members) if m == r])
+        values = values[np.isfinite(values)]
+        peaks[r] = float(values.max()) if values.size else 0.0
+    def others(r: int) -> float:
+        return max(p for q, p in peaks.items() if q != r)
+
+    # only the others' curves that show something (above the floor) are worth the rescale
+    off = [r for r in runs if len(runs) > 1 and others(r) >= floor and peaks[r] > OFF_SCALE_RATIO * others(r)]
+    kept = [np.asarray(c, dtype=float) for c, m in zip(curves, members) if m not in off]
+    ticks = linear_ticks(np.concatenate(kept) if kept else np.zeros(0), floor)
+    clipped = [np.clip(np.asarray(c, dtype=float), ticks.low, ticks.high) if m in off else c
+               for c, m in zip(curves, members)]
+    return ticks, clipped, [(r, peaks[r]) for r in off]
 
 
 def feature_error_plot(results: Sequence, labels: Sequence[str]) -> PlotCurves:  # type: ignore[type-arg]
