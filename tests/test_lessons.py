@@ -116,3 +116,13 @@ def test_local_minimum_search_finds_the_lesson_case():
     assert report["local_minima"], "the documented search finds local minima around this goal"
     for found in report["local_minima"]:
         assert found["current"]["final_error_norm"] == pytest.approx(0.0517, abs=1e-3)
+
+
+def test_arm_joint_limits_text_two_points_start_outside_the_image_and_come_in():
+    """The status opened with "2 of 4 points outside the image", which the text did not say (issue 23)."""
+    text = load_lesson("arm-joint-limits").lesson.text
+    assert "Two of\nthe four points start outside the image" in text
+    result = run("arm-joint-limits")
+    assert result.in_view[0] == 2 and result.in_view[-1] == 4
+    stopped = run("arm-joint-limits", {"control.stop_out_of_view": True})
+    assert (stopped.stop_reason, stopped.iterations) == ("out_of_view", 0)
