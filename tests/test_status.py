@@ -230,3 +230,29 @@ def test_a_normal_approach_and_an_intended_advance_are_no_warning(name):
     result = vsdemo.simulate(load_lesson(name))
     for k in range(0, result.iterations + 1, 5):
         assert not any("advancing" in w or "into the camera" in w for w in describe(result, k).warnings), k
+
+
+def test_a_robot_run_says_what_its_joints_leave_free_not_what_l_alone_leaves():
+    """The pan-tilt head's status said "virtual link of class 4: translation along the line of sight, 3
+    rotations" though the head cannot translate and L J (2 x 2) is invertible; the SCARA said "class 2"
+    (issues 23, 24). The words come from the kernel of L(s*) J in joint space."""
+    from vsdemo.features.virtual_links import goal_virtual_link
+    from vsdemo.lessons import load_lesson
+    from vsdemo.sim.build import build
+    from vsdemo.status import joint_freedom_words, summary
+
+    for name in ("pan-tilt", "scara-four-schemes"):
+        result = vsdemo.simulate(load_lesson(name))
+        assert goal_virtual_link(result.scenario).dimension > 0  # L alone leaves motions free ...
+        assert joint_freedom_words(result) is None  # ... which these joints cannot make
+        assert "virtual link" not in summary(result).text and "class" not in summary(result).text
+    panda = vsdemo.simulate(load_lesson("arm-joint-limits"))
+    words = joint_freedom_words(panda)
+    assert words == ("the 7 joints leave 1 motion free (the kernel of L(s*) J at the final joints): the arm's "
+                     "self-motion, which the camera does not see")
+    parts = build(panda.scenario)  # an independent check: the null vector of W moves no camera
+    L = parts.task.interaction(parts.reference.at(0.0)[0], parts.params_star)
+    J = parts.platform.joint_jacobian(panda.joints[-1])
+    k = np.linalg.svd(L @ J)[2][-1]
+    assert np.linalg.norm(L @ J @ k) < 1e-9 and np.linalg.norm(J @ k) < 1e-9
+    assert words in summary(panda).text

@@ -421,10 +421,43 @@ def virtual_link_words(result: Result) -> str | None:
         from .scenario import ScenarioError
 
         try:
-            link = goal_virtual_link(result.scenario)
-        except (ValueError, ScenarioError, np.linalg.LinAlgError):
-            link = None
-        if link is not None and link.dimension > 0:
-            words = link.summary
+            words = joint_freedom_words(result) if result.joints is not None else None
+            if result.joints is None:
+                link = goal_virtual_link(result.scenario)
+                words = link.summary if link.dimension > 0 else None
+        except (ValueError, ScenarioError, np.linalg.LinAlgError, AttributeError):
+            words = None
     object.__setattr__(result, "_virtual_link", words)
     return words
+
+
+def joint_freedom_words(result: Result) -> str | None:
+    """What a robot's joints leave free at the end of the run: the kernel of W = L(s*) J(q) in joint space
+    (J: the camera twist per joint velocity at the final joints), in words; None when W has full column rank
+    (nothing is free: a pan-tilt head's 2 x 2 W on one point). The kernel of L(s*) alone (the camera's
+    virtual link) names motions a head that cannot translate cannot make (issue 24). A kernel direction the
+    camera does not see (J k = 0) is the arm's self-motion; the others move the camera along the virtual
+    link, within what the joints can do."""
+    from .features.virtual_links import RTOL
+    from .sim.build import build
+
+    parts = build(result.scenario)
+    s_star = parts.reference.at(0.0)[0]
+    L = parts.task.interaction(s_star, parts.params_star)
+    J = parts.platform.joint_jacobian(np.asarray(result.joints[-1], dtype=float))
+    _, S, Vt = np.linalg.svd(L @ J)
+    rank = int((S > RTOL * S[0]).sum()) if S.size and S[0] > 0 else 0
+    K = Vt[rank:].T  # (dof, dof - rank): the joint velocities W sends to zero
+    if K.shape[1] == 0:
+        return None
+    seen = int(np.linalg.matrix_rank(J @ K, tol=RTOL * max(1.0, float(np.linalg.norm(J)))))
+    n, dof = K.shape[1], J.shape[1]
+    head = (f"the {dof} joints leave {n} motion{'s' if n != 1 else ''} free (the kernel of L(s*) J at the "
+            f"final joints): ")
+    if not seen:
+        return head + ("the arm's self-motion, which the camera does not see" if n == 1 else
+                       "the arm's self-motions, which the camera does not see")
+    if seen == n:
+        return head + ("it moves" if n == 1 else "they move") + " the camera without changing s*"
+    return head + (f"{n - seen} the arm's self-motion (the camera does not see it), {seen} moving the camera "
+                   "without changing s*")

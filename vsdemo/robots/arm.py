@@ -109,7 +109,11 @@ class _Arm(PlatformBase):
         return (fixed, on_flange) if self.eye_to_hand else (on_flange, fixed)
 
     def jacobian(self, state) -> Array:  # type: ignore[no-untyped-def]
-        q = self.positions(state)
+        return self.joint_jacobian(self.positions(state))
+
+    def joint_jacobian(self, q: Array) -> Array:
+        """J(q) (6, dof): the camera twist relative to the target (camera frame) per joint velocity."""
+        q = np.asarray(q, dtype=float)
         key = q.tobytes()
         if self._jacobian_at is not None and self._jacobian_at[0] == key:
             return self._jacobian_at[1]

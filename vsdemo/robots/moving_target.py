@@ -111,6 +111,10 @@ class MovingTarget(PlatformBase):
     def camera_pose(self, state: MovingState) -> Array:
         return self.platform.camera_pose(state.inner) @ self._moved(state.t)
 
+    def joint_jacobian(self, q: Array) -> Array:
+        """The carried platform's J(q) (a robot's; AttributeError for a free camera)."""
+        return self.platform.joint_jacobian(q)
+
     def jacobian(self, state: MovingState) -> Array | None:
         return self.platform.jacobian(state.inner)
 
