@@ -320,3 +320,15 @@ def test_a_result_names_the_unit_of_each_error_component_and_its_json_too(lesson
     result = vsdemo.simulate(load_lesson(lesson).with_overrides({"control.max_iterations": 400}))
     assert result.error_units == units and len(units) == result.error.shape[1]
     assert result.to_dict(trajectory=False)["error_units"] == list(units)
+
+
+def test_a_result_prints_as_one_line_of_its_outcome():
+    """A notebook prints a Result: the dataclass's repr printed every array (28,028 characters, issue 25)."""
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+
+    result = vsdemo.simulate(load_lesson("ibvs-four-points"))
+    text = repr(result)
+    assert "\n" not in text and len(text) < 200
+    assert text == (f"<Result 'IBVS with four points': converged after {result.iterations} iterations "
+                    f"(t = {result.iterations * result.dt:.2f} s), ||e|| = {result.final_error_norm:.3g}>")

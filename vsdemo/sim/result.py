@@ -86,6 +86,11 @@ class Result:
     #: what the task's features call themselves (``Task.name``), or None: named by ``scenario.features``
     feature_name: str | None = None
 
+    def __repr__(self) -> str:
+        """One line (a notebook prints it; the dataclass's own repr printed every array, 28,028 characters)."""
+        return (f"<Result {self.title!r}: {self.stop_reason} after {self.iterations} iterations "
+                f"(t = {self.iterations * self.dt:.2f} s), ||e|| = {self.final_error_norm:.3g}>")
+
     def __post_init__(self) -> None:
         if not self.error_units:
             self.error_units = ("",) * len(self.feature_labels)
