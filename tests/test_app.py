@@ -21,7 +21,10 @@ from viser import _messages
 
 from vsdemo.app import App
 from vsdemo.app.load import LoadTab
+from vsdemo.app.frames import PICTURES, RUNS
+from vsdemo.app.run import Run
 from vsdemo.app.server import PortBusy, serve
+from vsdemo.app.session import Session
 from vsdemo.lessons import find_lesson, load_lesson
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -423,23 +426,33 @@ def test_a_closed_tab_releases_its_session(app):
     assert app.player.alive  # the server's player goes on for the other tabs
 
 
-def test_memory_is_returned_when_tabs_close(app):
-    def rss_mb() -> float:
-        with open("/proc/self/statm") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+def test_what_closed_tabs_held_is_freed(app):
+    """Closed tabs leave nothing behind: their sessions, their runs and the runs' pictures are freed.
 
-    peaks, after = [], []
-    for _ in range(3):
-        tabs = [LoadTab(app.port) for _ in range(8)]
-        play_tabs(app, tabs, 1.0)
-        peaks.append(rss_mb())
+    This counts the objects, not the process's memory: how much of the freed memory glibc gives back depends
+    on its arenas and on every test that ran before in this worker. The server's memory over cycles of 30
+    tabs is the soak's (``vsdemo bench --soak``, tests/test_soak.py), measured on a ``vsdemo serve`` process.
+    """
+    def alive(kind: type) -> int:
+        gc.collect()
+        return sum(isinstance(thing, kind) for thing in gc.get_objects())
+
+    # what other tests of this worker left may be freed meanwhile: the counts return to at most where they were
+    before = {kind: alive(kind) for kind in (Session, Run)}
+    runs_before = len(RUNS)
+    for _ in range(2):
+        tabs = [LoadTab(app.port) for _ in range(4)]
+        play_tabs(app, tabs, 0.5)
+        held = [run for session in app.sessions.values() for run in session.runs]
+        assert held and all(PICTURES.run_bytes(run.id) > 0 for run in held[:1])  # the tabs drew pictures
+        ids = [run.id for run in held]
+        del held
         for tab in tabs:
             tab.close()
         wait_for(lambda: not app.sessions, timeout=20, what="the sessions to be released")
-        time.sleep(0.3)
-        after.append(rss_mb())
-    # a cycle leaves nothing behind: the third ends where the first did (within the allocator's slack)
-    assert after[2] - after[0] < 25, (peaks, after)
+        wait_for(lambda: alive(Session) <= before[Session], timeout=30, what="the sessions to be freed")
+        assert alive(Run) <= before[Run] and len(RUNS) <= runs_before
+        assert all(PICTURES.run_bytes(run_id) == 0 for run_id in ids)
 
 
 def test_an_error_while_playing_is_shown_in_the_tab_and_the_tab_recovers(app, monkeypatch, caplog):
