@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import html
 import math
 import os
 import signal
@@ -317,8 +318,14 @@ def test_compare_runs_a_second_law_from_the_same_start(app):
         assert len(session.scene.predicted_paths) == len(session.scene.cameras) == 2
         assert session.panel.timeline.max == session.runs[1].result.iterations  # the longer run
         assert "PBVS: start" in session.panel.status.content
+        # the Figures folder: a column per run, each run's own figures (the core's readout of its result)
+        table = session.panel.figures.content
+        assert table.count("<th ") == 2 and ">IBVS, L-hat current</th>" in table and ">PBVS</th>" in table
+        pbvs_iterations = f"<td style=\"text-align:right;white-space:nowrap\">{session.runs[1].result.iterations} iterations"
+        assert pbvs_iterations in table
         session.panel.compare_with.value = "L-hat: desired L(s*)"
         assert session.runs[1].result.stop_reason == "behind_camera"
+        assert f">{html.escape(session.runs[1].label)}</th>" in session.panel.figures.content  # it follows the runs
         session.panel.compare.value = False
         assert len(session.runs) == 1 and len(session.scene.cameras) == 1
     finally:

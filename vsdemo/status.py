@@ -24,6 +24,7 @@ import numpy as np
 
 from .robots.registry import rig_setup
 from .sim import Result
+from .sim.figures import steady_window
 
 #: cond(L-hat) above this is called near-singular (point IBVS at 1 m sits near 100)
 NEAR_SINGULAR_CONDITION = 1e3
@@ -162,11 +163,6 @@ def _tracking_error(result: Result) -> bool:
 def _following(result: Result) -> str:
     """What a run with a tracking error does, in words."""
     return "tracking the moving target" if result.tracking else "following the planned reference s*(t)"
-
-
-def steady_window(result: Result) -> int:
-    """The last iterations a tracking run's steady error is averaged over: the last tenth, at least 10."""
-    return int(min(result.iterations + 1, max(10, (result.iterations + 1) // 10)))
 
 
 def fixed_camera(result: Result) -> bool:

@@ -49,6 +49,7 @@ from ..robots.registry import platform_kind, rig_setup
 from ..scenario import Scenario, ScenarioError, load_scenario, scaled_stereo_error
 from ..scenario_keys import app_shows, spec
 from ..stereo import LAWS as STEREO_STUDY_LAWS
+from ..sim.figures import Figure
 from ..status import Status
 from . import palette
 from .tab_state import (Event, Pause, Play, Refused, Rewind, Seek, SetSpeed, SettingChanged, Settings, SetVirtualLink,
@@ -272,6 +273,37 @@ def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | N
             'padding:6px 8px;margin:0 12px;border:1px solid #ddd;border-radius:6px;background:#fafafa">' + "".join(rows) + "</div>")
 
 
+#: the readout's groups, in the order the table shows them
+FIGURE_GROUPS = {"outcome": "Outcome", "pose": "Camera pose", "paths": "Paths", "tracking": "Tracking",
+                 "robot": "Robot", "planning": "Planned path"}
+
+
+def figures_html(runs: list[tuple[str, tuple[Figure, ...]]]) -> str:
+    """The Figures table: a row per figure (by group), a column per run in its colour; a run without a figure
+    shows a dash. ``runs`` is (label, its readout) per run shown."""
+    if not runs:
+        return ""
+    names: dict[str, tuple[str, str]] = {}  # name -> (group, unit), in the order of the first run that has it
+    for _, figures in runs:
+        for figure in figures:
+            names.setdefault(figure.name, (figure.group, figure.unit))
+    values = [{figure.name: figure.text for figure in figures} for _, figures in runs]
+    head = "".join(f'<th style="text-align:right;color:{palette.css(palette.run_color(r))}">'
+                   f"{html.escape(label)}</th>" for r, (label, _) in enumerate(runs))
+    rows = []
+    for group, title in FIGURE_GROUPS.items():
+        in_group = [name for name, (g, _) in names.items() if g == group]
+        if not in_group:
+            continue
+        rows.append(f'<tr><td colspan="{len(runs) + 1}" style="font-weight:600;padding-top:4px">{title}</td></tr>')
+        for name in in_group:
+            cells = "".join(f'<td style="text-align:right;white-space:nowrap">{html.escape(v.get(name, "–"))}</td>'
+                            for v in values)
+            rows.append(f'<tr><td>{html.escape(name)}</td>{cells}</tr>')
+    return ('<table id="vs-figures" style="font-size:0.9em;border-collapse:collapse;margin:0 12px;width:calc(100% - 24px)">'
+            f'<tr><th></th>{head}</tr>' + "".join(rows) + "</table>")
+
+
 def error_message(error: ScenarioError) -> str:
     """A ScenarioError as the panel shows it: the key and what is wrong, without the scenario file's path
     (the lesson is on screen); any other absolute path in the message is cut to its file name."""
@@ -308,6 +340,9 @@ class Panel:
         self.lesson = gui.add_dropdown("Lesson", tuple(self.titles), initial_value=lesson_title,
                                        hint="Every lesson of the lessons/ folder, by title")
         self.status = gui.add_html(status_html([], "loading..."))
+        #: the runs' figures (``figures_html``): what the lesson's text quotes, side by side per run
+        with gui.add_folder("Figures of the run", expand_by_default=False):
+            self.figures = gui.add_html("")
 
         self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Step", "Reset"))
         # a float (as "Test motions N"): a fraction sent by a client is refused rather than cut by viser's cast

@@ -18,6 +18,7 @@ import time
 import weakref
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable
 
 import cv2
@@ -29,6 +30,7 @@ from ..scenario import Scenario, ScenarioError
 from ..views.robots import RobotDrawing, robot_drawing
 from ..sim import Result
 from ..sim import simulate as core_simulate
+from ..sim.figures import Figure, readout
 from ..status import Status, describe
 from ..targets import Target
 from . import palette
@@ -162,6 +164,11 @@ class Run:
         if status is None:
             status = self._statuses[f] = describe(self.result, f)
         return status
+
+    @cached_property
+    def figures(self) -> tuple[Figure, ...]:
+        """The run's readout: the figures lessons quote (``vsdemo.sim.figures.readout``), once per run."""
+        return readout(self.result)
 
     def frame(self, k: int) -> int:
         return int(min(k, self.result.iterations))

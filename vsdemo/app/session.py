@@ -79,7 +79,8 @@ from . import tab_state as ts
 from .frames import EncodedPicture
 from ..views.robots import robot_floor, robot_viewpoint
 from ..views.virtual_links import link_legend
-from .panel import SETUP_KEY, VARIANT_KEY, Panel, Setup, error_message, run_label, scenario_for, status_html, with_start
+from .panel import (SETUP_KEY, VARIANT_KEY, Panel, Setup, error_message, figures_html, run_label, scenario_for,
+                    status_html, with_start)
 from .robot_view import Robots
 from .run import Run, simulate
 from .player import CALM, Pace, Player
@@ -678,6 +679,7 @@ class Session:
             plan = first.planned
             self.plan_text.visible = plan is not None and bool(plan.readout)
             self.plan_text.content = plan.readout if plan is not None else ""
+            self.panel.figures.content = figures_html([(run.label, run.figures) for run in runs])
             self.plots.show_runs([run.result for run in runs], [run.label for run in runs],
                                  [run.robot for run in runs], [run.depth for run in runs],
                                  ghost=ghost.result if ghost is not None else None)

@@ -8,6 +8,7 @@ All are computed from a Result alone, in SI units; the lessons quote them and th
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -74,3 +75,167 @@ def peak_command(result: Result) -> Array:
     control)."""
     command = result.command
     return np.abs(command).max(axis=0) if len(command) else np.zeros(command.shape[1])
+
+
+def steady_window(result: Result) -> int:
+    """The last iterations a tracking run's steady error is averaged over: the last tenth, at least 10."""
+    return int(min(result.iterations + 1, max(10, (result.iterations + 1) // 10)))
+
+
+def below_from(result: Result, level: float) -> int | None:
+    """The first iteration from which ||e|| stays below ``level`` to the end of the run (None if it ends above)."""
+    above = np.flatnonzero(np.asarray(result.error_norm) >= level)
+    if len(above) == 0:
+        return 0
+    k = int(above[-1]) + 1
+    return k if k < len(result.error_norm) else None
+
+
+# ---------------------------------------------------------------------------------------------- the readout
+
+#: how many significant digits the readout shows (a lesson quotes at most as many)
+READOUT_DIGITS = 4
+#: SI value -> shown value, per shown unit
+_SHOWN = {"mm": 1e3, "%": 1e2}
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One line of a run's readout: what it is, its value in SI units (m, rad as degrees, s; a share as a
+    fraction) and the unit it is shown in ("mm", "m", "°", "s", "%", "N m", "" ...)."""
+
+    name: str
+    value: float
+    unit: str = ""
+    #: which group of the readout it belongs to ("outcome", "pose", "paths", "tracking", "robot", "planning")
+    group: str = "outcome"
+
+    @property
+    def shown(self) -> float:
+        """The value in the unit it is shown in."""
+        return self.value * _SHOWN.get(self.unit, 1.0)
+
+    @property
+    def text(self) -> str:
+        """The value as the page prints it, with its unit: ``READOUT_DIGITS`` significant digits."""
+        value = self.shown
+        if not math.isfinite(value):
+            return "undefined"
+        if self.unit == "s" and 0.01 <= abs(value) < 1e4:  # times in hundredths, as the status says them
+            number = f"{value:.2f}"
+        elif self.unit == "iterations" or (float(value).is_integer() and abs(value) < 1e6 and self.unit in ("", "steps")):
+            number = f"{int(value)}"
+        else:
+            number = f"{value:.{READOUT_DIGITS}g}"
+        return f"{number} {self.unit}".strip()
+
+
+def readout(result: Result) -> tuple[Figure, ...]:
+    """The figures a lesson quotes of a run, computed from the Result alone: the outcome (iterations, time,
+    final ||e||), the camera's pose from the goal at the start and at the end, its path (length, how far off
+    the straight segment, the image points' paths), the settling time, the tracking error of a run that
+    follows a moving target or a planned reference, and a robot's joints and peak commands."""
+    figures = [Figure("iterations", result.iterations, "iterations"),
+               Figure("time", result.time, "s"),
+               Figure("final ||e||", result.final_error_norm),
+               Figure("largest ||e||", float(np.max(result.error_norm)))]
+    if len(result.velocity):
+        speeds = np.linalg.norm(result.velocity, axis=1)
+        figures += [Figure("largest ||v|| (the camera twist's norm)", float(speeds.max())),
+                    Figure("||v|| largest at iteration", int(np.argmax(speeds)), "iterations")]
+    tolerance = result.scenario.control.tolerance
+    below = below_from(result, tolerance)
+    if below is not None:
+        figures += [Figure(f"||e|| below {tolerance:g} from iteration", below, "iterations"),
+                    Figure(f"||e|| below {tolerance:g} from t", below * result.dt, "s")]
+    condition = np.asarray(result.condition, dtype=float)
+    if np.isfinite(condition).any():
+        finite = condition[np.isfinite(condition)]
+        figures += [Figure("cond(L-hat) at the start", float(condition[0])),
+                    Figure("cond(L-hat) at the end", float(condition[-1])),
+                    Figure("cond(L-hat), smallest", float(finite.min())),
+                    Figure("cond(L-hat), largest", float(finite.max()))]
+    if result.estimate_error is not None and np.isfinite(result.estimate_error).any():
+        estimate = np.asarray(result.estimate_error, dtype=float)
+        figures += [Figure("L-hat error ||L-hat - L|| / ||L||, start", float(estimate[0])),
+                    Figure("L-hat error ||L-hat - L|| / ||L||, end", float(estimate[-1]))]
+    figures += _pose_figures(result) + _path_figures(result) + _tracking_figures(result)
+    figures += _robot_figures(result) + _planning_figures(result)
+    return tuple(figures)
+
+
+def _pose_figures(result: Result) -> list[Figure]:
+    if result.scenario.target.kind == "point":
+        translation, _ = result.final_pose_error
+        return [Figure("final distance of the point from its goal", translation, "mm", "pose")]
+    t_err, r_err = pose_errors(result)
+    out = [Figure("start: camera's distance from the goal", float(t_err[0]), "m", "pose"),
+           Figure("start: camera's rotation from the goal", float(r_err[0]), "°", "pose"),
+           Figure("end: camera's distance from the goal", float(t_err[-1]), "mm", "pose"),
+           Figure("end: camera's rotation from the goal", float(r_err[-1]), "°", "pose")]
+    settle = settling_time(result)
+    if math.isfinite(settle):
+        out.append(Figure("settles within 1 mm and 0.1° at", settle, "s", "pose"))
+    distance = np.linalg.norm(result.cMo[:, :3, 3], axis=1)
+    out += [Figure("nearest the target's origin", float(distance.min()), "m", "pose"),
+            Figure("farthest from the target's origin", float(distance.max()), "m", "pose")]
+    return out
+
+
+def _path_figures(result: Result) -> list[Figure]:
+    out = [Figure("camera path length", path_length(result), "m", "paths")]
+    segment = float(np.linalg.norm(result.camera_path[-1] - result.camera_path[0]))
+    if segment > 1e-9:
+        share = straight_line_deviation(result)
+        out += [Figure("camera path off the straight segment", share, "%", "paths"),
+                Figure("camera path, farthest from the straight segment", share * segment, "mm", "paths")]
+    if result.scenario.target.kind in ("points", "square") and result.n_points:
+        pixels = result.image_points
+        if np.isfinite(pixels).all():
+            points = result.scenario.task_points
+            out.append(Figure("image paths off straight lines" + (" (the task's points)" if points else ""),
+                              image_line_deviation(result, points), "%", "paths"))
+    return out
+
+
+def _tracking_figures(result: Result) -> list[Figure]:
+    if not (result.tracking or "planning" in result.sections):
+        return []
+    window = steady_window(result)
+    last = np.asarray(result.error_norm[-window:], dtype=float)
+    return [Figure(f"steady ||e|| (mean of the last {window} iterations)", float(np.mean(last)), "", "tracking"),
+            Figure(f"steady ||e|| (largest of the last {window} iterations)", float(np.max(last)), "", "tracking"),
+            Figure("||e|| after the first iteration, largest", float(np.max(result.error_norm[1:], initial=0.0)),
+                   "", "tracking")]
+
+
+def _robot_figures(result: Result) -> list[Figure]:
+    robot = result.sections.get("robot")
+    if not robot:
+        return []
+    out = []
+    kinds, names = robot["joint_kinds"], robot["joint_names"]
+    for name, kind, q in zip(names, kinds, robot["final_joints"]):
+        out.append(Figure(f"final {name}", math.degrees(q) if kind == "revolute" else q,
+                          "°" if kind == "revolute" else "m", "robot"))
+    torque = robot["control"] == "torque"
+    peaks = robot["peak_command"]
+    for name, kind, peak in zip(names, kinds, peaks):
+        unit = ("N m" if kind == "revolute" else "N") if torque else ("rad/s" if kind == "revolute" else "m/s")
+        out.append(Figure(f"peak {'torque' if torque else 'velocity'} of {name}", peak, unit, "robot"))
+    if torque:
+        revolute = [p for p, kind in zip(peaks, kinds) if kind == "revolute"]
+        if revolute:
+            out.append(Figure("peak torque (largest joint)", max(revolute), "N m", "robot"))
+    if robot.get("saturated_steps"):
+        out.append(Figure("steps with a saturated command", robot["saturated_steps"], "steps", "robot"))
+    return out
+
+
+def _planning_figures(result: Result) -> list[Figure]:
+    plan = result.sections.get("planning")
+    if not plan or "angle_deg" not in plan:
+        return []
+    return [Figure("planned rotation", plan["angle_deg"], "°", "planning"),
+            Figure("helix pitch (start distance = 1)", plan["pitch"], "", "planning"),
+            Figure("helix radius (start distance = 1)", plan["radius"], "", "planning")]

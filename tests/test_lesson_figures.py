@@ -1,0 +1,260 @@
+"""Every number a lesson's text or "What to observe" list quotes is on the lesson's page.
+
+A quoted number is a number with a unit (iterations, mm, cm, m, °, rad, %, s, ms, px, m/s, rad/s, N m) or a decimal
+number without one (a ||e||, a ratio); integers without a unit are counts and indices ("4 points", "class 4",
+"course 001") and are left out. Each is found in one of:
+
+- the **readout** ("Figures of the run", ``vsdemo.sim.figures.readout``) of the lesson's own run or of one of its
+  variants (the Variant box), at the precision quoted: "876 mm" is found in "875.9 mm";
+- the lesson's **settings**, the numbers of its scenario (which the Setup folder and the scenario file show):
+  "a 0.09 m square", "dt = 0.04 s";
+- ``NOT_YET_ON_SCREEN``: what the page does not show yet, lesson by lesson (issue 23's open work: figures of
+  runs the text describes but no variant makes, and figures the readout does not compute). The list can only
+  shrink: a listed number that the page shows fails the test, so that it leaves the list.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import Counter
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+import vsdemo
+from vsdemo.lessons import load_lesson
+from vsdemo.sim.figures import Figure, readout
+
+LESSONS = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "lessons").glob("*.toml"))
+
+#: a number, then perhaps its unit
+QUOTE = re.compile(r"(?<![\w.])([-+−]?\d+(?:\.\d+)?(?:e[-−]?\d+)?)\s*"
+                   r"(iterations|mm|cm|m/s|m|°|deg|%|ms|s|px|N m|rad/s|rad)?(?![\w/])")
+#: a quoted unit -> (the readout's unit it compares with, the factor from the quoted unit to that unit)
+UNITS = {"mm": ("m", 1e-3), "cm": ("m", 1e-2), "m": ("m", 1.0), "°": ("°", 1.0), "deg": ("°", 1.0),
+         "rad": ("°", 180 / math.pi), "%": ("%", 1.0), "s": ("s", 1.0), "ms": ("s", 1e-3), "px": ("px", 1.0),
+         "iterations": ("iterations", 1.0), "m/s": ("m/s", 1.0), "rad/s": ("rad/s", 1.0), "N m": ("N m", 1.0), "": ("", 1.0)}
+#: a readout's unit -> the unit quotes compare with, and the factor to it
+SHOWN = {"mm": ("m", 1e-3)}
+
+
+def quotes(text: str) -> list[tuple[str, str]]:
+    """The quoted numbers of a text, as (number, unit), in order."""
+    out = []
+    for match in QUOTE.finditer(text):
+        number, unit = match.group(1).replace("−", "-"), match.group(2) or ""
+        if unit or "." in number or "e" in number:
+            out.append((number, unit))
+    return out
+
+
+def decimals(number: str) -> int:
+    """The decimals of a written number, its exponent counted: "0.09" 2, "8e-7" 7, "9.617e-06" 9, "876" 0."""
+    mantissa, _, exponent = number.lower().partition("e")
+    return (len(mantissa.split(".")[1]) if "." in mantissa else 0) - int(exponent or 0)
+
+
+def agrees(number: str, unit: str, value: float, value_unit: str) -> bool:
+    """Does ``value`` (in ``value_unit``) read as the quoted ``number unit`` at the precision quoted?"""
+    quoted_unit, factor = UNITS[unit]
+    if unit and quoted_unit != value_unit:
+        return False
+    v, q = value / factor, float(number)
+    if not math.isfinite(v):
+        return False
+    if "e" in number.lower():  # 8e-7: the same order and leading digit
+        return q != 0 and abs(v - q) <= 0.5 * 10 ** math.floor(math.log10(abs(q)))
+    return round(v, decimals(number)) == q or round(-v, decimals(number)) == q
+
+
+def on_screen(figure: Figure, number: str, unit: str) -> bool:
+    """Does the figure show the quoted number: its value agrees at the precision quoted, and its text shows at
+    least that precision (a figure shown as "2.155" shows the quoted "2.16" of its value 2.1555)."""
+    if figure.text == "undefined":
+        return False
+    value_unit, factor = SHOWN.get(figure.unit, (figure.unit, 1.0))
+    if not agrees(number, unit, figure.shown * factor, value_unit):
+        return False
+    resolution = 10.0 ** -decimals(figure.text.split(" ")[0]) * factor
+    return resolution <= 10.0 ** -decimals(number) * UNITS[unit][1] * (1 + 1e-9)
+
+
+def settings_numbers(raw: dict, key: str = "") -> list[tuple[str, float]]:
+    """(key, value) of every number of a scenario's tables but [lesson]; angles in degrees as they are, and
+    radians also in degrees (a pose's "rpy" in rad)."""
+    out = []
+    for k, v in raw.items():
+        full = f"{key}.{k}" if key else str(k)
+        if full == "lesson":
+            continue
+        if isinstance(v, dict):
+            out += settings_numbers(v, full)
+        elif isinstance(v, (list, tuple)):
+            out += settings_numbers({str(i): x for i, x in enumerate(v)}, full)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out.append((full, float(v)))
+    return out
+
+
+@cache
+def lesson_runs(name: str) -> tuple:
+    scenario = load_lesson(name)
+    runs = [scenario] + [scenario.variant(v) for v, (_, changes) in scenario.lesson.variants.items() if changes]
+    return scenario, tuple(runs), tuple(vsdemo.simulate(s) for s in runs)
+
+
+def where_found(name: str, number: str, unit: str) -> str | None:
+    _, scenarios, results = lesson_runs(name)
+    for result in results:
+        for figure in readout(result):
+            if on_screen(figure, number, unit):
+                return f"readout: {figure.name} = {figure.text}"
+    for scenario in scenarios:
+        for key, value in settings_numbers(scenario.raw):
+            for value_unit in ("m", "°", "", "s", "px", "iterations"):
+                if (unit == "" or UNITS[unit][0] == value_unit) and agrees(number, unit, value, value_unit):
+                    return f"setting: {key} = {value:g}"
+            if unit in ("°", "deg") and agrees(number, unit, math.degrees(value), "°"):  # a pose's rpy in rad
+                return f"setting: {key} = {value:g} rad"
+    return None
+
+
+#: the quoted numbers the page does not show yet, per lesson, with why (issue 23)
+NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
+    # joint angles of the runs the text compares, at the limit hit
+    "arm-joint-limits": [('166.1', '°'), ('178', '°'), ('161.0', '°')],
+    # the learned estimate's test motions and its distance to L(s*)+
+    "broyden": [('1', 'cm'), ('2', '%')],
+    # the calibration's estimates and reprojection errors
+    "calibration": [('0.02', ''), ('14', 'mm'), ('0.42', ''), ('0.6', 'm'), ('20', '°'), ('45', '°'), ('0.3', 'px'), ('789.2', ''), ('776.8', ''), ('1.7', '%'), ('6.4', 'px'), ('801.7', ''), ('791.9', ''), ('0.24', '%'), ('1e-4', 'px'), ('0.42', 'px'), ('31', '%'), ('278', 'px'), ('0.2', '%'), ('1.9', 'px'), ('13', 'mm'), ('1.7', '%'), ('13', 'mm')],
+    # the ellipse's moments
+    "ellipse-circle": [('4.2e4', '')],
+    # the two-view figures (the two-view readout, per frame)
+    "epipolar-geometry": [('1e-17', ''), ('1e-13', '')],
+    # the stability bound the text derives
+    "eye-to-hand": [('90', '°')],
+    # a ratio the text derives
+    "gaze-tracking": [('1.4', '')],
+    # the paper's poses (RPY, rad) and figures, the depth estimate's history
+    "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('-1.2', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
+    # the two-view figures (the two-view readout, per frame)
+    "homography-decomposition": [('1e-13', ''), ('0.2805', ''), ('0.0893', ''), ('0.3618', ''), ('17.2', '°'), ('40', '°')],
+    # the homography's figures and the runs of other settings
+    "hybrid-homography": [('1e-9', ''), ('0.7', 'px'), ('130', 'px'), ('50', 'm'), ('900', 'iterations'), ('1.02', '')],
+    # the text's analytic prediction (e^(-lambda dt), the iterations it predicts)
+    "ibvs-four-points": [('0.98', ''), ('0.98', ''), ('418.4', '')],
+    # the image processing tab's measurements
+    "image-processing-chain": [('0.65', '%'), ('20885', 'px'), ('-27.51', '°'), ('0.001', '°')],
+    # the search and the sweeps (the Basin tab's map)
+    "local-minimum": [('15', '°'), ('1.5', 'm'), ('70', '°'), ('80', '°'), ('98.8', '%'), ('80', '°'), ('-16', '°'), ('164', '°'), ('87.3', '%'), ('24', '°'), ('76', '°'), ('76.7', '%')],
+    # the omnidirectional camera's field of view
+    "omnidirectional-camera": [('66', '°'), ('81', '°'), ('47', '°')],
+    # the pan-tilt head's figures
+    "pan-tilt": [('4.7', '%'), ('254.4', '')],
+    # the sweep's range and share (the Basin tab's map)
+    "pbvs-vs-ibvs": [('-90', '°'), ('90', '°'), ('-45', '°'), ('35', '°'), ('46', '%')],
+    # the twists and the distance of the runs the text compares
+    "polar-points": [('1.56', 'rad/s'), ('9.2', 'm/s'), ('11.8', 'rad/s'), ('179.99', '°'), ('1.40', 'm'), ('4.9', 'm/s')],
+    # the sweep's ranges and shares (the Basin tab's map)
+    "rotation-180": [('177', '°'), ('178', '°'), ('143', '°'), ('90', '°'), ('60', '°'), ('120', '°'), ('95.1', '%'), ('178', '°'), ('37.7', '%'), ('142', '°')],
+    # a twist the text derives
+    "rotation-180-lines": [('1.57', 'rad/s')],
+    # the notes' feature values, the loop's periods, the other schemes' image paths
+    "scara-four-schemes": [('-0.1667', ''), ('0.1667', ''), ('-0.0833', ''), ('0.0223', ''), ('1', 'ms'), ('1', 'ms'), ('0.002', '°'), ('1', 'mm'), ('32', '%'), ('30', '%'), ('60', '%'), ('30', '%'), ('1.1', '%')],
+    # the stereo study's figures per law
+    "stereo-seven-laws": [('5', 'rad/s'), ('3', '%'), ('5.2', ''), ('7.2', ''), ('0.062', 'rad/s'), ('73', '°'), ('2e-6', ''), ('2e-6', ''), ('2e-7', ''), ('3e-5', ''), ('1e-4', ''), ('2e-3', ''), ('0.126', 'rad/s'), ('0.005', ''), ('15.7', 'rad/s'), ('66', 'm')],
+    # the analytic rate de/dt and the noise study's statistics
+    "tracking-moving-target": [('0.0667', ''), ('0.0667', ''), ('0.0043', ''), ('5.1', ''), ('0.0067', ''), ('0.0019', '')],
+    # the planned trajectory's figures
+    "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.050', 'm/s'), ('0.30', 'm'), ('6', 's'), ('0.05', 'm/s')],
+    # the triangulation's errors (the two-view readout, per frame)
+    "triangulation": [('1e-15', 'm'), ('2.6', 'mm'), ('8.8', 'mm'), ('3.7', 'mm'), ('72', 'mm'), ('11.7', 'mm'), ('1.2', 'mm'), ('0.7', 'm')],
+}
+
+
+@pytest.mark.parametrize("name", LESSONS)
+def test_every_number_the_lesson_quotes_is_on_its_page(name):
+    scenario = load_lesson(name)
+    text = scenario.lesson.text + "\n" + "\n".join(scenario.lesson.observe)
+    listed = Counter(NOT_YET_ON_SCREEN.get(name, []))
+    missing, stale = [], []
+    for number, unit in quotes(text):
+        found = where_found(name, number, unit)
+        if found is None and listed[(number, unit)] == 0:
+            missing.append(f"{number} {unit}".strip())
+        elif found is not None and (number, unit) in listed:
+            stale.append(f"{number} {unit}: {found}")
+    assert not missing, f"{name}: quoted but not on the page: {missing}"
+    assert not stale, f"{name}: on the page now, take these out of NOT_YET_ON_SCREEN: {stale}"
+
+
+def test_the_quote_reader_reads_numbers_units_and_leaves_counts_out():
+    text = ("after 25 s it is still 876 mm and 56.4° from the goal with ‖e‖ = 0.0041; the 4 points of course "
+            "001 converge after 419\niterations; 8e-7 m at the end, −1.5 m, 5 cm/s, 12 %")
+    assert quotes(text) == [("25", "s"), ("876", "mm"), ("56.4", "°"), ("0.0041", ""), ("419", "iterations"),
+                            ("8e-7", "m"), ("-1.5", "m"), ("12", "%")]
+    assert agrees("876", "mm", 0.8759, "m") and not agrees("876", "mm", 0.8749, "m")
+    assert agrees("0.09", "mm", 0.09241e-3, "m") and not agrees("0.09", "m", 0.09241e-3, "m")
+    assert agrees("100.2", "°", 100.18, "°") and agrees("1.57", "rad", 90.0, "°") and not agrees("56.4", "mm", 56.4, "°")
+    assert agrees("8e-7", "m", 7.6e-7, "m") and not agrees("8e-7", "m", 8e-6, "m")
+    assert decimals("0.09") == 2 and decimals("8e-7") == 7 and decimals("9.617e-06") == 9 and decimals("876") == 0
+    assert on_screen(Figure("f", 2.15546, ""), "2.16", "") and not on_screen(Figure("f", 2.15546, ""), "2.1555", "")
+    assert on_screen(Figure("f", 0.8759, "mm"), "876", "mm") and on_screen(Figure("f", 0.8759, "mm"), "0.876", "m")
+
+
+def test_the_issues_examples_are_in_the_readout():
+    """What the teacher's walk found missing: the helix's plain IBVS 876 mm and 56.4°, the planned run's 0.09 mm,
+    the arm's 8.0°, the virtual link's 4.9° tilt, the SCARA table's path lengths, straightness and torques."""
+    for name, number, unit in [("helical-path-planning", "876", "mm"), ("helical-path-planning", "56.4", "°"),
+                               ("helical-path-planning", "0.09", "mm"), ("arm-joint-limits", "8.0", "°"),
+                               ("virtual-links", "4.9", "°"), ("scara-four-schemes", "0.419", "m"),
+                               ("scara-four-schemes", "71.5", "%"), ("scara-four-schemes", "5.9", "%"),
+                               ("scara-four-schemes", "135", "N m"), ("scara-four-schemes", "10.16", "s")]:
+        found = where_found(name, number, unit)
+        assert found is not None and found.startswith("readout"), (name, number, unit, found)
+
+
+def test_the_readout_says_what_the_result_says():
+    """The readout's figures against the Result's own numbers, computed here without vsdemo.sim.figures."""
+    result = vsdemo.simulate(load_lesson("ibvs-four-points"))
+    figures = {f.name: f for f in readout(result)}
+    assert figures["iterations"].text == "419 iterations" and figures["time"].text == "16.76 s"
+    translation, rotation = result.final_pose_error
+    assert figures["end: camera's distance from the goal"].value == pytest.approx(translation)
+    assert figures["end: camera's distance from the goal"].unit == "mm"
+    assert figures["end: camera's rotation from the goal"].value == pytest.approx(rotation)
+    path = result.camera_path
+    length = sum(math.dist(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert figures["camera path length"].value == pytest.approx(length)
+    goal_origin = [0.0, 0.0, -0.75]  # the goal camera 0.75 m in front of the square, in the target's frame
+    assert figures["start: camera's distance from the goal"].value == pytest.approx(math.dist(path[0], goal_origin))
+    speeds = [math.hypot(*v) for v in result.velocity]
+    assert figures["largest ||v|| (the camera twist's norm)"].value == pytest.approx(max(speeds))
+    assert figures["cond(L-hat) at the start"].value == pytest.approx(float(result.condition[0]))
+    tolerance = result.scenario.control.tolerance
+    assert figures[f"||e|| below {tolerance:g} from iteration"].value == result.iterations  # it stops on the first
+    assert not any(f.group in ("tracking", "robot", "planning") for f in figures.values())
+
+
+def test_the_readout_of_a_robot_and_of_a_tracking_run():
+    scara = vsdemo.simulate(load_lesson("scara-four-schemes").variant("C"))
+    figures = {f.name: f for f in readout(scara)}
+    torques = abs(scara.command).max(axis=0)
+    assert figures["peak torque of joint2"].value == pytest.approx(torques[1]) and figures["peak torque of joint2"].unit == "N m"
+    assert figures["peak torque of joint3"].unit == "N"  # the prismatic joint
+    assert figures["peak torque (largest joint)"].value == pytest.approx(max(torques[[0, 1, 3]]))
+    assert figures["final joint3"].unit == "m" and figures["final joint1"].unit == "°"
+    tracking = vsdemo.simulate(load_lesson("tracking-moving-target"))
+    steady = {f.name: f for f in readout(tracking) if f.group == "tracking"}
+    window = len(tracking.error_norm) // 10
+    mean = steady[f"steady ||e|| (mean of the last {window} iterations)"]
+    assert mean.value == pytest.approx(float(tracking.error_norm[-window:].mean())) and mean.text == "0.1333"
+
+
+def test_figure_texts_keep_the_digits_a_lesson_quotes():
+    assert Figure("t", 10.2, "s").text == "10.20 s" and Figure("k", 419, "iterations").text == "419 iterations"
+    assert Figure("d", 0.0912, "mm").text == "91.2 mm" and Figure("d", 0.8759, "m").text == "0.8759 m"
+    assert Figure("r", 0.3222, "%").text == "32.22 %" and Figure("e", 9.617e-6).text == "9.617e-06"
+    assert Figure("x", math.nan, "m").text == "undefined"
