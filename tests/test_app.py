@@ -267,11 +267,12 @@ def test_the_3d_view_frames_the_run_from_each_viewpoint_and_follows_the_camera(a
     try:
         session.open_lesson_by_title(ROTATION_TITLE)  # a diverging run: the view still frames the lesson
         run = session.runs[0]
-        position, look_at, _ = views.run_viewpoint(run.scenario, "whole", run.path)
+        lens = session._lens()  # the tab's 3D view, as its client said (a narrow one frames from farther)
+        position, look_at, _ = views.run_viewpoint(run.scenario, "whole", run.path, lens=lens)
         np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
         np.testing.assert_allclose(session.client.camera.look_at, look_at, atol=1e-9)
         session.view.viewpoint.value = views.VIEWPOINTS["above"]
-        position, look_at, up = views.run_viewpoint(run.scenario, "above", run.path)
+        position, look_at, up = views.run_viewpoint(run.scenario, "above", run.path, lens=lens)
         np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
         session.client.camera.position = (5.0, 5.0, 5.0)  # the student orbits away
         session.frame_view(session.view.preset)  # "Reset view"
@@ -328,6 +329,31 @@ def test_compare_runs_a_second_law_from_the_same_start(app):
         assert f">{html.escape(session.runs[1].label)}</th>" in session.panel.figures.content  # it follows the runs
         session.panel.compare.value = False
         assert len(session.runs) == 1 and len(session.scene.cameras) == 1
+    finally:
+        tab.close()
+
+
+def test_a_3d_view_that_changes_shape_is_framed_again_unless_the_student_moved_it(app, monkeypatch):
+    """Projector mode's panels (or a resized window) narrow the 3D view: the browser says so in its next camera
+    message, and the view is framed again for its new shape, from farther; a view the student turned stays."""
+    from vsdemo import views
+
+    tab, session = open_tab(app)
+    try:
+        run = session.runs[0]
+        session.frame_view("whole")
+        before = np.array(session.client.camera.position)
+        narrow = (session._lens()[0], 0.36)  # a strip 0.36 as wide as high
+        monkeypatch.setattr(session, "_lens", lambda: narrow)
+        session._camera_said()
+        position, look_at, _ = views.run_viewpoint(run.scenario, "whole", run.path, lens=narrow)
+        np.testing.assert_allclose(session.client.camera.position, position, atol=1e-9)
+        distance = lambda p: np.linalg.norm(np.asarray(p) - look_at)  # noqa: E731
+        assert distance(position) > 1.3 * distance(before)  # from farther
+        session.client.camera.position = (5.0, 5.0, 5.0)  # the student orbits away, then the view widens
+        monkeypatch.setattr(session, "_lens", lambda: (narrow[0], 1.5))
+        session._camera_said()
+        np.testing.assert_allclose(session.client.camera.position, (5.0, 5.0, 5.0))
     finally:
         tab.close()
 
@@ -1070,6 +1096,32 @@ def test_a_link_asking_for_a_run_too_long_for_a_shared_server_is_refused_before_
         assert session.base.title == ROTATION_TITLE and session.share.link.value.endswith("control.gain%3D0.8")
     finally:
         tab.close()
+
+
+def test_the_link_of_a_variant_opens_that_variant_named_in_the_variant_box(app):
+    """The teacher's walk: a shared link reproduced the run but the Variant box then said "no variant"."""
+    tab, session = open_tab(app)
+    other, copy = open_tab(app)
+    try:
+        session.apply_link("?lesson=tracking-moving-target")
+        session.panel.variant.value = session.panel.variants["PI"]
+        wait_for(lambda: session.state.variant == "PI" and session.runs and session.state.simulation.in_flight is None,
+                 what="the PI variant")
+        link = session.share.link.value
+        assert "control.tracking" in link
+        copy.apply_link(link)
+        wait_for(lambda: copy.state.variant == "PI" and copy.runs, what="the link's run")
+        assert copy.panel.variant.value == session.panel.variant.value == "PI (mu = 0.02)"
+        assert copy.runs[0].label == "PI (mu = 0.02)" and copy.runs[0].result is session.runs[0].result  # shared
+        # a link of settings of its own names no variant, and its run is named by its law (not the lesson's own
+        # variant's label, "P: proportional")
+        copy.apply_link("?lesson=tracking-moving-target&set=control.gain%3D2.0")
+        wait_for(lambda: copy.runs and copy.runs[0].scenario.control.gain == 2.0, what="the gain 2 run")
+        assert copy.state.variant is None and copy.panel.variant.value == "the lesson (no variant)"
+        assert copy.runs[0].label != "P: proportional"
+    finally:
+        tab.close()
+        other.close()
 
 
 def test_compare_runs_up_to_four_runs_each_with_one_setting_changed(app):

@@ -326,3 +326,15 @@ def test_a_server_process_limits_glibcs_malloc_arenas_unless_the_environment_say
                           text=True, check=True)
     expected = "True" if sys.platform.startswith("linux") else "False"
     assert (took.stdout.strip(), said.stdout.strip()) == (expected, "False")
+
+
+def test_icons_are_read_from_one_open_zip_as_viser_reads_them():
+    from viser import _gui_api, _gui_handles, _icons
+
+    from vsdemo.app import viser_fixes
+
+    viser_fixes.install()
+    assert _gui_api.svg_from_icon is viser_fixes.icon_svg and _gui_handles.svg_from_icon is viser_fixes.icon_svg
+    for name in ("camera", "chart-line", "photo", "grid-dots"):
+        assert viser_fixes.icon_svg(name) == _icons.svg_from_icon.__wrapped__(name)
+        assert viser_fixes.icon_svg(name).startswith("<svg")

@@ -128,20 +128,24 @@ def chromium_page(user_data_dir: Path):
             context.close()
 
 
-def open_app(page, port: int) -> tuple[float, float]:
-    """Open the page, wait for the GUI and a rendered frame, close the software-WebGL notice.
+def open_app(page, port: int, frames: int = 1) -> tuple[float, float]:
+    """Open the page, wait for the GUI and ``frames`` rendered frames, close the software-WebGL notice.
 
-    Returns (seconds from opening to the first rendered frame, time.monotonic() of that frame).
+    Returns (seconds from opening to that rendered frame, time.monotonic() of that frame).
     """
     started = time.monotonic()
     page.goto(f"http://127.0.0.1:{port}/?fixedDpr=1")
-    page.get_by_text("Playback").first.wait_for(timeout=30_000)
-    page.wait_for_function(f"() => ({FRAME_JS[6:]}) > 0", timeout=30_000)
+    page.wait_for_function(f"() => ({FRAME_JS[6:]}) >= {frames}", timeout=30_000, polling=10)
     first_frame = time.monotonic()
-    page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration')", timeout=30_000)
-    close = page.locator(".mantine-Notification-closeButton")
-    for i in range(close.count()):
-        close.nth(i).click()
+    page.get_by_text("Playback").first.wait_for(timeout=30_000)
+    page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration')", timeout=30_000, polling=10)
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    for close in page.locator(".mantine-Notification-closeButton").all():
+        try:  # a card may go meanwhile (the "Start here" card goes with its lesson)
+            close.click(timeout=5_000)
+        except PlaywrightTimeout:
+            pass
     return first_frame - started, first_frame
 
 
@@ -513,9 +517,12 @@ def benchmark(viewport: dict | None = None) -> dict:
             started = time.monotonic()
             with vsdemo_server(port):
                 report["server_start_to_listening_s"] = round(time.monotonic() - started, 3)
-                page_to_frame, first_frame = open_app(page, port)
-                report["page_open_to_first_frame_s"] = round(page_to_frame, 3)
-                report["server_start_to_first_frame_s"] = round(first_frame - started, 3)
+                page_to_frame, third_frame = open_app(page, port, frames=3)
+                report["page_open_to_third_frame_s"] = round(page_to_frame, 3)
+                # issue 23's first render: server start to the page's third rendered frame
+                report["server_start_to_third_frame_s"] = round(third_frame - started, 3)
+                # and to the lesson on the page: its status box says the iteration
+                report["server_start_to_lesson_status_s"] = round(time.monotonic() - started, 3)
 
                 # a gain change typed into the slider's box, until the new run's length shows on the timeline
                 latencies = [change_gain(page, gain) for gain in ("1", "2", "0.5", "1.5", "0.8")]

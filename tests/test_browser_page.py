@@ -109,18 +109,81 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
                                    timeout=10_000)
         page.evaluate("() => document.activeElement && document.activeElement.blur()")
 
-        # projector mode: the page's text at least 20 px high at 1280 x 720
+        # projector mode at 1280 x 720 (issue 23): the 3D view is what the eye meets on at least 40 % of the
+        # viewport, the camera image is inside it, the median text is at least 18 px; the panels fold to what a
+        # lecture needs, and F unfolds them
         normal = page.evaluate(LABEL_FONT_JS, "Speed")
         page.get_by_text("Display", exact=True).first.click()
         set_checkbox(page, "Projector mode", True)
-        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= 20", timeout=10_000)
-        assert page.evaluate(LABEL_FONT_JS, "Speed") >= 1.5 * normal
+        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= {1.4 * normal}", timeout=10_000)
+        page.wait_for_function(f"() => !({VISIBLE_LABEL_JS})('More plots')", timeout=10_000)
         page.wait_for_timeout(1500)
+        for close in page.locator(".mantine-Notification-closeButton").all():  # the software-WebGL notice
+            if close.is_visible():
+                close.click()
+        page.wait_for_timeout(500)
+        view = page.evaluate(PROJECTOR_VIEW_JS)
         page.screenshot(path=str(tmp_path / "3-projector-1280x720.png"))
+        assert view["canvas_share"] >= 0.40, view
+        left, top, right, bottom = view["image"]
+        assert left >= 0 and top >= 0 and right <= 1280 and bottom <= 720, view
+        assert view["median_text_px"] >= 18, view
+        assert not page.evaluate(VISIBLE_LABEL_JS, "Figures of the run")
+        assert page.evaluate(VISIBLE_LABEL_JS, "Show every setting")
+        page.evaluate("() => document.activeElement && document.activeElement.blur()")
+        page.keyboard.press("f")
+        page.wait_for_function(f"() => ({VISIBLE_LABEL_JS})('More plots')", timeout=10_000)
+        assert page.evaluate(VISIBLE_LABEL_JS, "Figures of the run")
+        page.screenshot(path=str(tmp_path / "4-projector-unfolded.png"))
+        page.keyboard.press("f")
+        page.wait_for_function(f"() => !({VISIBLE_LABEL_JS})('More plots')", timeout=10_000)
 
-        # a link to projector mode: ?projector=1 ticks it on a new page
+        # a link to projector mode: ?projector=1 ticks it on a new page, which opens without the Start here card
         page.goto(f"http://127.0.0.1:{port}/?projector=1&fixedDpr=1")
-        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= 20", timeout=30_000)
+        page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= {1.4 * normal}", timeout=30_000)
+        page.wait_for_timeout(1500)
+        assert not page.get_by_text("Start here").first.is_visible()
+
+
+#: is there a label (a folder's title, a widget's label) reading ``label`` that the page shows?
+VISIBLE_LABEL_JS = """(label) => {
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    const node = walker.currentNode;
+    if (node.textContent.trim() === label && node.parentElement.offsetParent !== null) return true;
+  }
+  return false;
+}"""
+#: what the eye meets at the viewport's 16 px grid (the 3D canvas's share), where the camera image is, and the
+#: median size of the page's visible text (each text node whose centre is not under another element)
+PROJECTOR_VIEW_JS = """() => {
+  const W = innerWidth, H = innerHeight;
+  const canvas = [...document.querySelectorAll('canvas')].filter(c => !c.closest('.uplot'))
+    .sort((a, b) => b.width * b.height - a.width * a.height)[0];
+  let hits = 0, n = 0;
+  for (let x = 4; x < W; x += 16) for (let y = 4; y < H; y += 16) {
+    n++;
+    if (document.elementFromPoint(x, y) === canvas) hits++;
+  }
+  const sizes = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    const node = walker.currentNode;
+    if (!node.textContent.trim()) continue;
+    const el = node.parentElement, r = el.getBoundingClientRect();
+    if (r.width === 0 || r.height === 0 || r.bottom < 0 || r.top > H || r.right < 0 || r.left > W) continue;
+    const cx = Math.min(Math.max(r.left + r.width / 2, 0), W - 1), cy = Math.min(Math.max(r.top + r.height / 2, 0), H - 1);
+    const top = document.elementFromPoint(cx, cy);
+    if (!top || !(el.contains(top) || top.contains(el))) continue;
+    sizes.push(parseFloat(getComputedStyle(el).fontSize));
+  }
+  sizes.sort((a, b) => a - b);
+  const picture = document.querySelector('#vs-panel-svg svg') ||
+    [...document.querySelectorAll('img')].find(i => i.naturalWidth >= 320);
+  const box = picture ? picture.getBoundingClientRect() : null;
+  return {canvas_share: hits / n, median_text_px: sizes[Math.floor(sizes.length / 2)],
+          image: box ? [box.left, box.top, box.right, box.bottom] : null};
+}"""
 
 
 SHOWN_TABS_ROW_HIDDEN_JS = """(label) => {

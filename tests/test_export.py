@@ -91,3 +91,20 @@ def test_the_plots_picture_draws_the_cores_plots_one_above_the_other():
     picture = cv2.imdecode(np.frombuffer(plots_png(plots, runs[0].dt, "two gains"), np.uint8), cv2.IMREAD_COLOR)
     assert picture is not None and picture.shape[0] > picture.shape[1]  # four plots in a column
     assert (picture < 128).any(axis=2).mean() > 0.01  # drawn, not blank
+
+
+@pytest.mark.parametrize("name", ["helical-path-planning", "tracking-moving-target", "adaptive-gain", "moments"])
+def test_the_link_of_every_variant_runs_that_variant_again(name):
+    """A page link (``setting_changes`` -> ``link_query`` -> ``read_link``) of each variant loads to the same
+    scenario as the variant: the helix's plain IBVS unsets [planning] whole (its keys one by one left an empty
+    table, a planned run with every default: 716 iterations instead of the 1500 of plain IBVS)."""
+    from vsdemo.export import link_query, read_link, setting_changes
+
+    lesson = load_scenario(find_lesson(name))
+    for variant in lesson.lesson.variants:
+        expected = lesson.variant(variant)
+        lesson_name, overrides = read_link(link_query(name, *setting_changes(lesson, expected)))
+        linked = load_scenario(find_lesson(lesson_name), overrides=overrides)
+        assert tomllib.loads(scenario_toml(linked)) == tomllib.loads(scenario_toml(expected)), variant
+    plain = setting_changes(lesson, lesson.variant("plain"))[1] if name == "helical-path-planning" else ["planning"]
+    assert "planning" in plain and not any(key.startswith("planning.") for key in plain)

@@ -400,11 +400,24 @@ def test_projector_mode_builds_the_scene_again_and_simulates_the_run_again():
     state, _ = answer(state)
     assert state.ghost is not None
     state, effects = reduce(state, SetProjector(True))
-    assert names(effects) == ["ApplyProjector", "BuildScene", "Simulate"] and effects[0] == ApplyProjector(True)
+    assert names(effects) == ["ApplyProjector", "FoldPanels", "BuildScene", "Simulate"]
+    assert effects[0] == ApplyProjector(True) and effects[1] == ts.FoldPanels(True)
     assert state.view.projector and state.runs is None and state.ghost is None
     assert state.playback.k == 0 and not state.playback.playing
     state, effects = answer(state)
     assert names(effects) == ["ShowRuns", "Draw"] and state.ghost is None
+
+
+def test_projector_mode_folds_the_panels_until_they_are_unfolded():
+    state, effects = reduce(answer(reduce(opened(), SetProjector(True))[0])[0], ts.SetUnfolded(True))
+    assert effects == (ts.FoldPanels(False),) and not state.view.folded
+    frame = state.playback.k
+    state, effects = reduce(state, ts.SetUnfolded(False))
+    assert effects == (ts.FoldPanels(True),) and state.view.folded and state.playback.k == frame
+    state, effects = reduce(state, SetProjector(False))
+    assert ts.FoldPanels(False) in effects and not state.view.folded  # unfolded is projector mode's only
+    state, effects = reduce(state, ts.SetUnfolded(False))
+    assert effects == (ts.FoldPanels(False),)
 
 
 # ---------------------------------------------------------------------------------------------- lessons
@@ -551,6 +564,7 @@ def random_events(rng: random.Random, count: int) -> list[ts.Event]:
                 lambda: VariantChosen(rng.choice((None, "A", "B")), SETTINGS, scene=rng.choice((None, "x"))),
                 lambda: Refused("refused"), lambda: Faulted("fault"), lambda: SetFollow(rng.random() < 0.5),
                 lambda: SetProjector(rng.random() < 0.5), lambda: SetVirtualLink(rng.random() < 0.5),
+                lambda: ts.SetUnfolded(rng.random() < 0.5),
                 lambda: SetRenderedView(rng.random() < 0.5), lambda: ResetView(), lambda: LayerChanged(),
                 lambda: TabsShown(frozenset(rng.sample(("Camera view", "Features", "Image processing"),
                                                        rng.randint(0, 3)))),

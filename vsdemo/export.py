@@ -122,12 +122,25 @@ def toml_value(value: Any) -> str:
 
 def setting_changes(lesson: Scenario, scenario: Scenario) -> tuple[dict[str, Any], list[str]]:
     """What ``scenario`` sets differently from ``lesson`` (dotted keys -> values) and which keys it unsets,
-    outside ``LINK_EXCLUDED``."""
+    outside ``LINK_EXCLUDED``. A table ``scenario`` does not have at all is unset whole ("planning", not its
+    keys one by one: an empty [planning] table is a planned run with every default)."""
     before, after = _flat(lesson.raw), _flat(scenario.raw)
     kept = lambda key: key.split(".", 1)[0] not in LINK_EXCLUDED  # noqa: E731
     sets = {k: v for k, v in after.items() if kept(k) and before.get(k, _MISSING) != v}
-    unsets = [k for k in before if kept(k) and k not in after]
+    unsets: list[str] = []
+    for key in before:
+        if not kept(key) or key in after:
+            continue
+        parts = key.split(".")
+        gone = next((".".join(parts[:n]) for n in range(1, len(parts)) if _absent(".".join(parts[:n]), after)), key)
+        if gone not in unsets:
+            unsets.append(gone)
     return sets, unsets
+
+
+def _absent(table: str, flat: Mapping[str, Any]) -> bool:
+    """Is the dotted ``table`` missing from a flattened scenario (neither a key nor a key's table)?"""
+    return table not in flat and not any(key.startswith(table + ".") for key in flat)
 
 
 def link_query(lesson_name: str, sets: Mapping[str, Any], unsets: list[str] = ()) -> str:  # type: ignore[assignment]

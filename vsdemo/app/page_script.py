@@ -13,7 +13,8 @@ once: that installs the script below in the tab (only once per page). It
   while it is being built); ``?projector=1`` ticks "Projector mode";
 - answers keys when no input has the focus: Space plays or pauses (the status
   says which: ``data-playing``), the right arrow steps, the left arrow goes one
-  iteration back (through the Iteration box), R resets, ? shows or hides the
+  iteration back (through the Iteration box), R resets, F ticks or unticks
+  "Show every setting" (projector mode's folded panels), ? shows or hides the
   list of keys. The script presses the page's own buttons and boxes: it adds
   no behaviour of its own;
 - tells the server which tabs of the image panel are shown (viser reports no
@@ -32,6 +33,8 @@ import html
 LINK_LABEL = "Link"
 #: the label of the Display folder's checkbox that ``?projector=1`` ticks
 PROJECTOR_LABEL = "Projector mode"
+#: the label of the checkbox that unfolds projector mode's panels (key F)
+UNFOLD_LABEL = "Show every setting"
 #: the label of the box (in Keep and share, its row hidden by the script) where the page writes the tabs shown
 SHOWN_TABS_LABEL = "Tabs shown"
 #: how the script joins the labels of the tabs shown
@@ -43,6 +46,7 @@ SCRIPT = r"""
   window.__vsdemoPage = true;
   const LINK = "%(link)s";
   const PROJECTOR = "%(projector)s";
+  const UNFOLD = "%(unfold)s";
   const SHOWN = "%(shown)s";
   const button = (text) => [...document.querySelectorAll("button")].find((b) => b.textContent.trim() === text);
   const textBox = (row) => [...row.querySelectorAll("input")].find((i) => i.type === "text");
@@ -51,6 +55,12 @@ SCRIPT = r"""
     let row = tag ? tag.parentElement : null;
     while (row && !textBox(row)) row = row.parentElement;
     return row ? textBox(row) : null;
+  };
+  const checkboxOf = (label) => {
+    const tag = [...document.querySelectorAll("label")].find((l) => l.textContent.trim() === label);
+    let row = tag ? tag.parentElement : null;
+    while (row && !row.querySelector("input[type=checkbox]")) row = row.parentElement;
+    return row ? row.querySelector("input[type=checkbox]") : null;
   };
   const type = (input, value) => {
     Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(input, value);
@@ -94,10 +104,7 @@ SCRIPT = r"""
   if (new URLSearchParams(location.search).get("projector") === "1") {
     const started = performance.now();
     const tick = () => {
-      const tag = [...document.querySelectorAll("label")].find((l) => l.textContent.trim() === PROJECTOR);
-      let row = tag ? tag.parentElement : null;
-      while (row && !row.querySelector("input[type=checkbox]")) row = row.parentElement;
-      const box = row ? row.querySelector("input[type=checkbox]") : null;
+      const box = checkboxOf(PROJECTOR);
       if (box && box.checked) return;
       if (box) box.click();
       if (performance.now() - started < 30000) setTimeout(tick, 1000);
@@ -110,7 +117,7 @@ SCRIPT = r"""
     "background:rgba(20,20,20,0.92);color:#fff;padding:18px 26px;border-radius:10px;font:16px system-ui;" +
     "line-height:1.7;display:none";
   help.innerHTML = "<b>Keys</b><br>Space: play / pause<br>&rarr;: next iteration<br>&larr;: previous " +
-    "iteration<br>R: back to the start<br>?: this list";
+    "iteration<br>R: back to the start<br>F: every setting (projector mode)<br>?: this list";
   document.body.appendChild(help);
   document.addEventListener("keydown", (event) => {
     const target = event.target;
@@ -126,6 +133,8 @@ SCRIPT = r"""
       if (box && Number(box.value) > 0) typeNumber(box, String(Number(box.value) - 1));
     } else if (event.key === "r" || event.key === "R") {
       button("Reset")?.click();
+    } else if (event.key === "f" || event.key === "F") {
+      checkboxOf(UNFOLD)?.click();
     } else if (event.key === "?") {
       help.style.display = help.style.display === "none" ? "block" : "none";
     } else {
@@ -142,7 +151,7 @@ def page_script_html() -> str:
     goes on one line: it holds no ``//`` comment)."""
     if "//" in SCRIPT:
         raise ValueError("the page script must hold no // comment: joined on one line, it would end there")
-    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL, "projector": PROJECTOR_LABEL,
+    script = " ".join(line.strip() for line in (SCRIPT % {"link": LINK_LABEL, "projector": PROJECTOR_LABEL, "unfold": UNFOLD_LABEL,
                                                             "shown": SHOWN_TABS_LABEL,
                                                             "separator": SHOWN_TABS_SEPARATOR})
                       .splitlines() if line.strip())

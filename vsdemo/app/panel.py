@@ -52,8 +52,9 @@ from ..stereo import LAWS as STEREO_STUDY_LAWS
 from ..sim.figures import Figure
 from ..status import Status
 from . import palette
-from .tab_state import (Event, Pause, Play, Refused, Rewind, Seek, SetSpeed, SettingChanged, Settings, SetVirtualLink,
-                        StartLoaded, StartReset, Step)
+from .page_script import UNFOLD_LABEL
+from .tab_state import (Event, Pause, Play, Refused, Rewind, Seek, SetSpeed, SettingChanged, Settings, SetUnfolded,
+                        SetVirtualLink, StartLoaded, StartReset, Step)
 from .lesson_controls import (CONTROLS, POSE_ANGLE_DEG, POSE_REACH_M, POSE_STEP_DEG, POSE_STEP_M, START_KEY, Control,
                               options_for, overrides, own_controls, setup_labels, value_in)
 
@@ -341,7 +342,8 @@ class Panel:
                                        hint="Every lesson of the lessons/ folder, by title")
         self.status = gui.add_html(status_html([], "loading..."))
         #: the runs' figures (``figures_html``): what the lesson's text quotes, side by side per run
-        with gui.add_folder("Figures of the run", expand_by_default=False):
+        self.figures_folder = gui.add_folder("Figures of the run", expand_by_default=False)
+        with self.figures_folder:
             self.figures = gui.add_html("")
 
         self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Step", "Reset"))
@@ -373,11 +375,14 @@ class Panel:
         self.lesson_folder = gui.add_folder("This lesson", visible=False)
         self.control_widgets: dict[str, tuple[viser.GuiInputHandle, ...]] = {}
         self.controls_note: viser.GuiMarkdownHandle | None = None
+        #: projector mode, and its panels folded to what a lecture needs (``fold``)
+        self.projector = self.folded = False
 
         #: the Setup widget of each scenario key it shows (``_setup_number``, ``_setup_choice``); a stereo lesson
         #: shows those of its rig's keys (``_enable_relevant``)
         self.key_widgets: dict[str, viser.GuiInputHandle] = {}
-        with gui.add_folder("Setup"):
+        self.setup_folder = gui.add_folder("Setup")
+        with self.setup_folder:
             self.features = self._setup_choice("features.type", feature_labels())
             self.law = self._setup_choice("control.law", MONO_LAWS)
             self.interaction = self._setup_choice("control.interaction", INTERACTIONS)
@@ -412,8 +417,13 @@ class Panel:
                 self.cy_offset = self._setup_number("calibration.cy_offset")
             self.reset_start = gui.add_button("Reset start pose", hint="Back to the lesson's start pose")
 
-        with gui.add_folder("Lesson"):
+        self.text_folder = gui.add_folder("Lesson")
+        with self.text_folder:
             self.text = gui.add_markdown("")
+        #: projector mode's panels hold what a lecture needs; this shows the rest (key F: the page's script)
+        self.unfold = gui.add_checkbox(UNFOLD_LABEL, False, visible=False,
+                                       hint="Projector mode shows the lesson's controls, the status, the camera "
+                                            "image and the error; tick to show every setting and plot (key F)")
 
         #: the widgets the Setup folder is read from (``read_setup``)
         self.setup_inputs = (self.compare_with, *self.compare_more, self.features, self.law, self.interaction, self.learned_samples,
@@ -426,6 +436,16 @@ class Panel:
         self._good = {id(w): w.value for w in (self.lesson, self.timeline, self.speed, self.variant,
                                                 *self.setup_inputs)}
         self._wire()
+
+    def fold(self, folded: bool, projector: bool) -> None:
+        """Show only what a lecture needs (``folded``): the lesson, its status, the playback, the variant, the
+        comparison's second run and the lesson's own controls (the Setup folder too when they are in it); the
+        rest back when unfolded. ``projector`` shows the checkbox that unfolds."""
+        self.folded, self.projector = folded, projector
+        for handle in (self.figures_folder, self.text_folder, *self.compare_more):
+            handle.visible = not folded
+        self.setup_folder.visible = not folded or self.controls_note is not None
+        self.unfold.visible = projector
 
     def _setup_number(self, key: str, **more: Any) -> viser.GuiNumberHandle:
         """The Setup folder's number box of ``key``, holding its default: label, bounds, step and hint from the
@@ -533,6 +553,10 @@ class Panel:
         def _(_: viser.GuiEvent) -> None:
             if not self._quiet():
                 dispatch(SetVirtualLink(bool(self.virtual_link.value)))
+
+        @self.unfold.on_update
+        def _(_: viser.GuiEvent) -> None:
+            dispatch(SetUnfolded(bool(self.unfold.value)))
 
         @self.compare.on_update
         def _(_: viser.GuiEvent) -> None:
@@ -862,6 +886,7 @@ class Panel:
                 named = ", ".join(f"**{html.escape(label, quote=False)}**" for label in labels)
                 self.controls_note = self.gui.add_markdown(f"In the Setup folder: {named}")
         self.lesson_folder.visible = bool(own or labels)
+        self.fold(self.folded, self.projector)  # the Setup folder shown when folded if this lesson points to it
 
     def _add_control(self, control: Control, scenario: Scenario) -> tuple[viser.GuiInputHandle, ...]:
         """The widgets of one control, holding the lesson's value (``lesson_controls.value_in``)."""

@@ -234,29 +234,32 @@ class Plots:
         self.ghost: Result | None = None
         self.ghost_curve: np.ndarray | None = None
         self.error = _empty_plot(gui, "||e||", "Error norm ||e|| (log scale)", 210)
-        #: the translation velocity of a twist (a free camera's, an end-effector's), or a robot's commands
-        self.velocity = _empty_plot(gui, "vx", "Camera translation v (m/s)", 190)
-        #: the rotation velocity of a twist (hidden for a robot's commands)
-        self.rotation = _empty_plot(gui, "ωx", "Camera rotation ω (rad/s)", 190)
-        #: a comparison's second run when it commands another kind of thing (joint velocities beside torques)
-        self.command_second = _empty_plot(gui, "command", "Command", 200, visible=False)
-        #: a robot run's joint positions between their limits
-        self.joints = _empty_plot(gui, "joint", "Joint positions and their limits", 230, visible=False)
-        #: the condition number of the matrix each run's law inverted, per iteration
-        self.condition = _empty_plot(gui, "cond", "Condition number cond(L-hat) (log scale)", 180)
-        #: which runs each command plot holds (``show_runs``), and whether the main one shows twists
-        self.command_runs: tuple[list[int], list[int]] = ([], [])
-        self.twist_command = True
-        self.robots: list[RobotDrawing | None] = []
-        self.joint_runs: list[int] = []
-        self.estimate = _empty_plot(gui, "L-hat error", "Estimated L: ||L-hat - L|| / ||L|| (log scale)", 170,
-                                    visible=False)
-        self.estimate_runs: list[int] = []
-        #: the depth estimate's error per point (runs with control.depth = "estimated")
-        self.depth = _empty_plot(gui, "|Z-hat - Z|", "Depth estimate error |Z-hat - Z| (m, log scale)", 240,
-                                 visible=False)
-        self.depths: list[DepthErrors | None] = []
-        self.depth_runs: list[int] = []
+        #: the plots after the error's: projector mode's folded panel shows the error alone (``fold``)
+        self.more = gui.add_folder("More plots")
+        with self.more:
+            #: the translation velocity of a twist (a free camera's, an end-effector's), or a robot's commands
+            self.velocity = _empty_plot(gui, "vx", "Camera translation v (m/s)", 190)
+            #: the rotation velocity of a twist (hidden for a robot's commands)
+            self.rotation = _empty_plot(gui, "ωx", "Camera rotation ω (rad/s)", 190)
+            #: a comparison's second run when it commands another kind of thing (joint velocities beside torques)
+            self.command_second = _empty_plot(gui, "command", "Command", 200, visible=False)
+            #: a robot run's joint positions between their limits
+            self.joints = _empty_plot(gui, "joint", "Joint positions and their limits", 230, visible=False)
+            #: the condition number of the matrix each run's law inverted, per iteration
+            self.condition = _empty_plot(gui, "cond", "Condition number cond(L-hat) (log scale)", 180)
+            #: which runs each command plot holds (``show_runs``), and whether the main one shows twists
+            self.command_runs: tuple[list[int], list[int]] = ([], [])
+            self.twist_command = True
+            self.robots: list[RobotDrawing | None] = []
+            self.joint_runs: list[int] = []
+            self.estimate = _empty_plot(gui, "L-hat error", "Estimated L: ||L-hat - L|| / ||L|| (log scale)", 170,
+                                        visible=False)
+            self.estimate_runs: list[int] = []
+            #: the depth estimate's error per point (runs with control.depth = "estimated")
+            self.depth = _empty_plot(gui, "|Z-hat - Z|", "Depth estimate error |Z-hat - Z| (m, log scale)", 240,
+                                     visible=False)
+            self.depths: list[DepthErrors | None] = []
+            self.depth_runs: list[int] = []
         #: what the error, twist, feature and cond plots show (the core's ``PlotCurves``), set by ``show_runs``
         self.curves: dict[str, PlotCurves] = {}
         if features_tab is not None:
@@ -264,6 +267,10 @@ class Plots:
                 self.features = _empty_plot(gui, "s - s*", "Feature errors s - s*", 320)
         else:
             self.features = _empty_plot(gui, "s - s*", "Feature errors s - s*", 320)
+
+    def fold(self, folded: bool) -> None:
+        """The error plot alone (``folded``: projector mode's lecture), or every plot."""
+        self.more.visible = not folded
 
     def show_runs(self, runs: list[Result], labels: list[str],
                   robots: list[RobotDrawing | None] | None = None,

@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 import viser
-from viser.extras import ViserUrdf
 
 from ..views.robots import RobotDrawing
 from . import palette
@@ -46,6 +45,10 @@ class RobotView:
         wxyz, position = wxyz_position(drawing.base_pose)
         self.base = client.scene.add_frame(name, show_axes=False, wxyz=wxyz, position=position)
         override = None if color is None else (*(c / 255.0 for c in color), palette.COMPARED_ROBOT_OPACITY)
+        # imported with the first robot: viser.extras brings trimesh and networkx, half a second of every
+        # server's start that the lessons without a robot never need
+        from viser.extras import ViserUrdf
+
         self.urdf = ViserUrdf(client, Path(drawing.urdf_path), root_node_name=name,
                               mesh_color_override=override)
         names = self.urdf.get_actuated_joint_names()

@@ -59,6 +59,7 @@ import logging
 import math
 import threading
 import time
+import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, Hashable
@@ -96,11 +97,14 @@ from .viewpoint import ViewFolder
 LOG = logging.getLogger("vsdemo.app")
 
 #: projector mode: the page's text (its root font size, which every size of the page follows), the 3D labels
-#: and the plots' axes this many times their size, the side panels wider (px)
-PROJECTOR_SCALE = 1.6
+#: and the plots' axes this many times their size (the page's median text 18.9 px at 1280 x 720); the side
+#: panels narrower, folded to what a lecture needs, so that the 3D view keeps half the width
+PROJECTOR_SCALE = 1.45
 #: viser's page sets its root font size to 14.8 px
 PROJECTOR_STYLE = f"<style>html {{ font-size: {14.8 * PROJECTOR_SCALE:.1f}px !important; }}</style>"
-PANEL_WIDTHS = {"normal": (400, 440), "projector": (470, 540)}
+PANEL_WIDTHS = {"normal": (400, 440), "projector": (310, 330)}
+#: a change of the 3D view's width / height (a share) that frames the view again (``Session._camera_said``)
+REFRAME_ASPECT_CHANGE = 0.05
 #: the card a tab opened on the default lesson shows first
 INTRO_TITLE = "Start here"
 INTRO = ("Left: pick a lesson, read its status, press Play (or Space). Middle: the 3D scene; drag the start "
@@ -204,6 +208,8 @@ class Session:
         #: the lesson as its file says; ``base`` is it or the variant picked (``choose_variant``)
         self.lesson_scenario: Scenario = self.base
         self.lesson_path = Path(lesson_path)
+        #: is the lesson shown the one its file says (not a link's settings: ``_open``)?
+        self.as_its_file_says = True
         #: the runs the state names (shown, compared, the ghost), by ``Run.id``
         self._runs: dict[int, Run] = {}
         #: the runs of an answer not dispatched yet, and when their simulation began, by the ask's serial
@@ -217,6 +223,8 @@ class Session:
         self.last_simulate_seconds = 0.0  # server time from a change to its redrawn run
         self.frame_seconds: list[float] = []  # server time of the last frames drawn (at most 200)
         self.intro: viser.NotificationHandle | None = None  # the "Start here" card of the default lesson
+        #: the 3D view framed last: (preset, position, look_at, the lens it was framed for) (``_frame_view``)
+        self._framed: tuple[str, np.ndarray, np.ndarray, tuple[float, float] | None] | None = None
 
         with self.lock, client.atomic():
             client.gui.configure_theme(show_share_button=False, control_width="large",
@@ -229,6 +237,7 @@ class Session:
             self.files_sent: list[str] = []  # the names of the files sent to this tab, newest last
             #: "Display": Reset view, its viewpoints, Follow the camera, Projector mode (``viewpoint.py``)
             self.view = ViewFolder(client.gui, self.dispatch)
+            client.camera.on_update(lambda _: self._camera_said())
             self.image_panel = client.gui.add_panel()
             camera_tab = self.image_panel.add_tab(CAMERA_TAB, viser.Icon.CAMERA)
             features_tab = self.image_panel.add_tab(FEATURES_TAB, viser.Icon.CHART_LINE)
@@ -403,6 +412,10 @@ class Session:
             self._frame_view(effect.preset)
         elif isinstance(effect, ts.ApplyProjector):
             self._apply_projector(effect.on)
+        elif isinstance(effect, ts.FoldPanels):
+            with self.client.atomic():
+                self.panel.fold(effect.folded, self.projector)
+                self.plots.fold(effect.folded)
         elif isinstance(effect, ts.MoveStart):
             start = self.base.cMo if effect.pose is None else pose_from_vector(effect.pose)
             self.scene.move_start(views.start_gizmo_pose(self.base, start))
@@ -452,8 +465,16 @@ class Session:
             words = error_message(error) if isinstance(error, ScenarioError) else str(error)
             self.dispatch(ts.Refused(f"this link cannot be opened: {words}"))
             return
+        file_scenario = load_scenario(entry.path)
+        variant = link_variant(file_scenario, scenario)
         with self.lock:
-            self._open(scenario, entry.path, load_scenario(entry.path), link=query)
+            if variant is None:
+                self._open(scenario, entry.path, file_scenario, link=query)
+            else:  # the link of a variant's run: the lesson, then that variant, named in the Variant box
+                self._open(file_scenario, entry.path, link=query)
+                with self.panel.syncing_widgets():
+                    self.panel.variant.value = self.panel.variants[variant]
+                self.choose_variant(variant)
             if self.panel.lesson.value != scenario.title:
                 with self.panel.syncing_widgets():
                     self.panel.lesson.value = scenario.title
@@ -466,6 +487,7 @@ class Session:
             self.base, self.lesson_scenario, self.lesson_path = scenario, scenario, Path(path)
             # what a link's settings are counted from: the lesson's file as the Setup folder writes it
             file_scenario = scenario if file_scenario is None else file_scenario
+            self.as_its_file_says = file_scenario is scenario
             self.link_reference = scenario_for(file_scenario, Setup.from_scenario(file_scenario), None)
             self.panel.set_lesson(scenario)
             self.panel.write_setup(Setup.from_scenario(scenario))
@@ -535,8 +557,9 @@ class Session:
         run = self.runs[0] if self.runs else None
         scenario = run.scenario if run is not None else self.base
         drawing = run.robot if run is not None else None  # a robot run's URDF and joints
+        lens = self._lens()  # a narrow 3D view (projector mode's, between two panels) frames from farther
         if drawing is not None and preset == "whole":
-            position, look_at, up = robot_viewpoint(run.scenario, drawing)
+            position, look_at, up = robot_viewpoint(run.scenario, drawing, lens=lens)
         else:
             path = also = direction = None
             if run is not None:
@@ -546,12 +569,39 @@ class Session:
                 also = np.vstack(others) if others else None
                 direction = run.planned.view_direction if run.planned is not None else None
             up = drawing.up if drawing is not None else None
-            position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction)
+            position, look_at, up = views.run_viewpoint(scenario, preset, path, also, up, direction, lens=lens)
         camera = self.client.camera
         camera.up_direction = tuple(float(v) for v in up)
         camera.position = tuple(float(v) for v in position)
         camera.look_at = tuple(float(v) for v in look_at)
+        self._framed = (preset, np.asarray(position, float), np.asarray(look_at, float), lens)
         self.basin.reframe(position, look_at, up)  # a map shown stays in the bottom right of the new view
+
+    def _lens(self) -> tuple[float, float] | None:
+        """The tab's 3D view: (vertical field of view, rad; its canvas's width / height), or None before the
+        browser has said."""
+        camera = self.client.camera
+        try:
+            return float(camera.fov), float(camera.aspect)
+        except (AssertionError, ZeroDivisionError):  # viser: no camera message from this tab yet
+            return None
+
+    def _camera_said(self) -> None:
+        """The browser sent its 3D view: when its canvas changed shape (projector mode's panels, a window
+        resized) since the view was framed and nobody moved the view since, frame it again for the new shape."""
+        framed = self._framed
+        lens = self._lens()
+        if framed is None or lens is None or self.follow or self.closed.is_set():
+            return
+        preset, position, look_at, framed_lens = framed
+        if framed_lens is not None and abs(lens[1] / framed_lens[1] - 1.0) < REFRAME_ASPECT_CHANGE:
+            return
+        camera = self.client.camera
+        reach = max(float(np.linalg.norm(position - look_at)), 1e-6)
+        if (np.linalg.norm(np.asarray(camera.position) - position) > 1e-3 * reach
+                or np.linalg.norm(np.asarray(camera.look_at) - look_at) > 1e-3 * reach):
+            return  # the student turned the view: theirs
+        self.dispatch(ts.ResetView(preset))
 
     def set_projector(self, on: bool) -> None:
         """Projector mode (True): every text of the page, the 3D view's labels and the plots' axes
@@ -560,6 +610,9 @@ class Session:
 
     def _apply_projector(self, on: bool) -> None:
         scale = PROJECTOR_SCALE if on else 1.0
+        if on and self.intro is not None:  # the first-visit card would sit over the projected scene
+            self.intro.remove()
+            self.intro = None
         with self.client.atomic():
             self.style.content = PROJECTOR_STYLE if on else ""
             self._size_panels()
@@ -696,7 +749,7 @@ class Session:
         """The shown run's name: the variant's label (saying when the Setup folder changed it), the label of the
         variant that changes nothing for the lesson's own run (scara-four-schemes' D), or its law."""
         if variant is None:
-            variant = self.lesson_scenario.lesson.own_variant
+            variant = self.lesson_scenario.lesson.own_variant if self.as_its_file_says else None
             if variant is None or setup != Setup.from_scenario(self.base):
                 return run_label(scenario)
         label = self.lesson_scenario.lesson.variants[variant][0]
@@ -951,6 +1004,24 @@ def _shared_run(label: str, scenario: Scenario) -> Run:
     """The run of ``scenario`` labelled ``label``: simulated by the first tab that asks, shared by the others
     (``frames.RUNS``)."""
     return frames_module.RUNS.get(label, scenario, lambda: Run(label, scenario, simulate(scenario)))
+
+
+def link_variant(lesson: Scenario, linked: Scenario) -> str | None:
+    """The variant of ``lesson`` whose run a link's scenario ``linked`` is (the same run as the tab simulates it,
+    the Setup folder's values written in, its TOML read back: the same tables and values, in any order), else
+    None (the lesson's own run, or settings of the link's own)."""
+    def as_run(scenario: Scenario) -> dict:
+        return tomllib.loads(export.scenario_toml(scenario_for(scenario, Setup.from_scenario(scenario), None)))
+
+    shown = as_run(linked)
+    for name, (_, changes) in lesson.lesson.variants.items():
+        if changes:
+            try:
+                if as_run(lesson.variant(name)) == shown:
+                    return name
+            except ScenarioError:
+                continue
+    return None
 
 
 def _refuse_in_the_app(scenario: Scenario) -> None:

@@ -192,9 +192,17 @@ class View:
 
     follow: bool = False
     projector: bool = False
+    #: projector mode shows what a lecture needs (``folded``) until "Show every setting" is ticked (key F)
+    unfolded: bool = False
     virtual_link: bool = False
     rendered_view: bool = False
     shown_tabs: frozenset[str] | None = None
+
+    @property
+    def folded(self) -> bool:
+        """Do the panels show only what a lecture needs: the lesson's controls, the status, the playback, the
+        camera image and the error plot (projector mode, not unfolded)?"""
+        return self.projector and not self.unfolded
 
 
 @dataclass(frozen=True)
@@ -442,6 +450,13 @@ class SetProjector:
 
 
 @dataclass(frozen=True)
+class SetUnfolded:
+    """"Show every setting" ticked or not (key F): projector mode's panels unfolded, or folded again."""
+
+    on: bool
+
+
+@dataclass(frozen=True)
 class SetVirtualLink:
     """"Virtual link" ticked or not."""
 
@@ -487,12 +502,13 @@ class FileAsked:
 
 Event = Union[Play, Pause, Step, StepBack, Rewind, Seek, SetSpeed, Tick, SettingChanged, StartDragged, StartLoaded,
               StartReset, LessonOpened, VariantChosen, Simulated, SimulationFailed, Refused, Faulted, SetFollow,
-              SetProjector, SetVirtualLink, SetRenderedView, TabsShown, ResetView, LayerChanged, FileAsked]
+              SetProjector, SetUnfolded, SetVirtualLink, SetRenderedView, TabsShown, ResetView, LayerChanged,
+              FileAsked]
 #: the events that are a student's actions: each clears a fault shown (the session's ``_guarded``); a tick,
 #: an answer, a refusal and a fault are not
 ACTIONS = (Play, Pause, Step, StepBack, Rewind, Seek, SetSpeed, SettingChanged, StartDragged, StartLoaded, StartReset,
-           LessonOpened, VariantChosen, SetFollow, SetProjector, SetVirtualLink, SetRenderedView, TabsShown,
-           ResetView, LayerChanged, FileAsked)
+           LessonOpened, VariantChosen, SetFollow, SetProjector, SetUnfolded, SetVirtualLink, SetRenderedView,
+           TabsShown, ResetView, LayerChanged, FileAsked)
 
 
 # ---------------------------------------------------------------------------------------------- effects
@@ -599,6 +615,13 @@ class ApplyProjector:
 
 
 @dataclass(frozen=True)
+class FoldPanels:
+    """Show only what a lecture needs in the panels (``folded``: ``View.folded``), or everything."""
+
+    folded: bool
+
+
+@dataclass(frozen=True)
 class MoveStart:
     """Put the start gizmo at ``pose`` (None: the lesson's start)."""
 
@@ -619,7 +642,7 @@ class SendFile:
 
 
 Effect = Union[Simulate, ShowBusy, BuildScene, ShowLesson, ShowRuns, Draw, ShowStatus, ShowLinks, ShowProcessing,
-               ShowTabs, Follow, FrameView, ApplyProjector, MoveStart, WakePlayer, SendFile]
+               ShowTabs, Follow, FrameView, ApplyProjector, FoldPanels, MoveStart, WakePlayer, SendFile]
 Outcome = tuple[TabState, tuple[Effect, ...]]
 
 
@@ -876,7 +899,13 @@ def _set_projector(state: TabState, event: SetProjector) -> Outcome:
     simulated again; the playback stops (choice: the runs are gone until the new ones come)."""
     state = _cleared(replace(state, view=replace(state.view, projector=bool(event.on))))
     state, effects = _ask(state, busy=False)
-    return state, (ApplyProjector(bool(event.on)), BuildScene()) + effects
+    return state, (ApplyProjector(bool(event.on)), FoldPanels(state.view.folded), BuildScene()) + effects
+
+
+def _set_unfolded(state: TabState, event: SetUnfolded) -> Outcome:
+    """The panels unfolded (or folded again): only what they show changes, not the runs or the frame."""
+    state = replace(state, view=replace(state.view, unfolded=bool(event.on)))
+    return state, (FoldPanels(state.view.folded),)
 
 
 def _set_virtual_link(state: TabState, event: SetVirtualLink) -> Outcome:
@@ -926,6 +955,7 @@ _RULES: dict[type, Callable[[TabState, object], Outcome]] = {
     StartLoaded: _start_loaded, StartReset: _start_reset, LessonOpened: _lesson_opened,
     VariantChosen: _variant_chosen, Simulated: _simulated, SimulationFailed: _simulation_failed,
     Refused: _refused, Faulted: _faulted, SetFollow: _set_follow, SetProjector: _set_projector,
+    SetUnfolded: _set_unfolded,
     SetVirtualLink: _set_virtual_link, SetRenderedView: _set_rendered_view, TabsShown: _tabs_shown,
     ResetView: _reset_view,
     LayerChanged: _layer_changed, FileAsked: _file_asked,

@@ -1,5 +1,6 @@
-"""Two fixes to viser 1.1.1 that a server for a whole class needs: its message buffer's events, set from any
-thread; and a client's value of the wrong type, dropped with a warning rather than an error in the event loop.
+"""Three fixes to viser 1.1.1 that a server for a whole class needs: its message buffer's events, set from any
+thread; a client's value of the wrong type, dropped with a warning rather than an error in the event loop;
+and its icons, read from their zip once.
 
 viser's ``AsyncMessageBuffer.push`` (called by every handle update, from
 whatever thread makes it) calls ``asyncio.Event.set()`` on its ``message_event``
@@ -25,6 +26,10 @@ does) made the loop log "Task exception was never retrieved" with a
 traceback. ``install()`` wraps the handler of incoming messages: such a
 message is dropped, with one warning line on the "vsdemo.app" logger naming
 the client and the message, and the tab goes on as if it had not been sent.
+
+viser reads each icon (``viser._icons.svg_from_icon``) by opening its zip of 30,000 icons again: 67 ms a
+first use, for the central directory, 0.47 s of the first tab's 0.74 s. ``install()`` has it read the
+directory once (``icon_svg``).
 """
 
 from __future__ import annotations
@@ -32,7 +37,10 @@ from __future__ import annotations
 import asyncio
 import functools
 import logging
+import threading
+import zipfile
 
+from viser import _gui_api, _gui_handles, _icons
 from viser.infra import _async_message_buffer, _infra
 
 LOG = logging.getLogger("vsdemo.app")
@@ -57,11 +65,27 @@ class LoopEvent(asyncio.Event):
             super().set()
 
 
+_ICONS: zipfile.ZipFile | None = None
+_ICONS_LOCK = threading.Lock()
+
+
+@functools.lru_cache(maxsize=None)
+def icon_svg(icon_name: str) -> str:
+    """viser's ``svg_from_icon``, reading the icons' zip once per process instead of once per icon."""
+    global _ICONS
+    with _ICONS_LOCK:
+        if _ICONS is None:
+            _ICONS = zipfile.ZipFile(_icons.ICONS_DIR / "tabler-icons.zip")
+        return _ICONS.read(f"{icon_name}.svg").decode("utf-8")
+
+
 def install() -> None:
-    """Make every message buffer created from now on use ``LoopEvent``s."""
+    """Make every message buffer created from now on use ``LoopEvent``s; read icons from one open zip."""
     cls = _async_message_buffer.AsyncMessageBuffer
     if getattr(cls, _INSTALLED, False):
         return
+    for module in (_gui_api, _gui_handles):
+        module.svg_from_icon = icon_svg  # type: ignore[attr-defined]
     original = cls.__init__
 
     @functools.wraps(original)

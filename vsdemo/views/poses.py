@@ -11,6 +11,8 @@ goal camera is), its start frame when it moves on its own. A finished run is dra
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..camera import transform_points
@@ -58,10 +60,37 @@ def world_poses(scenario, cMo: Array) -> tuple[Array, Array]:  # type: ignore[no
 OVERVIEW_DIRECTION = np.array([0.7, -0.5, -0.95]) / np.linalg.norm([0.7, -0.5, -0.95])
 
 
-def overview_viewpoint(points_w: Array, margin: float = 2.6, direction: Array | None = None) -> tuple[Array, Array]:
+#: a 3D view's lens: (vertical field of view, rad; width / height of its canvas)
+Lens = tuple[float, float]
+#: how much of the narrower half field of view the framed points' sphere fills at most
+FILL = 0.8
+
+
+def fit_distance(radius: float, margin: float, lens: Lens | None = None) -> float:
+    """How far a view frames a sphere of ``radius``: ``margin`` radii, or farther when the viewer's ``lens`` is
+    narrow (a projector's 3D view between two panels), so that the sphere fills at most ``FILL`` of the
+    narrower half field of view (horizontal: atan(tan(fov/2) aspect)).
+
+    >>> fit_distance(1.0, 2.6), fit_distance(1.0, 2.6, (math.radians(75), 1.5))  # wide enough: the margin
+    (2.6, 2.6)
+    >>> round(fit_distance(1.0, 2.6, (math.radians(75), 0.36)), 2)  # a strip 0.36 as wide as high
+    4.69
+    """
+    distance = margin * radius
+    if lens is not None:
+        fov, aspect = lens
+        if fov > 0 and aspect > 0 and math.isfinite(fov * aspect):
+            half = min(fov / 2, math.atan(math.tan(fov / 2) * aspect))
+            distance = max(distance, radius / (FILL * math.sin(half)))
+    return distance
+
+
+def overview_viewpoint(points_w: Array, margin: float = 2.6, direction: Array | None = None,
+                       lens: Lens | None = None) -> tuple[Array, Array]:
     """(position, look_at) of a 3D-view camera that frames the points (N, 3) of a lesson's scene:
     it looks at the centre of their bounding box from ``direction`` (unit; default
-    ``OVERVIEW_DIRECTION``), ``margin`` times their radius away (at least 0.5 m).
+    ``OVERVIEW_DIRECTION``), ``margin`` times their radius away (at least 0.5 m; farther for a narrow
+    ``lens``: ``fit_distance``).
 
     >>> position, look_at = overview_viewpoint(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
     >>> look_at.tolist(), round(float(np.linalg.norm(position - look_at)), 2)
@@ -74,7 +103,7 @@ def overview_viewpoint(points_w: Array, margin: float = 2.6, direction: Array | 
         return direction.copy(), np.zeros(3)
     centre = 0.5 * (points_w.min(axis=0) + points_w.max(axis=0))
     radius = float(np.linalg.norm(points_w - centre, axis=1).max())
-    return centre + max(0.5, margin * radius) * direction, centre
+    return centre + max(0.5, fit_distance(radius, margin, lens)) * direction, centre
 
 
 def goal_camera_pose(scenario) -> Array:  # type: ignore[no-untyped-def]
@@ -110,12 +139,13 @@ PATH_REACH = 3.0
 
 def run_viewpoint(scenario, preset: str = "whole", path: Array | None = None,  # type: ignore[no-untyped-def]
                   also: Array | None = None, up: Array | None = None,
-                  direction: Array | None = None) -> tuple[Array, Array, Array]:
+                  direction: Array | None = None, lens: Lens | None = None) -> tuple[Array, Array, Array]:
     """(position, look_at, up) of the 3D view that frames a run: the lesson's scene (``lesson_viewpoint``'s
     points), the camera ``path`` (N, 3) up to ``PATH_REACH`` scene radii away, and the points ``also``, seen
     from ``preset`` (``VIEWPOINTS``): ``"whole"`` from ``direction`` (default ``OVERVIEW_DIRECTION``),
     ``"behind"`` the start camera along its optical axis, ``"above"`` down the world's up, ``"side"`` across
-    the start camera's optical axis. ``up`` is the world's up (default ``WORLD_UP``; a robot's own).
+    the start camera's optical axis. ``up`` is the world's up (default ``WORLD_UP``; a robot's own); ``lens``
+    the 3D view's (``fit_distance``: a narrow view frames from farther).
 
     >>> from vsdemo.lessons import load_lesson
     >>> s = load_lesson("ibvs-four-points")
@@ -140,13 +170,14 @@ def run_viewpoint(scenario, preset: str = "whole", path: Array | None = None,  #
         extra[0] = near[np.linalg.norm(near - centre, axis=1) <= PATH_REACH * radius]
     points = np.vstack([scene, *extra])
     if preset == "whole":
-        position, look_at = overview_viewpoint(points, direction=direction)
+        position, look_at = overview_viewpoint(points, direction=direction, lens=lens)
         return position, look_at, up
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     radius = max(float(np.linalg.norm(points - centre, axis=1).max()), 0.05)
     axis = wMc_start[0, :3, 2]  # the start camera's optical axis (eye-to-hand: the fixed camera's)
     if preset == "behind":
-        position = wMc_start[0, :3, 3] - 1.2 * radius * axis + 0.25 * radius * up
+        back = fit_distance(radius, 1.2, lens)
+        position = wMc_start[0, :3, 3] - back * axis + 0.25 * radius * up
         return position, centre, up
     level = axis - (axis @ up) * up  # the optical axis, horizontal
     if np.linalg.norm(level) < 1e-6:
@@ -157,7 +188,7 @@ def run_viewpoint(scenario, preset: str = "whole", path: Array | None = None,  #
     else:  # "side": across the optical axis, a little above
         view = np.cross(up, level) + 0.25 * up
     view /= np.linalg.norm(view)
-    return centre + max(0.5, 2.6 * radius) * view, centre, up
+    return centre + max(0.5, fit_distance(radius, 2.6, lens)) * view, centre, up
 
 
 def follow_viewpoint(wMc: Array, distance: float = 0.35) -> tuple[Array, Array, Array]:

@@ -38,7 +38,7 @@ import numpy as np
 from ..camera import transform_points
 from ..geometry import inverse
 from ..robots.registry import platform_kind
-from .poses import scene_frame, world_poses
+from .poses import Lens, fit_distance, scene_frame, world_poses
 
 Array = np.ndarray
 
@@ -260,12 +260,14 @@ def joint_origins(scenario, drawing: RobotDrawing, f: int) -> Array:  # type: ig
     return transform_points(drawing.base_pose, points_w)
 
 
-def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8) -> tuple[Array, Array, Array]:  # type: ignore[no-untyped-def]
+def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8,  # type: ignore[no-untyped-def]
+                    lens: Lens | None = None) -> tuple[Array, Array, Array]:
     """(position, look_at, up) of a 3D-view camera that shows a robot run upright: the robot's vertical
     up, looking at the middle of the robot (base, joints and flange at the start and at the end), the
     target and the camera at the start and at the goal (moved ``FLANGE_WEIGHT`` of the way towards the
     flange at the start), from the side of the line from the base to the target and a little behind the base,
-    ``VIEW_ELEVATION_DEG`` above the horizon, ``margin`` times their radius away (at least 1 m).
+    ``VIEW_ELEVATION_DEG`` above the horizon, ``margin`` times their radius away (at least 1 m; farther for a
+    narrow ``lens``: ``poses.fit_distance``).
     """
     up = drawing.up
     last = drawing.frames - 1
@@ -290,7 +292,7 @@ def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8) -> tup
     direction = math.cos(elevation) * (side - BEHIND * horizontal) / math.hypot(1.0, BEHIND) + math.sin(elevation) * up
     # the view's centre a little towards the flange at the start: where the camera (or the target) rides
     look_at = (1.0 - FLANGE_WEIGHT) * centre + FLANGE_WEIGHT * drawing.flange[0, :3, 3]
-    return look_at + max(1.0, margin * radius) * direction, look_at, up
+    return look_at + max(1.0, fit_distance(radius, margin, lens)) * direction, look_at, up
 
 
 def robot_floor(scenario, drawing: RobotDrawing) -> tuple[Array, float]:  # type: ignore[no-untyped-def]
