@@ -393,6 +393,26 @@ def test_the_camera_image_has_pixel_axes_every_100_px():
         assert np.all(picture[v, 3] == border) and np.all(picture[v, -4] == border)
 
 
+def test_compared_runs_have_their_legend_below_the_camera_image_not_over_it():
+    """The teacher's walk: with four runs the legend covered the image's bottom-left, where points pass."""
+    from vsdemo.app import image_view
+
+    runs = [(f"run {r}", image_view.palette.run_color(r)) for r in range(4)]
+    track = np.array([[[600.0, 40.0]], [[610.0, 30.0]]])  # a point in the top-right corner, away from the legend
+    traces = tuple(image_view.Trace(label, track, np.array([True]), color=color) for label, color in runs)
+    frame = image_view.ViewFrame(640, 480, traces, np.zeros((0, 2)), legend=tuple(runs))
+    picture = image_view.image_view(frame, out_width=640)
+    strip = image_view.legend_strip(frame)
+    assert strip == image_view.LEGEND_LINE * 4 + image_view.LEGEND_MARGIN and picture.shape[:2] == (480 + strip, 640)
+    for label, color in runs:  # each run's swatch is in the strip, none over the image
+        assert np.all(picture[480:, :40] == color, axis=2).any(), label
+        assert not np.all(picture[300:480, :40] == color, axis=2).any(), label
+    one = image_view.ViewFrame(640, 480, traces[:1], np.zeros((0, 2)))
+    assert image_view.legend_strip(one) == 0 and image_view.image_view(one, out_width=640).shape[:2] == (480, 640)
+    svg = image_view.image_view_svg(frame, out_width=640)
+    assert f'viewBox="0 0 640 {480 + strip}"' in svg
+
+
 def test_the_panel_picture_as_svg_draws_what_the_raster_draws_in_fewer_bytes():
     """The same drawing calls go to OpenCV (the JPEG) or to SVG elements (the overlay primitives)."""
     import xml.etree.ElementTree as ElementTree

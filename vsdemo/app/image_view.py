@@ -333,10 +333,12 @@ def ascii_text(text: str) -> str:
 PIXEL_TICK = 100
 
 
-def _pixel_axes(p: Painter, width: int, height: int, scale: float) -> None:
-    """Ticks every ``PIXEL_TICK`` image pixels on the four borders, labelled in px along the top (u, right of
-    the readout) and the right border (v, between the readout and the legend)."""
-    h, w = p.height, p.width
+def _pixel_axes(p: Painter, width: int, height: int, scale: float, h: int | None = None) -> None:
+    """Ticks every ``PIXEL_TICK`` image pixels on the four borders of the image (``h`` canvas pixels high: the
+    canvas's height by default), labelled in px along the top (u, right of the readout) and the right border
+    (v, between the readout and the legend)."""
+    h = p.height if h is None else h
+    w = p.width
     step = PIXEL_TICK * (2 if max(width, height) > 1000 else 1)
     labelled = []
     for u in range(step, int(width), step):
@@ -383,12 +385,42 @@ def _draw_overlay(p: Painter, overlay: Overlay, scale: float, color: palette.RGB
                 p.circle(tuple(_px(centre, scale)), 6, pick(i), 2)
 
 
+#: the height of a line of the legend, and the legend strip's margin (canvas pixels)
+LEGEND_LINE, LEGEND_MARGIN = 19, 10
+
+
+def legend_lines(frame: ViewFrame) -> tuple[tuple[str, palette.RGB], ...]:
+    """The picture's legend: the key to its marks, or a line per compared run; with the features' line first
+    when drawn."""
+    key = "o current   x desired   - image trajectory" if frame.point_target else \
+        "o centre now   x at the goal   - its image trajectory"
+    if frame.planned:
+        key = "o current   x desired s*(t)   - trajectory   - - planned (to its end o)"
+    legend = frame.legend or ((key, (255, 255, 255)),)
+    if any(not o.empty for o, _ in frame.overlays):
+        legend = (("features: solid = current, dashed = desired", (255, 255, 255)),) + legend
+    return legend
+
+
+def legend_strip(frame: ViewFrame) -> int:
+    """The height of the strip below the image that holds the legend of compared runs (0 for one run: its one
+    line of key sits in the image's bottom-left corner). The runs' lines sat over the image's bottom-left,
+    on the points that passed there."""
+    return LEGEND_LINE * len(legend_lines(frame)) + LEGEND_MARGIN if len(frame.traces) > 1 else 0
+
+
 def image_view(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> np.ndarray:
-    """The annotated camera image of the panel. RGB uint8, ``out_width`` pixels wide."""
+    """The annotated camera image of the panel, with the compared runs' legend in a strip below it. RGB uint8,
+    ``out_width`` pixels wide."""
     if frame.background is not None:
         canvas, scale = _image_canvas(frame.background, out_width)
     else:
         canvas, scale = _canvas(frame.width, frame.height, out_width)
+    strip = legend_strip(frame)
+    if strip:
+        below = np.empty((strip, canvas.shape[1], 3), np.uint8)
+        below[:] = palette.IMAGE_BACKGROUND
+        canvas = np.vstack([canvas, below])
     _draw_view(RasterPainter(canvas), frame, scale)
     return canvas
 
@@ -399,14 +431,15 @@ def image_view_svg(frame: ViewFrame, out_width: int = VIEW_WIDTH) -> str:
     if frame.background is not None:
         raise ValueError("image_view_svg: a frame with a rendered background is drawn as JPEG")
     scale = out_width / frame.width
-    painter = SvgPainter(out_width, int(round(frame.height * scale)), palette.IMAGE_BACKGROUND)
+    painter = SvgPainter(out_width, int(round(frame.height * scale)) + legend_strip(frame), palette.IMAGE_BACKGROUND)
     _draw_view(painter, frame, scale)
     return painter.svg()
 
 
 def _draw_view(p: Painter, frame: ViewFrame, scale: float) -> None:
     rendered = frame.background is not None
-    h, w = p.height, p.width
+    strip = legend_strip(frame)
+    h, w = p.height - strip, p.width  # the image; the legend strip below it
     if not rendered:
         _draw_outline(p, frame.outline, scale, fill=frame.fill)
     comparing = len(frame.traces) > 1
@@ -461,21 +494,14 @@ def _draw_view(p: Painter, frame: ViewFrame, scale: float) -> None:
                 _outside_marker(p, point * scale, trace.color or color)
 
     p.rectangle((1, 1), (w - 2, h - 2), palette.IMAGE_BORDER, 2)
-    _pixel_axes(p, frame.width, frame.height, scale)
+    _pixel_axes(p, frame.width, frame.height, scale, h)
 
     y = 22
     for line in frame.readout:
         _text(p, line, (8, y))
         y += 20
-    has_overlay = any(not o.empty for o, _ in frame.overlays)
-    key = "o current   x desired   - image trajectory" if frame.point_target else \
-        "o centre now   x at the goal   - its image trajectory"
-    if frame.planned:
-        key = "o current   x desired s*(t)   - trajectory   - - planned (to its end o)"
-    legend = frame.legend or ((key, (255, 255, 255)),)
-    if has_overlay:
-        legend = (("features: solid = current, dashed = desired", (255, 255, 255)),) + legend
-    y = h - 10 - 19 * (len(legend) - 1)
+    legend = legend_lines(frame)
+    y = (h + LEGEND_LINE + 4) if strip else h - LEGEND_MARGIN - LEGEND_LINE * (len(legend) - 1)
     for text, color in legend:
         if comparing and text.startswith("features:"):
             _text(p, text, (10, y), 0.45)
@@ -484,7 +510,7 @@ def _draw_view(p: Painter, frame: ViewFrame, scale: float) -> None:
             _text(p, text, (40, y), 0.45)
         else:
             _text(p, text, (10, y), 0.45)
-        y += 19
+        y += LEGEND_LINE
     behind = [i + 1 for t in frame.traces for i, f in enumerate(t.in_front) if not f]
     if behind:
         _text(p, "target point(s) behind the camera: " + ", ".join(map(str, sorted(set(behind)))),

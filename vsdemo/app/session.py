@@ -97,7 +97,7 @@ from .viewpoint import ViewFolder
 LOG = logging.getLogger("vsdemo.app")
 
 #: projector mode: the page's text (its root font size, which every size of the page follows), the 3D labels
-#: and the plots' axes this many times their size (the page's median text 18.9 px at 1280 x 720); the side
+#: and the plots' axes this many times their size (the page's median text 18.3 px at 1280 x 720); the side
 #: panels narrower, folded to what a lecture needs, so that the 3D view keeps half the width
 PROJECTOR_SCALE = 1.45
 #: viser's page sets its root font size to 14.8 px
