@@ -1115,6 +1115,9 @@ def test_the_link_of_a_variant_opens_that_variant_named_in_the_variant_box(app):
         assert copy.runs[0].label == "PI (mu = 0.02)" and copy.runs[0].result is session.runs[0].result  # shared
         # a link of settings of its own names no variant, and its run is named by its law (not the lesson's own
         # variant's label, "P: proportional")
+        copy.apply_link("?lesson=tracking-moving-target")  # the lesson alone: its own run, named as it says
+        wait_for(lambda: copy.state.variant is None and copy.runs and copy.runs[0].label == "P: proportional",
+                 what="the lesson's own run")
         copy.apply_link("?lesson=tracking-moving-target&set=control.gain%3D2.0")
         wait_for(lambda: copy.runs and copy.runs[0].scenario.control.gain == 2.0, what="the gain 2 run")
         assert copy.state.variant is None and copy.panel.variant.value == "the lesson (no variant)"

@@ -400,3 +400,27 @@ def test_an_eye_to_hand_robot_carries_the_moving_target_and_the_camera_stays(app
         np.testing.assert_allclose(scene_pose(session, "/target"), np.eye(4), atol=1e-4)  # at its goal
     finally:
         tab.close()
+
+
+def test_a_robot_lesson_is_framed_on_what_moves():
+    """The teacher's walk: the SCARA's camera paths (0.17 to 0.42 m) were lost beside its 1.5 m arm in the
+    default view. The view now looks mostly at the task (the flange's and the camera's paths, the target, the
+    cameras) from a distance set by the task, and keeps at least half of the robot in its reach."""
+    import vsdemo
+    from vsdemo.lessons import load_lesson
+    from vsdemo.views.robots import joint_origins, robot_drawing, robot_viewpoint
+    from vsdemo.views.poses import world_poses
+
+    scenario = load_lesson("scara-four-schemes")
+    result = vsdemo.simulate(scenario)
+    drawing = robot_drawing(scenario, result)
+    path = world_poses(scenario, result.cMo)[0][:, :3, 3]  # the camera's path in the scene
+    position, look_at, up = robot_viewpoint(scenario, drawing, path=path)
+    robot = np.vstack([joint_origins(scenario, drawing, 0), joint_origins(scenario, drawing, drawing.frames - 1)])
+    robot_centre = 0.5 * (robot.min(axis=0) + robot.max(axis=0))
+    task = np.vstack([drawing.flange[:, :3, 3], path])
+    task_centre = 0.5 * (task.min(axis=0) + task.max(axis=0))
+    # nearer the task than the robot's middle, and nearer than the whole robot's framing (2.8 of its radius)
+    assert np.linalg.norm(look_at - task_centre) < np.linalg.norm(look_at - robot_centre)
+    robot_radius = float(np.linalg.norm(robot - robot_centre, axis=1).max())
+    assert np.linalg.norm(position - look_at) < 2.8 * robot_radius

@@ -256,3 +256,12 @@ def test_a_robot_run_says_what_its_joints_leave_free_not_what_l_alone_leaves():
     k = np.linalg.svd(L @ J)[2][-1]
     assert np.linalg.norm(L @ J @ k) < 1e-9 and np.linalg.norm(J @ k) < 1e-9
     assert words in summary(panda).text
+
+
+def test_a_converged_run_ends_without_motion_words():
+    """The teacher's walk: scheme A of the SCARA ended "retreating along the optical axis (vz = -5.69e-05 m/s,
+    no rotation)" in orange: its last step's twist is a pure retreat, of micrometres per second."""
+    result = vsdemo.simulate(load_lesson("scara-four-schemes").variant("A"))
+    assert result.converged and motion_along_optical_axis(result.velocity[-1]) == "retreating"
+    final = describe(result, result.iterations)
+    assert final.warnings == () and final.severity == "ok", final

@@ -279,9 +279,12 @@ def test_the_drawing_puts_arrows_and_axes_in_the_world():
 
 
 def test_the_drawing_of_a_lesson_is_scaled_to_its_target():
-    drawing = goal_virtual_link_drawing(load_lesson("ellipse-sphere"))
+    scenario = load_lesson("ellipse-sphere")
+    drawing = goal_virtual_link_drawing(scenario)
     assert drawing.arrows.shape == (0, 2, 3) and drawing.axes.shape == (3, 2, 3)
-    assert drawing.extent == pytest.approx(0.1)
+    # the ball's radius, 0.1 m, or 0.3 of the goal camera's distance to it if larger (a drawing the view shows)
+    distance = float(np.linalg.norm(np.asarray(scenario.cdMo)[:3, 3]))
+    assert drawing.extent == pytest.approx(max(0.1, 0.3 * distance)) and drawing.extent > 0.1
     assert np.allclose(drawing.axis_points, 0.0, atol=1e-12)  # all three axes through the ball's centre
 
 

@@ -370,7 +370,9 @@ def describe(result: Result, k: int) -> Status:
     'converging: ||e|| = 0.622'
     """
     k = int(min(max(k, 0), result.iterations))
-    at_rest = result.local_minimum if k == result.iterations else stalled(result, k)
+    # a run that converged is done: its last micrometres per second are no motion to warn about (scheme A of
+    # the SCARA ended "retreating along the optical axis (vz = -5.69e-05 m/s)" in orange)
+    at_rest = (result.local_minimum or result.converged) if k == result.iterations else stalled(result, k)
     warnings = warnings_at(result, k, describe_motion=not at_rest)
     if k == result.iterations:
         kind, headline, severity = _final(result)

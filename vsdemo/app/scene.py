@@ -48,7 +48,7 @@ import viser
 import viser.transforms as vtf
 
 from ..stereo import StereoRig
-from ..views import PlannedPath, SceneGeometry, VirtualLinkDrawing, arrow_heads, rotation_rings
+from ..views import PlannedPath, SceneGeometry, VirtualLinkDrawing, arrow_heads, label_places, rotation_rings
 from ..views.virtual_links import link_tags
 from . import palette
 from .frames import EncodedPicture, show_picture
@@ -240,7 +240,8 @@ class SceneView:
         scene.add_frame("/world", axes_length=0.1, axes_radius=0.004, origin_radius=0.008)
         world = "world = the target at the goal" if fixed_camera else \
             "world = the target's start frame" if tracking else "world = target frame"
-        scene.add_label("/world/label", world, position=(0.0, 0.02, 0.0), anchor="top-left", font_screen_scale=0.8)
+        # left of the origin: the right is where the x axes of the drawings at the target end (a virtual link's R2)
+        scene.add_label("/world/label", world, position=(0.0, 0.02, 0.0), anchor="top-right", font_screen_scale=0.8)
         #: hidden when a robot stands on its own floor (``robot_view.Robots``)
         self.world_floor = scene.add_grid("/world/floor", width=2.0, height=2.0, plane="xz", position=(0.0, 0.3, -0.5),
                        cell_size=0.1, section_size=0.5, cell_color=(225, 225, 225), section_color=(180, 180, 180))
@@ -252,14 +253,15 @@ class SceneView:
         self.compare_targets: list[viser.FrameHandle | None] = []
 
         wxyz, position = wxyz_position(wMc_goal)
+        self.goal_label: viser.LabelHandle | None = None
         if fixed_camera:  # the camera does not move: its place is the goal camera's; the target has a goal
             self._goal_target()
         else:
             self.goal = scene.add_camera_frustum("/goal", fov=camera_fov, aspect=camera_aspect,
                                                  scale=self.frustum_scale, color=palette.GOAL_CAMERA, thickness=0.003,
                                                  wxyz=wxyz, position=position)
-            scene.add_label("/goal/label", "goal (riding with the target)" if tracking else "goal",
-                            position=(0.0, -0.06, 0.0), anchor="bottom-center")
+            self.goal_label = scene.add_label("/goal/label", "goal (riding with the target)" if tracking else "goal",
+                                              position=(0.0, -0.06, 0.0), anchor="bottom-center")
         if rig is not None:
             wxyz, position = wxyz_position(rig.lMr)
             scene.add_camera_frustum("/goal/right", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
@@ -275,8 +277,10 @@ class SceneView:
             wxyz, position = wxyz_position(offset)
             scene.add_camera_frustum(f"/start/{name}", fov=camera_fov, aspect=camera_aspect, scale=self.frustum_scale,
                                      color=palette.START_CAMERA, thickness=0.002, wxyz=wxyz, position=position)
-        scene.add_label("/start/label", "target start (drag me)" if fixed_camera else "start (drag me)",
-                        position=(0.0, -0.06, 0.0), anchor="bottom-center")
+        self.start_label = scene.add_label("/start/label", "target start (drag me)" if fixed_camera else
+                                           "start (drag me)", position=(0.0, -0.06, 0.0), anchor="bottom-center")
+        self.wMc_goal, self.wMc_start = np.asarray(wMc_goal, dtype=float), np.asarray(wMc_start, dtype=float)
+        self.place_labels()
 
         @self.start.on_update
         def _(event: viser.TransformControlsEvent) -> None:
@@ -286,6 +290,15 @@ class SceneView:
         self.right_cameras, self.rays, self.ghosts = [], [], []
         self.triangulated: list[viser.IcosphereHandle] = []
         self.triangulation_rays: viser.LineSegmentsHandle | None = None
+
+    def place_labels(self, up: np.ndarray | None = None) -> None:
+        """The "start" and "goal" labels one above the other along the world's ``up`` (``views.label_places``;
+        a robot's up when its run comes: ``Session._show_runs``), so that they never overlap."""
+        if self.goal_label is None:  # a fixed camera: the target's goal is labelled apart
+            return
+        (start, start_anchor), (goal, goal_anchor) = label_places(self.wMc_start, self.wMc_goal, up)
+        self.start_label.position, self.start_label.anchor = tuple(float(v) for v in start), start_anchor
+        self.goal_label.position, self.goal_label.anchor = tuple(float(v) for v in goal), goal_anchor
 
     def _target(self, g: SceneGeometry) -> None:
         scene = self.scene

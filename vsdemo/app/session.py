@@ -468,7 +468,9 @@ class Session:
         file_scenario = load_scenario(entry.path)
         variant = link_variant(file_scenario, scenario)
         with self.lock:
-            if variant is None:
+            if as_run(scenario) == as_run(file_scenario):  # the lesson as its file says (?lesson=NAME alone)
+                self._open(file_scenario, entry.path, link=query)
+            elif variant is None:
                 self._open(scenario, entry.path, file_scenario, link=query)
             else:  # the link of a variant's run: the lesson, then that variant, named in the Variant box
                 self._open(file_scenario, entry.path, link=query)
@@ -559,7 +561,7 @@ class Session:
         drawing = run.robot if run is not None else None  # a robot run's URDF and joints
         lens = self._lens()  # a narrow 3D view (projector mode's, between two panels) frames from farther
         if drawing is not None and preset == "whole":
-            position, look_at, up = robot_viewpoint(run.scenario, drawing, lens=lens)
+            position, look_at, up = robot_viewpoint(run.scenario, drawing, lens=lens, path=run.path)
         else:
             path = also = direction = None
             if run is not None:
@@ -722,6 +724,8 @@ class Session:
             self.scene.show_runs([run.path for run in runs], [run.lMr for run in runs])
             self.robots.show_runs([run.robot for run in runs],
                                   robot_floor(first.scenario, first.robot) if first.robot is not None else None)
+            if first.robot is not None:  # "start" above "goal" (or below) along the robot's up
+                self.scene.place_labels(first.robot.up)
             if self.scene.world_floor is not None:
                 self.scene.world_floor.visible = not self.robots.drawn
             self.scene.show_target_paths([run.target_path if r == 0 or not _same_path(run, first) else None
@@ -1006,13 +1010,15 @@ def _shared_run(label: str, scenario: Scenario) -> Run:
     return frames_module.RUNS.get(label, scenario, lambda: Run(label, scenario, simulate(scenario)))
 
 
-def link_variant(lesson: Scenario, linked: Scenario) -> str | None:
-    """The variant of ``lesson`` whose run a link's scenario ``linked`` is (the same run as the tab simulates it,
-    the Setup folder's values written in, its TOML read back: the same tables and values, in any order), else
-    None (the lesson's own run, or settings of the link's own)."""
-    def as_run(scenario: Scenario) -> dict:
-        return tomllib.loads(export.scenario_toml(scenario_for(scenario, Setup.from_scenario(scenario), None)))
+def as_run(scenario: Scenario) -> dict:
+    """A scenario as the tab simulates it, the Setup folder's values written in, as its TOML reads back: two
+    scenarios give the same run when these are equal (the same tables and values, in any order)."""
+    return tomllib.loads(export.scenario_toml(scenario_for(scenario, Setup.from_scenario(scenario), None)))
 
+
+def link_variant(lesson: Scenario, linked: Scenario) -> str | None:
+    """The variant of ``lesson`` whose run a link's scenario ``linked`` is (``as_run``), else None (the lesson's
+    own run, or settings of the link's own)."""
     shown = as_run(linked)
     for name, (_, changes) in lesson.lesson.variants.items():
         if changes:

@@ -76,7 +76,7 @@ from .outlines import (ImageOutline, clip_line, clip_normalized_lines, cylinder_
                        image_outline, sphere_outline)
 from .overlays import (AXIS_HALF_LENGTH, REGION_FEATURES, Overlay, feature_overlay, image_style, overlay_camera,
                        project_track, rendered_image, tracked_points)
-from .poses import (OVERVIEW_DIRECTION, VIEWPOINTS, goal_camera_pose, lesson_viewpoint, overview_viewpoint,
+from .poses import (OVERVIEW_DIRECTION, VIEWPOINTS, goal_camera_pose, label_places, lesson_viewpoint, overview_viewpoint,
                     run_viewpoint, follow_viewpoint, scene_poses, start_from_gizmo, start_gizmo_pose, world_poses)
 from .plots import (AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot, error_unit, estimate_plot,
                     feature_error_plot, feature_name, ghost_error, linear_ticks, log_ticks, twist_plots)
@@ -101,7 +101,7 @@ __all__ = [
     "AXIS_HALF_LENGTH", "REGION_FEATURES", "Overlay", "feature_overlay", "image_style", "overlay_camera",
     "project_track", "rendered_image", "tracked_points",
     # poses
-    "OVERVIEW_DIRECTION", "VIEWPOINTS", "goal_camera_pose", "lesson_viewpoint", "overview_viewpoint",
+    "OVERVIEW_DIRECTION", "VIEWPOINTS", "goal_camera_pose", "label_places", "lesson_viewpoint", "overview_viewpoint",
     "run_viewpoint", "follow_viewpoint", "start_from_gizmo",
     "scene_poses", "start_gizmo_pose", "world_poses",
     # two views

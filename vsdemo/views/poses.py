@@ -191,6 +191,34 @@ def run_viewpoint(scenario, preset: str = "whole", path: Array | None = None,  #
     return centre + max(0.5, fit_distance(radius, 2.6, lens)) * view, centre, up
 
 
+#: how far a camera's label stands off its camera (m)
+LABEL_LIFT = 0.06
+
+
+def label_places(wMc_start: Array, wMc_goal: Array, up: Array | None = None,
+                 lift: float = LABEL_LIFT) -> tuple[tuple[Array, str], tuple[Array, str]]:
+    """Where the 3D view's "start" and "goal" labels stand, as (position in their camera's frame, anchor) each:
+    the higher camera's label ``lift`` above it along the world's ``up`` (default ``WORLD_UP``; a robot's
+    own), the other's as far below, so that the two never overlap however close the cameras (both stood above
+    their cameras in the image's up, which a robot's downward-looking camera turns sideways: one over the
+    other).
+
+    >>> start, goal = np.eye(4), np.eye(4)
+    >>> goal[:3, 3] = (0.0, -0.1, 0.0)  # the goal 10 cm higher (the world's up is -y)
+    >>> (s, s_anchor), (g, g_anchor) = label_places(start, goal)
+    >>> s.round(2).tolist(), s_anchor, g.round(2).tolist(), g_anchor
+    ([0.0, 0.06, 0.0], 'top-center', [0.0, -0.06, 0.0], 'bottom-center')
+    """
+    up = WORLD_UP if up is None else np.asarray(up, dtype=float) / np.linalg.norm(up)
+    goal_higher = float(up @ (np.asarray(wMc_goal)[:3, 3] - np.asarray(wMc_start)[:3, 3])) >= 0.0
+
+    def place(wMc: Array, above: bool) -> tuple[Array, str]:
+        offset = (lift if above else -lift) * up
+        return np.asarray(wMc, dtype=float)[:3, :3].T @ offset, "bottom-center" if above else "top-center"
+
+    return place(wMc_start, not goal_higher), place(wMc_goal, goal_higher)
+
+
 def follow_viewpoint(wMc: Array, distance: float = 0.35) -> tuple[Array, Array, Array]:
     """(position, look_at, up) of a 3D view riding behind and above a camera at pose wMc, looking along its
     optical axis (OpenCV axes: +z forward, +y down in the image)."""

@@ -50,8 +50,10 @@ EFFORT_UNITS = {"revolute": "N m", "prismatic": "N"}
 TWIST_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
 #: how far above the horizon the 3D view looks down at a robot, degrees
 VIEW_ELEVATION_DEG = 28.0
-#: how far the 3D view's centre moves from the middle of the robot's scene towards its flange (0 to 1)
-FLANGE_WEIGHT = 0.2
+#: a robot's view looks this share of the way from the robot's middle to the task's (``robot_viewpoint``)
+TASK_WEIGHT = 0.65
+#: and frames at least this share of the robot's radius (the arm stays in sight), at least this far (m)
+ROBOT_SHARE, MIN_ROBOT_VIEW = 0.55, 0.6
 #: how much the 3D view looks at a robot from behind its base (0: from the side of the base-target line)
 BEHIND = 0.45
 
@@ -261,13 +263,15 @@ def joint_origins(scenario, drawing: RobotDrawing, f: int) -> Array:  # type: ig
 
 
 def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8,  # type: ignore[no-untyped-def]
-                    lens: Lens | None = None) -> tuple[Array, Array, Array]:
-    """(position, look_at, up) of a 3D-view camera that shows a robot run upright: the robot's vertical
-    up, looking at the middle of the robot (base, joints and flange at the start and at the end), the
-    target and the camera at the start and at the goal (moved ``FLANGE_WEIGHT`` of the way towards the
-    flange at the start), from the side of the line from the base to the target and a little behind the base,
-    ``VIEW_ELEVATION_DEG`` above the horizon, ``margin`` times their radius away (at least 1 m; farther for a
-    narrow ``lens``: ``poses.fit_distance``).
+                    lens: Lens | None = None, path: Array | None = None) -> tuple[Array, Array, Array]:
+    """(position, look_at, up) of a 3D-view camera that shows a robot run upright, framed on what moves: the
+    robot's vertical up, looking ``TASK_WEIGHT`` of the way from the middle of the robot (base, joints and
+    flange at the start and at the end, the target and the camera at the start and at the goal) to the middle
+    of the task (the flange's path, the target and the cameras at the start and the goal, the camera ``path``),
+    from the side of the line from the base to the target and a little behind the base,
+    ``VIEW_ELEVATION_DEG`` above the horizon, ``margin`` times the task's radius away (at least
+    ``ROBOT_SHARE`` of the robot's; farther for a narrow ``lens``: ``poses.fit_distance``). Framed on the
+    whole robot, the SCARA's four camera paths (0.17 to 0.42 m) were lost beside its 1.5 m arm.
     """
     up = drawing.up
     last = drawing.frames - 1
@@ -280,6 +284,14 @@ def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8,  # typ
     points = points[np.all(np.isfinite(points), axis=1)]
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     radius = float(np.linalg.norm(points - centre, axis=1).max())
+    task = [drawing.flange[:, :3, 3], transform_points(wMo_start[0], points_o), transform_points(wMo_goal[0], points_o),
+            wMc_start[:, :3, 3], wMc_goal[:, :3, 3]]
+    if path is not None:
+        task.append(np.asarray(path, dtype=float).reshape(-1, 3))
+    task_points = np.vstack(task)
+    task_points = task_points[np.all(np.isfinite(task_points), axis=1)]
+    task_centre = 0.5 * (task_points.min(axis=0) + task_points.max(axis=0))
+    task_radius = float(np.linalg.norm(task_points - task_centre, axis=1).max())
     # the horizontal line from the base to the target, and the side of it the view looks from
     reach = wMo_goal[0, :3, 3] - drawing.base_pose[:3, 3]
     horizontal = reach - (reach @ up) * up
@@ -290,9 +302,10 @@ def robot_viewpoint(scenario, drawing: RobotDrawing, margin: float = 2.8,  # typ
     elevation = math.radians(VIEW_ELEVATION_DEG)
     # from the side, a little behind the base (so the arm's links are seen across, and the target clear of them)
     direction = math.cos(elevation) * (side - BEHIND * horizontal) / math.hypot(1.0, BEHIND) + math.sin(elevation) * up
-    # the view's centre a little towards the flange at the start: where the camera (or the target) rides
-    look_at = (1.0 - FLANGE_WEIGHT) * centre + FLANGE_WEIGHT * drawing.flange[0, :3, 3]
-    return look_at + max(1.0, fit_distance(radius, margin, lens)) * direction, look_at, up
+    # the view's centre most of the way towards the task: where the camera (or the target) moves
+    look_at = (1.0 - TASK_WEIGHT) * centre + TASK_WEIGHT * task_centre
+    reach_of_view = max(task_radius, ROBOT_SHARE * radius)
+    return look_at + max(MIN_ROBOT_VIEW, fit_distance(reach_of_view, margin, lens)) * direction, look_at, up
 
 
 def robot_floor(scenario, drawing: RobotDrawing) -> tuple[Array, float]:  # type: ignore[no-untyped-def]

@@ -34,6 +34,9 @@ ARROW_LENGTH = 1.5
 AXIS_MARGIN = 1.5
 #: the smallest extent used (m), for a target of one point
 MIN_EXTENT = 0.05
+#: the smallest extent as a share of the goal camera's distance to the target: a 5 cm disc seen from 1 m drew
+#: its rotation axes 15 cm long, on the disc, too small to see in the 3D view (now 90 cm)
+MIN_VIEW_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -68,20 +71,22 @@ def target_extent(points_w: Array) -> tuple[Array, float]:
 def virtual_link_drawing(link: VirtualLink, wMc: Array, points_w: Array,
                          centre_w: Array | None = None) -> VirtualLinkDrawing:
     """The arrows and axes of ``link`` (its screws in the frame of the camera at wMc, the goal camera) in
-    the world, scaled to the target whose points (N, 3, world frame) are ``points_w``; ``centre_w`` is
-    the target's centre (default: the points' centroid).
+    the world, scaled to the target whose points (N, 3, world frame) are ``points_w`` (its extent, at least
+    ``MIN_VIEW_SHARE`` of the camera's distance to it); ``centre_w`` is the target's centre (default: the
+    points' centroid).
 
     >>> from vsdemo.features.virtual_links import virtual_link
     >>> from vsdemo.features.points import point_interaction
     >>> link = virtual_link(point_interaction(np.zeros((1, 2)), np.array([1.0])))
     >>> d = virtual_link_drawing(link, np.eye(4), np.array([[0.0, 0.0, 1.0]]))
-    >>> d.arrows.round(3).tolist(), d.axes.shape
-    ([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.075]]], (3, 2, 3))
+    >>> d.arrows.round(3).tolist(), d.axes.shape  # a point 1 m away: arrows 1.5 x 0.3 m long
+    ([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.45]]], (3, 2, 3))
     """
     wMc = np.asarray(wMc, dtype=float)
     R, t = wMc[:3, :3], wMc[:3, 3]
     centroid, extent = target_extent(points_w)
     centre = centroid if centre_w is None else np.asarray(centre_w, dtype=float)
+    extent = max(extent, MIN_VIEW_SHARE * float(np.linalg.norm(centre - t)))
     arrows, axes, feet, pitches, labels = [], [], [], [], []
     for screw in link.screws:
         labels.append(screw.words(link.centre_c, link.centre_name, link.scale))
