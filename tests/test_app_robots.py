@@ -118,14 +118,18 @@ def test_a_robot_lesson_draws_its_robot_moves_it_with_the_frame_and_plays_to_the
         assert len(command) == n and command[0].startswith(run.result.command_labels[0])
         assert all(label.endswith(("(rad/s)", "(m/s)")) for label in command)
         assert session.plots.velocity.title.startswith("Joint velocities")
-        assert session.plots.joints.visible
-        curves = joint_curves(session.plots.joints)
-        assert curves == [f"{name} ({unit})" for name, unit in zip(drawing.joint_names, drawing.units)]
-        data = session.plots.joints.data
-        assert len(data) == 1 + 3 * n
-        np.testing.assert_allclose(data[1][-1], drawing.shown_joints[-1, 0])
-        lower, upper = drawing.shown_limits
-        np.testing.assert_allclose([data[1 + n][0], data[2 + n][0]], [lower[0], upper[0]])
+        # the joint plots: the revolute joints in degrees, the prismatic ones in metres on a plot of their own
+        assert session.plots.joints.visible and session.plots.joints_m.visible == ("m" in drawing.units)
+        for unit, plot in session.plots.joint_plots.items():
+            inside = [j for j, u in enumerate(drawing.units) if u == unit]
+            if not inside:
+                continue
+            assert joint_curves(plot) == [f"{drawing.joint_names[j]} ({unit})" for j in inside]
+            data, m = plot.data, len(inside)
+            assert len(data) == 1 + 3 * m
+            np.testing.assert_allclose(data[1][-1], drawing.shown_joints[-1, inside[0]])
+            lower, upper = drawing.shown_limits
+            np.testing.assert_allclose([data[1 + m][0], data[2 + m][0]], [lower[inside[0]], upper[inside[0]]])
         assert "✖" not in session.panel.status.content
 
         # the robot moves during the playback, not only at its end: the frame due halfway through, drawn at the
@@ -177,13 +181,17 @@ def test_the_scara_joint_plot_shows_the_quill_in_metres_and_the_revolute_joints_
         session.panel.lesson.value = SCARA.title
         drawing = session.runs[0].robot
         assert drawing.units == ("deg", "deg", "m", "deg")
-        series = {s["label"]: s for s in session.plots.joints.series[1:]}
-        assert series["joint3 (m)"]["scale"] == "m" and series["joint1 (deg)"]["scale"] == "deg"
-        low, high = session.plots.joints.scales["m"]["range"]
+        angles = {s["label"]: s for s in session.plots.joints.series[1:]}
+        metres = {s["label"]: s for s in session.plots.joints_m.series[1:]}
+        assert set(joint_curves(session.plots.joints_m)) == {"joint3 (m)"} and metres["joint3 (m)"]["scale"] == "m"
+        assert "joint3 (m)" not in angles and angles["joint1 (deg)"]["scale"] == "deg"
+        low, high = session.plots.joints_m.scales["m"]["range"]
         assert low < 0.0 and high > 0.6  # the quill's stroke, [0, 0.6] m, with a margin
         low, high = session.plots.joints.scales["deg"]["range"]
         assert low < -360.0 and high > 360.0  # the wrist's +-360 deg
-        assert [a.get("scale") for a in session.plots.joints.axes[1:]] == ["deg", "m"]
+        # one unit per axis, on each plot
+        assert [a.get("scale") for a in session.plots.joints.axes[1:]] == ["deg"]
+        assert [a.get("scale") for a in session.plots.joints_m.axes[1:]] == ["m"]
     finally:
         tab.close()
 
@@ -247,7 +255,7 @@ def test_compare_two_scara_variants_runs_both_schemes_with_two_robots_and_their_
         assert len(labels) == 8 and labels[0] == "u_joint1 (N m) ①" and labels[6] == "u_joint3 (N) ②"
         assert session.plots.velocity.title.startswith("Joint torques u (N m, N)")
         assert not session.plots.command_second.visible
-        assert len(joint_curves(session.plots.joints)) == 8
+        assert len(joint_curves(session.plots.joints)) == 6 and len(joint_curves(session.plots.joints_m)) == 2
         session.seek(200)
         t, *columns = session.plots.velocity.data
         np.testing.assert_allclose(columns[0][-1], first.result.command[min(199, len(first.result.command) - 1), 0])
@@ -311,7 +319,7 @@ def test_a_robot_setup_offers_what_the_task_takes_and_says_why_a_change_cannot_a
         session.seek(session.last)
         assert "stopped at a joint limit" in session.panel.status.content
         quill = session.runs[0].robot.joint_names.index("joint3")
-        curve = session.plots.joints.data[1 + quill]
+        curve = session.plots.joints_m.data[1]  # the quill, the prismatic joints' plot's one curve
         lower = session.runs[0].robot.shown_limits[0][quill]
         assert np.min(curve[np.isfinite(curve)]) == pytest.approx(lower, abs=0.01)  # the quill at its top end
 

@@ -264,10 +264,18 @@ def test_the_app_plots_pbvs_against_ibvs_relative_to_their_start(plots):
     plots.show_until(60)
     assert "||e(t)|| / ||e(0)||" in plots.error.title
     assert y_axis(plots.error)["label"] == "||e||/||e₀|| (unitless)"
-    t, first, second = plots.error.data
+    t, first, second, leaves, back = plots.error.data
     assert first[0] == pytest.approx(1.0) and second[0] == pytest.approx(1.0)
     assert plots.error.scales["y"]["range"][1] >= 1.0
-    assert [s["label"] for s in plots.error.series[1:]] == ["① PBVS", "② IBVS"]
+    # PBVS's points leave the image at iteration 17 (its text says so), and are back at 95: a marker on its
+    # curve at each, drawn once the playback reaches it
+    assert [s["label"] for s in plots.error.series[1:]] == ["① PBVS", "② IBVS", "◆ a point leaves the image ①",
+                                                            "◆ all points back in the image ①"]
+    assert not np.isfinite(back).any()  # at iteration 60, not yet
+    marked = np.flatnonzero(np.isfinite(leaves))
+    assert len(marked) == 1 and t[marked[0]] == pytest.approx(17 * pbvs.dt) and leaves[marked[0]] == first[marked[0]]
+    plots.show_until(10)  # before the event: no marker yet
+    assert not np.isfinite(plots.error.data[3]).any()
 
 
 def test_the_app_hides_the_rotation_plot_for_joint_commands_and_brings_it_back(plots):

@@ -8,6 +8,8 @@ by the colours of ``RUN_COLORS`` (up to four); velocity components by ``VELOCITY
 
 from __future__ import annotations
 
+from ..views.plots import BACK, JOINT_LIMIT, LEAVES, SECONDARY_OFF, SECONDARY_ON
+
 RGB = tuple[int, int, int]
 
 #: one colour per target point (cycled for more points): red, blue, green, purple, orange, teal, brown, pink
@@ -66,4 +68,10 @@ def joint_color(i: int) -> RGB:
 def css(rgb: RGB) -> str:
     """``(228, 26, 28)`` -> ``"rgb(228, 26, 28)"`` for uPlot and HTML."""
     return "rgb({}, {}, {})".format(*rgb)
+
+
+#: the error plot's event markers, by kind (``vsdemo.views.plots.run_events``): leaving the image in red,
+#: back in it in green, the secondary task in purple, a joint limit in black
+EVENT_COLORS: dict[str, RGB] = {LEAVES: (220, 30, 30), BACK: (30, 160, 60), SECONDARY_ON: (150, 50, 170),
+                                SECONDARY_OFF: (150, 50, 170), JOINT_LIMIT: (20, 20, 20)}
 

@@ -25,10 +25,11 @@ component (``vsdemo.views.robots.command_units``): a free camera's twist
 m/s by joint kind) or torques (N m or N), one curve per joint in the joint's
 colour. A comparison of two kinds of command (torques against joint
 velocities) puts the second run's in a plot of its own. A robot run adds the
-joint plot: each joint's position (degrees for a revolute joint on the left
-axis, metres for a prismatic one on the right) between its lower and upper
-limits (dotted, in the joint's colour), drawn over the whole run so a joint
-nearing its limit shows.
+joint plots: each joint's position (degrees for the revolute joints, metres
+for the prismatic ones on a plot of their own: one unit per axis) between its
+lower and upper limits (dotted, in the joint's colour), drawn over the whole
+run so a joint nearing its limit shows. Every plot zooms: drag across it for a
+time span, double-click for the whole run (uPlot's own).
 
 A run that estimates its depths on line (``control.depth = "estimated"``) adds
 the depth plot: each point's |Z-hat - Z| in metres against time, on a log scale
@@ -51,7 +52,8 @@ from ..features.registry import FEATURE_TYPES
 from ..sim import Result
 from ..views import DepthErrors
 from ..views.plots import (TRANSLATION_NAMES, AxisTicks, PlotCurves, command_ticks, condition_plot, error_plot,
-                           estimate_plot, feature_error_plot, ghost_error, log_ticks, run_mark, twist_plots)
+                           estimate_plot, feature_error_plot, ghost_error, log_ticks, run_events, run_mark,
+                           twist_plots)
 from ..views.robots import RobotDrawing, command_units
 from . import palette
 
@@ -70,8 +72,11 @@ WHOLE_IMAGE_FEATURES = tuple(name for name, entry in FEATURE_TYPES.items()
     name for name, kind in LAW_KINDS.items() if kind.regulates is not None)
 #: the command plot's title for a robot's commands, by ``Result.command_name``
 COMMAND_TITLES = {"joint velocities": "Joint velocities q̇", "joint torques": "Joint torques u"}
-#: the joint plot's axes: revolute joints in degrees (left), prismatic ones in metres (right)
-JOINT_AXES = {"deg": ("joint angle (deg)", 3), "m": ("joint position (m)", 1)}
+#: the line above the plots that says how they zoom
+ZOOM_HINT = ('<div style="color:#666;font-size:0.85em;margin:0 12px">Drag across a plot to zoom into a time '
+             'span; double-click it for the whole run.</div>')
+#: the joint plots' axes: revolute joints in degrees, prismatic ones in metres (each on its plot)
+JOINT_AXES = {"deg": "joint angle (deg)", "m": "joint position (m)"}
 #: the dash of run r where the colour tells components (joints, points) apart: the first solid
 RUN_DASHES: tuple[tuple[float, ...], ...] = ((), (6.0, 4.0), (2.0, 3.0), (10.0, 3.0, 2.0, 3.0))
 #: the dash of twist component x, y, z where the colour tells the compared runs apart
@@ -233,6 +238,11 @@ class Plots:
         #: the run before the last change of a setting, and its error as the error plot draws it
         self.ghost: Result | None = None
         self.ghost_curve: np.ndarray | None = None
+        #: each run's events (``views.plots.run_events``) and the error plot's marker series, (run, kind) each
+        self.events: list[tuple[tuple[int, str], ...]] = []
+        self.event_series: list[tuple[int, str]] = []
+        #: how to zoom (uPlot's drag and double-click: the SCARA's torque peaks take the first 0.1 s of 15 s)
+        self.zoom_hint = gui.add_html(ZOOM_HINT)
         self.error = _empty_plot(gui, "||e||", "Error norm ||e|| (log scale)", 210)
         #: the plots after the error's: projector mode's folded panel shows the error alone (``fold``)
         self.more = gui.add_folder("More plots")
@@ -243,8 +253,10 @@ class Plots:
             self.rotation = _empty_plot(gui, "ωx", "Camera rotation ω (rad/s)", 190)
             #: a comparison's second run when it commands another kind of thing (joint velocities beside torques)
             self.command_second = _empty_plot(gui, "command", "Command", 200, visible=False)
-            #: a robot run's joint positions between their limits
-            self.joints = _empty_plot(gui, "joint", "Joint positions and their limits", 230, visible=False)
+            #: a robot run's joint positions between their limits: revolute joints in degrees, prismatic ones in
+            #: metres on a plot of their own (on one plot, the SCARA's quill crossed the elbow's limit line)
+            self.joints = _empty_plot(gui, "joint", "Joint angles and their limits", 230, visible=False)
+            self.joints_m = _empty_plot(gui, "joint", "Prismatic joints and their limits", 170, visible=False)
             #: the condition number of the matrix each run's law inverted, per iteration
             self.condition = _empty_plot(gui, "cond", "Condition number cond(L-hat) (log scale)", 180)
             #: which runs each command plot holds (``show_runs``), and whether the main one shows twists
@@ -292,6 +304,15 @@ class Plots:
                                           **_dash((6.0, 4.0))))
         error_duration = max(duration, ghost.time) if self.ghost_curve is not None and ghost is not None \
             else duration
+        # the events on each run's error curve (a point leaving the image, a joint limit...): a marker per kind
+        self.events = [run_events(r) for r in runs]
+        self.event_series = [(r, kind) for r, events in enumerate(self.events)
+                             for kind in dict.fromkeys(kind for _, kind in events)]
+        for r, kind in self.event_series:
+            mark = f" {run_mark(r)}" if len(runs) > 1 else ""
+            color = palette.css(palette.EVENT_COLORS.get(kind, palette.run_color(r)))
+            error_series.append(up.Series(label=f"◆ {kind}{mark}", stroke=color, width=0,
+                                          points={"show": True, "size": 10, "fill": color, "stroke": "#222"}))
         _set(self.error, error, error_series, error_duration, self.text_scale)
         condition = condition_plot(runs, labels)
         _set(self.condition, condition, _run_series(condition), duration, self.text_scale)
@@ -387,57 +408,61 @@ class Plots:
             title += ": " + ", ".join(f"{run_mark(r)} {labels[r]} {_dash_word(r)}" for r in members)
         plot.title = title
 
+    @property
+    def joint_plots(self) -> dict[str, viser.GuiUplotHandle]:
+        """The joint plots by unit: "deg" (revolute joints), "m" (prismatic ones)."""
+        return {"deg": self.joints, "m": self.joints_m}
+
     def _joint_plot(self, labels: list[str], duration: float) -> None:
-        """The joint plot of the runs that move a robot (hidden when none does)."""
+        """The joint plots of the runs that move a robot, one per unit of the joints (hidden when none does)."""
         self.joint_runs = [r for r, robot in enumerate(self.robots) if robot is not None]
-        self.joints.visible = bool(self.joint_runs)
-        if not self.joint_runs:
-            return
+        first = self.robots[self.joint_runs[0]] if self.joint_runs else None
+        for unit, plot in self.joint_plots.items():
+            inside = [j for j, u in enumerate(first.units) if u == unit] if first is not None else []
+            plot.visible = bool(inside)
+            if inside:
+                self._one_joint_plot(plot, unit, inside, labels, duration)
+
+    def _one_joint_plot(self, plot: viser.GuiUplotHandle, unit: str, inside: list[int], labels: list[str],
+                        duration: float) -> None:
+        """The plot of the joints ``inside`` (those in ``unit``): each run's curves, the first run's limits."""
         first = self.robots[self.joint_runs[0]]
         assert first is not None
         comparing = len(self.runs) > 1
         lower, upper = first.shown_limits
-        units = first.units
-        scales: dict[str, up.Scale] = {"x": _x_scale(duration)}
-        axes = [TIME_AXIS]
-        for unit in JOINT_AXES:
-            inside = [j for j, u in enumerate(units) if u == unit]
-            if not inside:
-                continue
-            low, high = float(lower[inside].min()), float(upper[inside].max())
-            drawn = [self.robots[r] for r in self.joint_runs]
-            values = [d.shown_joints[:, j] for d in drawn for j in inside if j < d.dof]  # type: ignore[union-attr]
-            if values:  # a run pushed past its limit (it stops there): keep its curve on the plot
-                seen = np.concatenate(values)
-                seen = seen[np.isfinite(seen)]
-                if seen.size:
-                    low, high = min(low, float(seen.min())), max(high, float(seen.max()))
-            margin = 0.06 * max(high - low, 1e-6)
-            scales[unit] = up.Scale(auto=False, range=(low - margin, high + margin))
-            label, side = JOINT_AXES[unit]
-            axes.append(up.Axis(scale=unit, label=label, side=side, ticks={"show": False},
-                                grid={"show": unit == "deg" or "deg" not in units}))
+        low, high = float(lower[inside].min()), float(upper[inside].max())
+        drawn = [self.robots[r] for r in self.joint_runs]
+        values = [d.shown_joints[:, j] for d in drawn for j in inside if j < d.dof]  # type: ignore[union-attr]
+        if values:  # a run pushed past its limit (it stops there): keep its curve on the plot
+            seen = np.concatenate(values)
+            seen = seen[np.isfinite(seen)]
+            if seen.size:
+                low, high = min(low, float(seen.min())), max(high, float(seen.max()))
+        margin = 0.06 * max(high - low, 1e-6)
+        scales: dict[str, up.Scale] = {"x": _x_scale(duration), unit: up.Scale(auto=False, range=(low - margin, high + margin))}
+        axes = scaled_axes([TIME_AXIS, up.Axis(scale=unit, label=JOINT_AXES[unit], ticks={"show": False})],
+                           self.text_scale)
         series = [up.Series(label="t (s)")]
         for r in self.joint_runs:
             robot = self.robots[r]
             assert robot is not None
-            for j, (name, unit) in enumerate(zip(robot.joint_names, robot.units)):
-                mark = f" {run_mark(r)}" if comparing else ""
-                series.append(up.Series(label=f"{name} ({unit}){mark}", scale=unit,
-                                        stroke=palette.css(palette.joint_color(j)), width=2 if r == 0 else 1.5,
-                                        **_run_dash(r)))
-        for j, (name, unit) in enumerate(zip(first.joint_names, units)):
+            for j in inside:
+                if j < robot.dof:
+                    mark = f" {run_mark(r)}" if comparing else ""
+                    series.append(up.Series(label=f"{robot.joint_names[j]} ({unit}){mark}", scale=unit,
+                                            stroke=palette.css(palette.joint_color(j)), width=2 if r == 0 else 1.5,
+                                            **_run_dash(r)))
+        for j in inside:
             for end in ("min", "max"):
-                series.append(up.Series(label=f"{name} {end}", scale=unit, stroke=palette.css(palette.joint_color(j)),
-                                        width=1, dash=(2.0, 4.0)))
-        if tuple(series) != tuple(self.joints.series):
-            self.joints.series = tuple(series)
-        self.joints.scales = scales
-        axes = scaled_axes(axes, self.text_scale)
-        if tuple(axes) != tuple(self.joints.axes or ()):
-            self.joints.axes = tuple(axes)
-        words = ", ".join(f"{u}" for u in JOINT_AXES if u in units)
-        self.joints.title = f"Joint positions ({words}) between their limits (dotted)" + (
+                series.append(up.Series(label=f"{first.joint_names[j]} {end}", scale=unit,
+                                        stroke=palette.css(palette.joint_color(j)), width=1, dash=(2.0, 4.0)))
+        if tuple(series) != tuple(plot.series):
+            plot.series = tuple(series)
+        plot.scales = scales
+        if tuple(axes) != tuple(plot.axes or ()):
+            plot.axes = tuple(axes)
+        what = "Joint angles (deg)" if unit == "deg" else "Prismatic joints (m)"
+        plot.title = f"{what} between their limits (dotted)" + (
             ": " + ", ".join(f"{run_mark(r)} {labels[r]}" for r in self.joint_runs) if comparing else "")
 
     def show_until(self, k: int) -> None:
@@ -474,20 +499,39 @@ class Plots:
                     self._show_commands(plot, members, k)
 
     def _show_error(self, k: int) -> None:
-        """The error plot up to iteration k, and the ghost's error whole (its time axis as long as both)."""
+        """The error plot up to iteration k, the events up to k on their runs' curves, and the ghost's error
+        whole (its time axis as long as both)."""
         ghost, curve = self.ghost, self.ghost_curve
         if ghost is None or curve is None:
             longest = max(self.runs, key=lambda r: r.iterations)
-            idx = _samples(k + 1)
-            idx = np.repeat(idx, 2) if len(idx) == 1 else idx
-            self.error.data = (longest.t[idx], *self._measured(self.curves["error"], idx, True))
+            idx = self._with_events(_samples(k + 1), k)
+            self.error.data = (longest.t[idx], *self._measured(self.curves["error"], idx, True),
+                               *self._event_columns(idx, k))
             return
         last = max(k, ghost.iterations)
-        idx = _samples(last + 1)
-        idx = np.repeat(idx, 2) if len(idx) == 1 else idx
+        idx = self._with_events(_samples(last + 1), k)
         t = idx * ghost.dt  # the runs of a tab share dt (a change of dt leaves no ghost)
         self.error.data = (t, *self._measured(self.curves["error"], idx, True, until=k),
-                           _log_column(curve, idx, len(curve) - 1))
+                           _log_column(curve, idx, len(curve) - 1), *self._event_columns(idx, k))
+
+    def _with_events(self, idx: np.ndarray, k: int) -> np.ndarray:
+        """The samples ``idx`` and the iterations of the events up to k (a marker needs its own sample)."""
+        ks = [e for events in self.events for e, _ in events if e <= k]
+        idx = np.union1d(idx, np.array(ks, dtype=int)) if ks else idx
+        return np.repeat(idx, 2) if len(idx) == 1 else idx
+
+    def _event_columns(self, idx: np.ndarray, k: int) -> list[np.ndarray]:
+        """A column per marker series: the run's error curve at its events of that kind up to k, a gap elsewhere."""
+        columns = []
+        error = self.curves["error"]
+        for r, kind in self.event_series:
+            column = np.full(len(idx), GAP)
+            curve = next((c for c, run in zip(error.curves, error.runs) if run == r), None)
+            for e, what in self.events[r]:
+                if what == kind and e <= k and curve is not None and e < len(curve) and curve[e] > 0:
+                    column[np.searchsorted(idx, e)] = float(curve[e])
+            columns.append(column)
+        return columns
 
     def _measured(self, curves: PlotCurves, idx: np.ndarray, log: bool, until: int | None = None) -> list[np.ndarray]:
         """The columns of a plot of measured quantities (one sample per iteration) at the samples ``idx``; a run
@@ -537,27 +581,30 @@ class Plots:
 
     def _show_joints(self, k: int) -> None:
         """Every robot run's joint positions up to iteration k, over the whole run's time axis (the limits are
-        drawn from start to end)."""
+        drawn from start to end), on the plot of each joint's unit."""
         if not self.joint_runs:
             return
         longest = max(self.runs, key=lambda r: r.iterations)
         idx = _samples(longest.iterations + 1)
         if len(idx) == 1:
             idx = np.repeat(idx, 2)
-        columns = []
-        for r in self.joint_runs:
-            robot, run = self.robots[r], self.runs[r]
-            assert robot is not None
-            shown = robot.shown_joints
-            last = min(k, run.iterations, len(shown) - 1)
-            for j in range(robot.dof):
-                columns.append(_column(shown[:, j], idx, last))
         first = self.robots[self.joint_runs[0]]
         assert first is not None
         lower, upper = first.shown_limits
-        for j in range(first.dof):
-            columns.extend((np.full(len(idx), lower[j]), np.full(len(idx), upper[j])))
-        self.joints.data = (longest.t[idx], *columns)
+        for unit, plot in self.joint_plots.items():
+            inside = [j for j, u in enumerate(first.units) if u == unit]
+            if not inside:
+                continue
+            columns = []
+            for r in self.joint_runs:
+                robot, run = self.robots[r], self.runs[r]
+                assert robot is not None
+                shown = robot.shown_joints
+                last = min(k, run.iterations, len(shown) - 1)
+                columns.extend(_column(shown[:, j], idx, last) for j in inside if j < robot.dof)
+            for j in inside:
+                columns.extend((np.full(len(idx), lower[j]), np.full(len(idx), upper[j])))
+            plot.data = (longest.t[idx], *columns)
 
 
 def _is_twist(run: Result) -> bool:

@@ -414,3 +414,38 @@ def command_ticks(commands: Sequence[Array]) -> AxisTicks:
     """The y axis of a plot of robot commands (joint velocities, torques): all components, zero inside."""
     values = np.concatenate([np.asarray(c, dtype=float).reshape(-1) for c in commands]) if commands else np.zeros(0)
     return linear_ticks(values, COMMAND_FLOOR)
+
+
+#: the events the error plot marks on a run's curve, in words (``run_events``)
+LEAVES, BACK, SECONDARY_ON, SECONDARY_OFF, JOINT_LIMIT = (
+    "a point leaves the image", "all points back in the image", "the secondary task starts",
+    "the secondary task stops", "a joint limit reached")
+#: at most this many events of a run are marked
+MAX_EVENTS = 12
+
+
+def run_events(result) -> tuple[tuple[int, str], ...]:  # type: ignore[no-untyped-def]
+    """The iterations where something a lesson talks about happens, with its words: a target point leaves the
+    image (all were in it the iteration before) or they are all back, the secondary task starts or stops, the
+    run stops at a joint limit. At most ``MAX_EVENTS``, in order.
+
+    >>> import vsdemo
+    >>> from vsdemo.lessons import load_lesson
+    >>> run_events(vsdemo.simulate(load_lesson("pbvs-vs-ibvs")))[:1]  # "from iteration 17", its text says
+    ((17, 'a point leaves the image'),)
+    """
+    out: list[tuple[int, str]] = []
+    whole = np.asarray(result.in_view) >= result.n_points
+    for k in range(1, len(whole)):
+        if whole[k] != whole[k - 1]:
+            out.append((k, BACK if whole[k] else LEAVES))
+    active = result.series.get("secondary_active") if result.series else None
+    if active is not None:
+        active = np.asarray(active, dtype=bool)
+        for k in range(1, len(active)):
+            if active[k] != active[k - 1]:
+                out.append((k, SECONDARY_ON if active[k] else SECONDARY_OFF))
+    if result.stop_reason == "joint_limit":
+        out.append((int(result.iterations), JOINT_LIMIT))
+    return tuple(sorted(out)[:MAX_EVENTS])
+
