@@ -85,3 +85,19 @@ def test_a_click_on_a_converged_cell_of_the_map_in_the_3d_view_loads_that_start(
         page.wait_for_function(f"() => ({CELL_JS[6:]}).includes('converged after')", timeout=20_000)
         page.wait_for_timeout(300)
         page.screenshot(path=str(tmp_path / "2-clicked.png"))
+
+        # a second tab on the same lesson: its map comes from the first one's sweep (the cache), and its board
+        # stands in its own 3D view too (the teacher's walk saw none after 30 s in a second tab)
+        second = page.context.new_page()
+        second.set_viewport_size({"width": 1280, "height": 720})
+        second.goto(f"http://127.0.0.1:{port}/?fixedDpr=1&lesson=local-minimum")
+        second.wait_for_function("() => (document.querySelector('#vs-status')?.innerText ?? '').includes('of 2000')",
+                                 timeout=30_000)
+        second.wait_for_function(f"(name) => ({NODES_JS})(name).length > 0", arg=BOARD, timeout=30_000)
+        second.wait_for_timeout(800)
+        second.screenshot(path=str(tmp_path / "3-second-tab.png"))
+        view = second.evaluate(BOARD_VIEW_JS, BOARD)
+        corners = board_on_screen(view)
+        left, top, width, height = view["canvas"]
+        centre = corners.mean(axis=0)
+        assert left <= centre[0] <= left + width and top <= centre[1] <= top + height, (corners, view["canvas"])
