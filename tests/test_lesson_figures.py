@@ -113,7 +113,7 @@ def where_found(name: str, number: str, unit: str) -> str | None:
                 return f"readout: {figure.name} = {figure.text}"
     for scenario in scenarios:
         for key, value in settings_numbers(scenario.raw):
-            for value_unit in ("m", "°", "", "s", "px", "iterations"):
+            for value_unit in ("m", "°", "", "s", "px", "iterations", "m/s", "rad/s"):
                 if (unit == "" or UNITS[unit][0] == value_unit) and agrees(number, unit, value, value_unit):
                     return f"setting: {key} = {value:g}"
             if unit in ("°", "deg") and agrees(number, unit, math.degrees(value), "°"):  # a pose's rpy in rad
@@ -164,11 +164,11 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the notes' feature values, the loop's periods, the other schemes' image paths
     "scara-four-schemes": [('-0.1667', ''), ('0.1667', ''), ('-0.0833', ''), ('0.0223', ''), ('1', 'ms'), ('1', 'ms'), ('0.002', '°'), ('1', 'mm'), ('32', '%'), ('30', '%'), ('60', '%'), ('30', '%'), ('1.1', '%')],
     # the stereo study's figures per law
-    "stereo-seven-laws": [('5', 'rad/s'), ('3', '%'), ('5.2', ''), ('7.2', ''), ('0.062', 'rad/s'), ('73', '°'), ('2e-6', ''), ('2e-6', ''), ('2e-7', ''), ('3e-5', ''), ('1e-4', ''), ('2e-3', ''), ('0.126', 'rad/s'), ('0.005', ''), ('15.7', 'rad/s'), ('66', 'm')],
+    "stereo-seven-laws": [('5', 'rad/s'), ('3', '%'), ('0.005', '')],
     # the analytic rate de/dt and the noise study's statistics
     "tracking-moving-target": [('0.0667', ''), ('0.0667', ''), ('0.0043', ''), ('5.1', ''), ('0.0067', ''), ('0.0019', '')],
     # the planned trajectory's figures
-    "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.050', 'm/s'), ('0.30', 'm'), ('6', 's'), ('0.05', 'm/s')],
+    "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.30', 'm'), ('6', 's')],
     # the triangulation's errors (the two-view readout, per frame)
     "triangulation": [('1e-15', 'm'), ('2.6', 'mm'), ('8.8', 'mm'), ('3.7', 'mm'), ('72', 'mm'), ('11.7', 'mm'), ('1.2', 'mm'), ('0.7', 'm')],
 }
@@ -258,3 +258,13 @@ def test_figure_texts_keep_the_digits_a_lesson_quotes():
     assert Figure("d", 0.0912, "mm").text == "91.2 mm" and Figure("d", 0.8759, "m").text == "0.8759 m"
     assert Figure("r", 0.3222, "%").text == "32.22 %" and Figure("e", 9.617e-6).text == "9.617e-06"
     assert Figure("x", math.nan, "m").text == "undefined"
+
+
+def test_the_readout_of_the_stereo_study_is_its_figures():
+    result = vsdemo.simulate(load_lesson("stereo-seven-laws"))
+    figures = {f.name: f for f in readout(result)}
+    study = result.sections["stereo"]
+    assert figures["|ωz|, mean of the last 50 positioning steps"].value == study["omega_z_positioning"]
+    assert figures["image error at the end of the positioning"].unit == "px"
+    turned = abs(sum(result.velocity[:, 5]) * result.dt)  # the simplified law keeps turning: 73 degrees
+    assert figures["turned about the optical axis over the run"].value == pytest.approx(math.degrees(turned))

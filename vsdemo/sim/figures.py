@@ -160,14 +160,17 @@ def readout(result: Result) -> tuple[Figure, ...]:
         figures += [Figure("L-hat error ||L-hat - L|| / ||L||, start", float(estimate[0])),
                     Figure("L-hat error ||L-hat - L|| / ||L||, end", float(estimate[-1]))]
     figures += _pose_figures(result) + _path_figures(result) + _tracking_figures(result)
-    figures += _robot_figures(result) + _planning_figures(result)
+    figures += _robot_figures(result) + _planning_figures(result) + _stereo_figures(result)
     return tuple(figures)
 
 
 def _pose_figures(result: Result) -> list[Figure]:
+    distance = np.linalg.norm(result.cMo[:, :3, 3], axis=1)
+    reach = [Figure("nearest the target's origin", float(distance.min()), "m", "pose"),
+             Figure("farthest from the target's origin", float(distance.max()), "m", "pose")]
     if result.scenario.target.kind == "point":
         translation, _ = result.final_pose_error
-        return [Figure("final distance of the point from its goal", translation, "mm", "pose")]
+        return [Figure("final distance of the point from its goal", translation, "mm", "pose"), *reach]
     t_err, r_err = pose_errors(result)
     out = [Figure("start: camera's distance from the goal", float(t_err[0]), "m", "pose"),
            Figure("start: camera's rotation from the goal", float(r_err[0]), "°", "pose"),
@@ -176,10 +179,7 @@ def _pose_figures(result: Result) -> list[Figure]:
     settle = settling_time(result)
     if math.isfinite(settle):
         out.append(Figure("settles within 1 mm and 0.1° at", settle, "s", "pose"))
-    distance = np.linalg.norm(result.cMo[:, :3, 3], axis=1)
-    out += [Figure("nearest the target's origin", float(distance.min()), "m", "pose"),
-            Figure("farthest from the target's origin", float(distance.max()), "m", "pose")]
-    return out
+    return out + reach
 
 
 def _path_figures(result: Result) -> list[Figure]:
@@ -239,3 +239,22 @@ def _planning_figures(result: Result) -> list[Figure]:
     return [Figure("planned rotation", plan["angle_deg"], "°", "planning"),
             Figure("helix pitch (start distance = 1)", plan["pitch"], "", "planning"),
             Figure("helix radius (start distance = 1)", plan["radius"], "", "planning")]
+
+
+#: the stereo study's figures the readout shows (``vsdemo.stereo.study_figures``): name and unit
+STEREO_FIGURES = {"omega_z_positioning": ("|ωz|, mean of the last 50 positioning steps", "rad/s"),
+                  "omega_z_secondary": ("|ωz|, mean during the secondary task", "rad/s"),
+                  "image_error_positioning": ("image error at the end of the positioning", "px"),
+                  "image_error_secondary": ("image error, mean during the secondary task", "px")}
+
+
+def _stereo_figures(result: Result) -> list[Figure]:
+    study = result.sections.get("stereo")
+    if not study:
+        return []
+    out = [Figure(name, float(study[key]), unit, "stereo") for key, (name, unit) in STEREO_FIGURES.items()
+           if isinstance(study.get(key), (int, float))]
+    turned = abs(float(np.sum(result.velocity[:, 5])) * result.dt) if len(result.velocity) else 0.0
+    out.append(Figure("turned about the optical axis over the run", math.degrees(turned), "°", "stereo"))
+    return out
+
