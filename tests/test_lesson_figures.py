@@ -21,6 +21,7 @@ from collections import Counter
 from functools import cache
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import vsdemo
@@ -128,7 +129,7 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the learned estimate's test motions and its distance to L(s*)+
     "broyden": [('1', 'cm'), ('2', '%')],
     # the calibration's estimates and reprojection errors
-    "calibration": [('0.02', ''), ('14', 'mm'), ('0.42', ''), ('0.6', 'm'), ('20', '°'), ('45', '°'), ('0.3', 'px'), ('789.2', ''), ('776.8', ''), ('1.7', '%'), ('6.4', 'px'), ('801.7', ''), ('791.9', ''), ('0.24', '%'), ('1e-4', 'px'), ('0.42', 'px'), ('31', '%'), ('278', 'px'), ('0.2', '%'), ('1.9', 'px'), ('13', 'mm'), ('1.7', '%'), ('13', 'mm')],
+    "calibration": [('0.02', ''), ('14', 'mm'), ('0.6', 'm'), ('20', '°'), ('45', '°'), ('0.3', 'px'), ('1e-4', 'px')],
     # the ellipse's moments
     "ellipse-circle": [('4.2e4', '')],
     # the two-view figures (the two-view readout, per frame)
@@ -268,3 +269,27 @@ def test_the_readout_of_the_stereo_study_is_its_figures():
     assert figures["image error at the end of the positioning"].unit == "px"
     turned = abs(sum(result.velocity[:, 5]) * result.dt)  # the simplified law keeps turning: 73 degrees
     assert figures["turned about the optical axis over the run"].value == pytest.approx(math.degrees(turned))
+
+
+def test_the_calibration_lessons_readout_is_its_study_computed_again_here():
+    import cv2
+
+    from vsdemo.vision.calibration import calibrate, synthetic_views
+
+    scenario = load_lesson("calibration")
+    figures = {f.name: f for f in readout(vsdemo.simulate(scenario))}
+    camera = scenario.camera
+    objects, images, _ = synthetic_views(camera.K, [-0.1, 0.02], (640, 480), (18, 13), 0.014, 10, 0.3, 0)
+    result = calibrate(objects, images, (640, 480))
+    assert figures["closed form, 10 views: fx"].value == pytest.approx(result.closed_form.K[0, 0])
+    assert figures["refined, 10 views: fy"].value == pytest.approx(result.K[1, 1])
+    assert figures["refined: RMS reprojection residual"].value == pytest.approx(result.rms)
+    _, K, _, _, _ = cv2.calibrateCamera([o.astype(np.float32) for o in objects],
+                                        [i.astype(np.float32).reshape(-1, 1, 2) for i in images], (640, 480),
+                                        None, None, flags=cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3)
+    assert figures["refined against OpenCV's calibrateCamera, largest difference"].value == pytest.approx(
+        np.abs(K - result.K).max())
+    focal = max(abs(result.K[0, 0] - 800.0) / 800.0, abs(result.K[1, 1] - 790.0) / 790.0)
+    assert figures["refined, 10 views: focal length error"].value == pytest.approx(focal)
+    # a lesson that does not ask for the study has none of it
+    assert not any(f.group == "calibration" for f in readout(vsdemo.simulate(load_lesson("ibvs-four-points"))))

@@ -40,8 +40,8 @@ from .targets import Target
 
 # the choices of the keys, from the table of keys; imported from here by the modules that read them
 from .scenario_keys import (BROYDEN_STARTS, CAMERA_MODELS, CAMERA_MOUNTS, DAMPINGS, HELIX_MODIFICATIONS, LAWS,
-                            LEARNED_MATRICES, LESSON_CONTROL_KEYS, LESSON_DRAWINGS, LESSON_VIEWS, MAX_GAIN,
-                            MAX_TORQUE_GAIN, MEASURED_POSES, MEASUREMENT_SOURCES, PBVS_ROTATIONS, PBVS_TRANSLATIONS,
+                            LEARNED_MATRICES, LESSON_CONTROL_KEYS, LESSON_DRAWINGS, LESSON_STUDIES, LESSON_VIEWS,
+                            MAX_GAIN, MAX_TORQUE_GAIN, MEASURED_POSES, MEASUREMENT_SOURCES, PBVS_ROTATIONS, PBVS_TRANSLATIONS,
                             PLANNINGS, POSE_METHODS, ROBOT_CONTROLS, SECONDARY_KINDS, STEREO_FEATURES,
                             STEREO_INVERSES, STEREO_LAWS, STOP_REASONS, TARGET_KINDS, TARGET_MOTIONS,
                             TASK_SECONDARY_KINDS, TORQUE_UPDATES, TRACKINGS, Key, hybrid_scheme, keys, read_by, spec)
@@ -1112,9 +1112,9 @@ def _lesson(t: _Table, target: TargetConfig, mount: str = "eye_in_hand",
     summary, text, observe = t.get("summary"), t.get("text"), t.strings("observe")
     shown = t.strings("show")
     for view in shown:
-        if view not in LESSON_VIEWS + LESSON_DRAWINGS:
+        if view not in LESSON_VIEWS + LESSON_DRAWINGS + LESSON_STUDIES:
             raise t.fail("show", f'"{view}" is not a view; allowed: '
-                         + ", ".join(f'"{v}"' for v in LESSON_VIEWS + LESSON_DRAWINGS))
+                         + ", ".join(f'"{v}"' for v in LESSON_VIEWS + LESSON_DRAWINGS + LESSON_STUDIES))
     show = tuple(v for v in shown if v in LESSON_VIEWS)  # the two-view displays, checked below
     if show and target.kind not in _POINT_TARGETS:
         raise t.fail("show", f'two-view displays need a target of points (kind "square", "points" or "polygon"); '

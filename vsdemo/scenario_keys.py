@@ -50,6 +50,8 @@ TASK_SECONDARY_KINDS = ("trajectory", "joint_limits")
 LESSON_VIEWS = ("epipolar", "homography", "triangulation")
 #: what else a lesson may ask the app to draw from the start ([lesson] show): the virtual link at the goal
 LESSON_DRAWINGS = ("virtual_link",)
+#: the studies a lesson's readout adds ([lesson] show): the calibration lesson's
+LESSON_STUDIES = ("calibration_study",)
 CAMERA_MOUNTS = ("eye_in_hand", "eye_to_hand")
 TARGET_KINDS = ("square", "points", "polygon", "circle", "sphere", "cylinder", "lines", "point")
 #: the feature of camera.model = "stereo": the raw pixel pair (u_l, v_l, u_r, v_r) of one point (stereo study)
@@ -631,8 +633,10 @@ KEYS: tuple[Key, ...] = (
         'the app, `"homography"` the candidate decompositions of their homography as ghost cameras, '
         '`"triangulation"` the target\'s points triangulated from the two views with 0.5 px of noise, and their '
         "rays; all need a target of points, the homography a planar one, and an eye-in-hand pinhole camera; "
-        '`"virtual_link"` opens the lesson with the goal\'s virtual link drawn', default=[],
-        choices=LESSON_VIEWS + LESSON_DRAWINGS),
+        '`"virtual_link"` opens the lesson with the goal\'s virtual link drawn; `"calibration_study"` adds the '
+        "calibration lesson's study to the run's figures (ten seeded views of a checkerboard calibrated in closed "
+        "form and refined, against the camera's true K: vsdemo.vision.calibration.lesson_study)", default=[],
+        choices=LESSON_VIEWS + LESSON_DRAWINGS + LESSON_STUDIES),
     Key("lesson.expect", "table", "what the lesson's text promises, checked by the test suite",
         default_text="none"),
     _choice("lesson.expect.stop_reason", None, STOP_REASONS, "the reason the run stops", default_text="not checked"),

@@ -276,7 +276,8 @@ def status_html(statuses: list[tuple[str, Status]], readout: str, error: str | N
 
 #: the readout's groups, in the order the table shows them
 FIGURE_GROUPS = {"outcome": "Outcome", "pose": "Camera pose", "paths": "Paths", "tracking": "Tracking",
-                 "robot": "Robot", "planning": "Planned path", "stereo": "Stereo study"}
+                 "robot": "Robot", "planning": "Planned path", "stereo": "Stereo study",
+                 "calibration": "Calibration study"}
 
 
 def figures_html(runs: list[tuple[str, tuple[Figure, ...]]]) -> str:

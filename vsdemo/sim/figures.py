@@ -161,6 +161,7 @@ def readout(result: Result) -> tuple[Figure, ...]:
                     Figure("L-hat error ||L-hat - L|| / ||L||, end", float(estimate[-1]))]
     figures += _pose_figures(result) + _path_figures(result) + _tracking_figures(result)
     figures += _robot_figures(result) + _planning_figures(result) + _stereo_figures(result)
+    figures += _calibration_figures(result)
     return tuple(figures)
 
 
@@ -257,4 +258,34 @@ def _stereo_figures(result: Result) -> list[Figure]:
     turned = abs(float(np.sum(result.velocity[:, 5])) * result.dt) if len(result.velocity) else 0.0
     out.append(Figure("turned about the optical axis over the run", math.degrees(turned), "°", "stereo"))
     return out
+
+
+def _calibration_figures(result: Result) -> list[Figure]:
+    """The calibration lesson's study (``vsdemo.vision.calibration.lesson_study``), for a lesson that shows it."""
+    scenario = result.scenario
+    if "calibration_study" not in scenario.lesson.show:
+        return []
+    from ..vision.calibration import STUDY_FEW_VIEWS, STUDY_VIEWS, lesson_study
+
+    camera = scenario.camera
+    study = lesson_study(camera.K, (camera.width, camera.height))
+    closed, refined, few = study.closed_form_K, study.refined_K, study.few
+    n, m = STUDY_VIEWS, STUDY_FEW_VIEWS
+    return [Figure(f"closed form, {n} views: fx", float(closed[0, 0]), "px", "calibration"),
+            Figure(f"closed form, {n} views: fy", float(closed[1, 1]), "px", "calibration"),
+            Figure(f"closed form, {n} views: focal length error", study.closed_form_focal_error, "%", "calibration"),
+            Figure(f"closed form, {n} views: principal point error", study.closed_form_principal_error, "px",
+                   "calibration"),
+            Figure(f"refined, {n} views: fx", float(refined[0, 0]), "px", "calibration"),
+            Figure(f"refined, {n} views: fy", float(refined[1, 1]), "px", "calibration"),
+            Figure(f"refined, {n} views: focal length error", study.focal_error, "%", "calibration"),
+            Figure(f"refined, {n} views: principal point error", study.principal_error, "px", "calibration"),
+            Figure("refined: RMS reprojection residual", study.rms, "px", "calibration"),
+            Figure("refined against OpenCV's calibrateCamera, largest difference", study.opencv_difference, "px",
+                   "calibration"),
+            Figure(f"closed form, {m} views: focal length error", few.closed_form_focal_error, "%", "calibration"),
+            Figure(f"closed form, {m} views: principal point error", few.closed_form_principal_error, "px",
+                   "calibration"),
+            Figure(f"refined, {m} views: focal length error", few.focal_error, "%", "calibration"),
+            Figure(f"refined, {m} views: principal point error", few.principal_error, "px", "calibration")]
 

@@ -599,3 +599,64 @@ __all__: Sequence[str] = (
     "intrinsics_from_b", "intrinsics_from_b_zero_skew", "pixel_normalisation", "project_pixels", "refine",
     "solve_b",
 )
+
+
+# ---------------------------------------------------------------------------------------------- the lesson's study
+
+#: the calibration lesson's study (lessons/calibration.toml, [lesson] show = ["calibration_study"]): its camera's
+#: radial distortion (k1, k2), and ten seeded views of a 17 x 12 checkerboard of 14 mm squares (18 x 13
+#: corners) with 0.3 px of noise on every corner (``synthetic_views``)
+STUDY_RADIAL = (-0.1, 0.02)
+STUDY_CORNERS, STUDY_SQUARE_M, STUDY_VIEWS, STUDY_NOISE_PX, STUDY_SEED = (18, 13), 0.014, 10, 0.3, 0
+#: the fewest views the study also calibrates from
+STUDY_FEW_VIEWS = 3
+
+
+@dataclass(frozen=True)
+class CalibrationStudy:
+    """What the calibration lesson quotes: the closed form and the refined intrinsics from ``STUDY_VIEWS``
+    views, their errors against the true K (focal: the larger relative error of fx and fy; principal point:
+    its distance, px), the refinement's RMS residual, its largest difference from OpenCV's ``calibrateCamera``
+    on the same corners (px), and the errors from ``STUDY_FEW_VIEWS`` views."""
+
+    closed_form_K: Array
+    refined_K: Array
+    closed_form_focal_error: float
+    closed_form_principal_error: float
+    focal_error: float
+    principal_error: float
+    rms: float
+    opencv_difference: float
+    few: ViewCountError
+
+
+def _study(K_true: tuple[float, ...], image_size: tuple[int, int]) -> CalibrationStudy:
+    import cv2
+
+    K = np.array(K_true, dtype=float).reshape(3, 3)
+    objects, images, _ = synthetic_views(K, STUDY_RADIAL, image_size, STUDY_CORNERS, STUDY_SQUARE_M, STUDY_VIEWS,
+                                         STUDY_NOISE_PX, STUDY_SEED)
+    result = calibrate(objects, images, image_size)
+    whole, few = error_vs_views(objects, images, image_size, K, views=[len(objects), STUDY_FEW_VIEWS])
+    _, K_cv, _, _, _ = cv2.calibrateCamera([o.astype(np.float32) for o in objects],
+                                           [i.astype(np.float32).reshape(-1, 1, 2) for i in images], image_size,
+                                           None, None, flags=cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3)
+    return CalibrationStudy(closed_form_K=result.closed_form.K, refined_K=result.K,
+                            closed_form_focal_error=whole.closed_form_focal_error,
+                            closed_form_principal_error=whole.closed_form_principal_error,
+                            focal_error=whole.focal_error, principal_error=whole.principal_error, rms=result.rms,
+                            opencv_difference=float(np.abs(K_cv - result.K).max()), few=few)
+
+
+_STUDIES: dict[tuple, CalibrationStudy] = {}
+
+
+def lesson_study(K_true: ArrayLike, image_size: tuple[int, int]) -> CalibrationStudy:
+    """The study of a camera of intrinsics ``K_true`` (its first computation takes a quarter of a second; kept
+    per camera)."""
+    key = (tuple(float(v) for v in np.asarray(K_true, dtype=float).ravel()), tuple(int(v) for v in image_size))
+    study = _STUDIES.get(key)
+    if study is None:
+        study = _STUDIES[key] = _study(*key)
+    return study
+
