@@ -38,7 +38,7 @@ def test_polar_points_turn_the_half_turn_in_place():
 
 def test_polar_points_exactly_180_sits_on_the_seam_of_theta():
     """The text: moved by a nanometre from the exact half turn, two theta errors are +pi and two -pi, the
-    first command is 9.2 m/s and 11.8 rad/s instead of a turn about z, and what follows is chaotic."""
+    first command is 9.15 m/s and 11.8 rad/s instead of a turn about z, and what follows is chaotic."""
     variant = load_lesson("polar-points").variant("exactly-180")
     first = vsdemo.Simulation(variant.with_overrides({"control.max_iterations": 1})).run()
     theta_errors = (first.features[0] - first.desired_features)[1::2]

@@ -139,13 +139,13 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # a ratio the text derives
     "gaze-tracking": [('1.4', '')],
     # the paper's poses (RPY, rad) and figures, the depth estimate's history
-    "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('-1.2', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
+    "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
     # the two-view figures (the two-view readout, per frame)
     "homography-decomposition": [('1e-13', ''), ('0.2805', ''), ('0.0893', ''), ('0.3618', ''), ('17.2', '°'), ('40', '°')],
     # the homography's figures and the runs of other settings
     "hybrid-homography": [('1e-9', ''), ('0.7', 'px'), ('130', 'px'), ('50', 'm'), ('900', 'iterations'), ('1.02', '')],
     # the text's analytic prediction (e^(-lambda dt), the iterations it predicts)
-    "ibvs-four-points": [('0.98', ''), ('0.98', ''), ('418.4', '')],
+    "ibvs-four-points": [('418.4', '')],
     # the image processing tab's measurements
     "image-processing-chain": [('0.65', '%'), ('20885', 'px'), ('-27.51', '°'), ('0.001', '°')],
     # the search and the sweeps (the Basin tab's map)
@@ -157,17 +157,15 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the sweep's range and share (the Basin tab's map)
     "pbvs-vs-ibvs": [('-90', '°'), ('90', '°'), ('-45', '°'), ('35', '°'), ('46', '%')],
     # the twists and the distance of the runs the text compares
-    "polar-points": [('1.56', 'rad/s'), ('9.2', 'm/s'), ('11.8', 'rad/s'), ('179.99', '°'), ('1.40', 'm'), ('4.9', 'm/s')],
+    "polar-points": [('179.99', '°')],
     # the sweep's ranges and shares (the Basin tab's map)
     "rotation-180": [('177', '°'), ('178', '°'), ('143', '°'), ('90', '°'), ('60', '°'), ('120', '°'), ('95.1', '%'), ('178', '°'), ('37.7', '%'), ('142', '°')],
-    # a twist the text derives
-    "rotation-180-lines": [('1.57', 'rad/s')],
     # the notes' feature values, the loop's periods, the other schemes' image paths
-    "scara-four-schemes": [('-0.1667', ''), ('0.1667', ''), ('-0.0833', ''), ('0.0223', ''), ('1', 'ms'), ('1', 'ms'), ('0.002', '°'), ('1', 'mm'), ('32', '%'), ('30', '%'), ('60', '%'), ('30', '%'), ('1.1', '%')],
+    "scara-four-schemes": [('-0.1667', ''), ('0.1667', ''), ('-0.0833', ''), ('0.0223', ''), ('1', 'ms'), ('1', 'ms'), ('1', 'mm'), ('32', '%'), ('30', '%'), ('60', '%'), ('30', '%')],
     # the stereo study's figures per law
     "stereo-seven-laws": [('5', 'rad/s'), ('3', '%'), ('0.005', '')],
     # the analytic rate de/dt and the noise study's statistics
-    "tracking-moving-target": [('0.0667', ''), ('0.0667', ''), ('0.0043', ''), ('5.1', ''), ('0.0067', ''), ('0.0019', '')],
+    "tracking-moving-target": [('0.0043', ''), ('5.1', '')],
     # the planned trajectory's figures
     "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.30', 'm'), ('6', 's')],
     # the triangulation's errors (the two-view readout, per frame)

@@ -141,8 +141,17 @@ def readout(result: Result) -> tuple[Figure, ...]:
                Figure("largest ||e||", float(np.max(result.error_norm)))]
     if len(result.velocity):
         speeds = np.linalg.norm(result.velocity, axis=1)
+        translation = np.linalg.norm(result.velocity[:, :3], axis=1)
+        rotation = np.linalg.norm(result.velocity[:, 3:], axis=1)
         figures += [Figure("largest ||v|| (the camera twist's norm)", float(speeds.max())),
-                    Figure("||v|| largest at iteration", int(np.argmax(speeds)), "iterations")]
+                    Figure("||v|| largest at iteration", int(np.argmax(speeds)), "iterations"),
+                    Figure("camera speed at the start", float(translation[0]), "m/s"),
+                    Figure("camera rotation speed at the start", float(rotation[0]), "rad/s"),
+                    Figure("camera speed, largest", float(translation.max()), "m/s"),
+                    Figure("camera rotation speed, largest", float(rotation.max()), "rad/s")]
+    if result.converged and result.iterations > 0 and result.error_norm[0] > 0:
+        figures.append(Figure("||e|| shrinks each iteration by (geometric mean)",
+                              float((result.error_norm[-1] / result.error_norm[0]) ** (1.0 / result.iterations))))
     tolerance = result.scenario.control.tolerance
     below = below_from(result, tolerance)
     if below is not None:
@@ -204,8 +213,13 @@ def _tracking_figures(result: Result) -> list[Figure]:
         return []
     window = steady_window(result)
     last = np.asarray(result.error_norm[-window:], dtype=float)
+    components = np.abs(np.asarray(result.error[-window:], dtype=float))
     return [Figure(f"steady ||e|| (mean of the last {window} iterations)", float(np.mean(last)), "", "tracking"),
             Figure(f"steady ||e|| (largest of the last {window} iterations)", float(np.max(last)), "", "tracking"),
+            Figure(f"steady ||e|| (RMS of the last {window} iterations)", float(np.sqrt(np.mean(last ** 2))), "",
+                   "tracking"),
+            Figure("steady error, largest component |e_i|", float(components.max()) if components.size else 0.0, "",
+                   "tracking"),
             Figure("||e|| after the first iteration, largest", float(np.max(result.error_norm[1:], initial=0.0)),
                    "", "tracking")]
 
