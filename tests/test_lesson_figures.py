@@ -6,6 +6,10 @@ number without one (a ||e||, a ratio); integers without a unit are counts and in
 
 - the **readout** ("Figures of the run", ``vsdemo.sim.figures.readout``) of the lesson's own run or of one of its
   variants (the Variant box), at the precision quoted: "876 mm" is found in "875.9 mm";
+- the **two-view readout** under the camera image of a lesson that shows two views ([lesson] show:
+  "epipolar", "triangulation", "homography"), at every 50th iteration and the last of each run: the core's
+  ``readout`` of ``views.epipolar_view``, ``views.triangulation_view``, ``views.homography_candidates``, which
+  the page prints as the frame plays;
 - the lesson's **settings**, the numbers of its scenario (which the Setup folder and the scenario file show):
   "a 0.09 m square", "dt = 0.04 s";
 - ``NOT_YET_ON_SCREEN``: what the page does not show yet, lesson by lesson (issue 23's open work: figures of
@@ -106,12 +110,55 @@ def lesson_runs(name: str) -> tuple:
     return scenario, tuple(runs), tuple(vsdemo.simulate(s) for s in runs)
 
 
+#: the two-view readouts are read at every this many iterations (and at the last)
+TWO_VIEW_EVERY = 50
+
+
+@cache
+def two_view_numbers(name: str) -> tuple[tuple[str, str, str], ...]:
+    """(number, unit, where) of every number the lesson's two-view readouts print over its runs."""
+    from vsdemo import views
+
+    _, scenarios, results = lesson_runs(name)
+    out = []
+    for scenario, result in zip(scenarios, results):
+        shown = scenario.lesson.show
+        points = scenario.target.build().points
+        for k in sorted({*range(0, result.iterations + 1, TWO_VIEW_EVERY), result.iterations}):
+            texts = []
+            if "epipolar" in shown:
+                texts.append(views.epipolar_view(scenario.camera, scenario.cdMo, scenario.camera, result.cMo[k],
+                                                 points).readout)
+            if "triangulation" in shown:
+                texts.append(views.triangulation_view(scenario.camera, scenario.cdMo, result.cMo[k], points).readout)
+            if "homography" in shown:
+                texts.append(views.homography_candidates(scenario.camera, scenario.cdMo, result.cMo[k],
+                                                         points).readout)
+            out += [(number, unit, f"two-view readout at iteration {k}") for text in texts
+                    for number, unit in quotes(text)]
+    return tuple(out)
+
+
+def printed(number: str, unit: str, shown: str, shown_unit: str) -> bool:
+    """Does a number printed as ``shown shown_unit`` read as the quoted ``number unit`` (at its precision)?"""
+    if shown_unit not in UNITS or (unit and UNITS[shown_unit][0] != UNITS[unit][0]):
+        return False
+    value = float(shown) * UNITS[shown_unit][1]
+    quoted_unit = UNITS[unit][0] if unit else UNITS[shown_unit][0]
+    resolution = 10.0 ** -decimals(shown) * UNITS[shown_unit][1]
+    return agrees(number, unit, value, quoted_unit) and resolution <= 10.0 ** -decimals(number) * UNITS[unit][1] * (
+        1 + 1e-9)
+
+
 def where_found(name: str, number: str, unit: str) -> str | None:
     _, scenarios, results = lesson_runs(name)
     for result in results:
         for figure in readout(result):
             if on_screen(figure, number, unit):
                 return f"readout: {figure.name} = {figure.text}"
+    for shown, shown_unit, where in two_view_numbers(name):
+        if printed(number, unit, shown, shown_unit):
+            return f"{where}: {shown} {shown_unit}"
     for scenario in scenarios:
         for key, value in settings_numbers(scenario.raw):
             for value_unit in ("m", "°", "", "s", "px", "iterations", "m/s", "rad/s"):
@@ -141,7 +188,7 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the paper's poses (RPY, rad) and figures, the depth estimate's history
     "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
     # the two-view figures (the two-view readout, per frame)
-    "homography-decomposition": [('1e-13', ''), ('0.2805', ''), ('0.0893', ''), ('0.3618', ''), ('17.2', '°'), ('40', '°')],
+    "homography-decomposition": [('1e-13', ''), ('0.2805', ''), ('0.0893', ''), ('0.3618', '')],
     # the homography's figures and the runs of other settings
     "hybrid-homography": [('1e-9', ''), ('0.7', 'px'), ('130', 'px'), ('50', 'm'), ('900', 'iterations'), ('1.02', '')],
     # the text's analytic prediction (e^(-lambda dt), the iterations it predicts)
@@ -169,7 +216,7 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the planned trajectory's figures
     "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.30', 'm'), ('6', 's')],
     # the triangulation's errors (the two-view readout, per frame)
-    "triangulation": [('1e-15', 'm'), ('2.6', 'mm'), ('8.8', 'mm'), ('3.7', 'mm'), ('72', 'mm'), ('11.7', 'mm'), ('1.2', 'mm'), ('0.7', 'm')],
+    "triangulation": [('1e-15', 'm'), ('2.6', 'mm'), ('8.8', 'mm')],
 }
 
 
