@@ -10,6 +10,10 @@ number without one (a ||e||, a ratio); integers without a unit are counts and in
   "epipolar", "triangulation", "homography"), at every 50th iteration and the last of each run: the core's
   ``readout`` of ``views.epipolar_view``, ``views.triangulation_view``, ``views.homography_candidates``, which
   the page prints as the frame plays;
+- the **Basin tab** of a lesson whose map opens with it ([lesson.basin]): the share of each outcome, the
+  spans of a one-axis map where each outcome lies (``SweepTable.ranges``) and the ranges of its axes, as the
+  tab's legend prints them, for the lesson's run and each variant (picked in the
+  Variant box, the tab's "Run the sweep" maps it);
 - the lesson's **settings**, the numbers of its scenario (which the Setup folder and the scenario file show):
   "a 0.09 m square", "dt = 0.04 s";
 - ``NOT_YET_ON_SCREEN``: what the page does not show yet, lesson by lesson (issue 23's open work: figures of
@@ -139,6 +143,31 @@ def two_view_numbers(name: str) -> tuple[tuple[str, str, str], ...]:
     return tuple(out)
 
 
+@cache
+def basin_numbers(name: str) -> tuple[tuple[str, str, str], ...]:
+    """(number, unit, where) of what the Basin tab's legend prints for the lesson's map (its run and variants)."""
+    from vsdemo import sweep
+
+    lesson, scenarios, _ = lesson_runs(name)
+    basin = lesson.lesson.basin
+    if basin is None or not basin.open:
+        return ()
+    out = []
+    for scenario in scenarios:
+        swept = scenario.with_overrides(basin.overrides) if basin.overrides else scenario
+        plan = sweep.plan_sweep(swept, sweep.lesson_axes(lesson))
+        table = sweep.run_sweep(plan)
+        out += [(f"{100 * v:.1f}", "%", f"Basin tab: {k}") for k, v in table.fractions().items()]
+        angle = plan.axes[0].key in ("start.cMo[3]", "start.cMo[4]", "start.cMo[5]")
+        out += [(f"{value:g}", "°" if angle else "m", f"Basin tab: {k} from {lo:g} to {hi:g}")
+                for k, spans in table.ranges().items() for lo, hi in spans for value in (lo, hi)]
+        for axis in plan.axes:
+            unit = "°" if axis.key in ("start.cMo[3]", "start.cMo[4]", "start.cMo[5]") else "m"
+            out += [(f"{axis.start:g}", unit, f"Basin tab: {axis.words}"), (f"{axis.stop:g}", unit,
+                                                                             f"Basin tab: {axis.words}")]
+    return tuple(out)
+
+
 def printed(number: str, unit: str, shown: str, shown_unit: str) -> bool:
     """Does a number printed as ``shown shown_unit`` read as the quoted ``number unit`` (at its precision)?"""
     if shown_unit not in UNITS or (unit and UNITS[shown_unit][0] != UNITS[unit][0]):
@@ -156,7 +185,7 @@ def where_found(name: str, number: str, unit: str) -> str | None:
         for figure in readout(result):
             if on_screen(figure, number, unit):
                 return f"readout: {figure.name} = {figure.text}"
-    for shown, shown_unit, where in two_view_numbers(name):
+    for shown, shown_unit, where in two_view_numbers(name) + basin_numbers(name):
         if printed(number, unit, shown, shown_unit):
             return f"{where}: {shown} {shown_unit}"
     for scenario in scenarios:
@@ -196,17 +225,15 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the image processing tab's measurements
     "image-processing-chain": [('0.65', '%'), ('20885', 'px'), ('-27.51', '°'), ('0.001', '°')],
     # the search and the sweeps (the Basin tab's map)
-    "local-minimum": [('15', '°'), ('1.5', 'm'), ('70', '°'), ('80', '°'), ('98.8', '%'), ('80', '°'), ('-16', '°'), ('164', '°'), ('87.3', '%'), ('24', '°'), ('76', '°'), ('76.7', '%')],
+    "local-minimum": [('15', '°'), ('1.5', 'm'), ('70', '°'), ('98.8', '%'), ('24', '°'), ('76', '°')],
     # the omnidirectional camera's field of view
     "omnidirectional-camera": [('66', '°'), ('81', '°'), ('47', '°')],
     # the pan-tilt head's figures
     "pan-tilt": [('4.7', '%'), ('254.4', '')],
-    # the sweep's range and share (the Basin tab's map)
-    "pbvs-vs-ibvs": [('-90', '°'), ('90', '°'), ('-45', '°'), ('35', '°'), ('46', '%')],
     # the twists and the distance of the runs the text compares
     "polar-points": [('179.99', '°')],
     # the sweep's ranges and shares (the Basin tab's map)
-    "rotation-180": [('177', '°'), ('178', '°'), ('143', '°'), ('90', '°'), ('60', '°'), ('120', '°'), ('95.1', '%'), ('178', '°'), ('37.7', '%'), ('142', '°')],
+    "rotation-180": [('90', '°'), ('60', '°')],
     # the notes' feature values, the loop's periods, the other schemes' image paths
     "scara-four-schemes": [('-0.1667', ''), ('0.1667', ''), ('-0.0833', ''), ('0.0223', ''), ('1', 'ms'), ('1', 'ms'), ('1', 'mm'), ('32', '%'), ('30', '%'), ('60', '%'), ('30', '%')],
     # the stereo study's figures per law

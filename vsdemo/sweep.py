@@ -600,6 +600,30 @@ class SweepTable:
         return {name: float(np.count_nonzero(outcome == name)) / n for name in OUTCOMES
                 if np.count_nonzero(outcome == name)}
 
+    def ranges(self) -> dict[str, tuple[tuple[float, float], ...]]:
+        """For a sweep of one axis: outcome -> the spans of the axis's values where the runs end so, in order
+        ((low, high) each, the values of the first and the last run of the span); empty for any other sweep.
+
+        >>> from vsdemo.lessons import load_lesson
+        >>> s = load_lesson("rotation-180").with_overrides({"control.interaction": "desired"})
+        >>> table = run_sweep(plan_sweep(s, [Axis("start.cMo[5]", 120.0, 180.0, 61)]))
+        >>> table.ranges()["converged"], table.ranges()["behind_camera"]  # "only the turns up to 142 deg"
+        (((120.0, 142.0),), ((143.0, 180.0),))
+        """
+        plan = self.plan
+        if not plan.is_grid or len(plan.axes) != 1:
+            return {}
+        values = np.asarray(self.columns[plan.axes[0].key], dtype=float)
+        order = np.argsort(values, kind="stable")
+        values, outcome = values[order], self.outcome[order]
+        spans: dict[str, list[tuple[float, float]]] = {}
+        start = 0
+        for i in range(1, len(values) + 1):
+            if i == len(values) or outcome[i] != outcome[start]:
+                spans.setdefault(str(outcome[start]), []).append((float(values[start]), float(values[i - 1])))
+                start = i
+        return {name: tuple(spans[name]) for name in OUTCOMES if name in spans}
+
     def summary(self) -> str:
         """One line: the sweep and the fraction of each outcome."""
         plan = self.plan

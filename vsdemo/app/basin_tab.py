@@ -291,6 +291,10 @@ class BasinHooks:
     syncing: Callable[[], ContextManager[None]]
 
 
+#: the swept keys that are angles (degrees): a start pose's theta-u
+ANGLE_KEYS = ("start.cMo[3]", "start.cMo[4]", "start.cMo[5]")
+
+
 class BasinTab:
     """The widgets of the Basin tab, its sweep and its last map."""
 
@@ -653,8 +657,12 @@ class BasinTab:
 
     def _legend_html(self, table: SweepTable) -> str:
         axes = table.plan.axes
+        spans = table.ranges()  # a sweep of one axis: where each outcome lies on it
+        unit = "°" if axes[0].key in ANGLE_KEYS else " m"
         rows = [f'<div><span style="display:inline-block;width:12px;height:12px;background:{OUTCOMES[k][1]};'
-                f'margin-right:6px;vertical-align:middle"></span>{html.escape(OUTCOMES[k][0])}: {v:.1%}</div>'
+                f'margin-right:6px;vertical-align:middle"></span>{html.escape(OUTCOMES[k][0])}: {v:.1%}'
+                + (" (" + ", ".join(f"{lo:g}{unit}" if lo == hi else f"{lo:g}{unit} to {hi:g}{unit}"
+                                    for lo, hi in spans[k]) + ")" if k in spans else "") + "</div>"
                 for k, v in table.fractions().items()]
         x = axes[0]
         where = [f"X (left to right): {html.escape(x.words)} from {x.start:g} to {x.stop:g}, {x.count} values"]
