@@ -1,6 +1,6 @@
 """Every number a lesson's text or "What to observe" list quotes is on the lesson's page.
 
-A quoted number is a number with a unit (iterations, mm, cm, m, °, rad, %, s, ms, px, m/s, rad/s, N m) or a decimal
+A quoted number is a number with a unit (iterations, mm, cm, m, °, rad, %, s, ms, px, m/s, rad/s, /s, N m) or a decimal
 number without one (a ||e||, a ratio); integers without a unit are counts and indices ("4 points", "class 4",
 "course 001") and are left out. Each is found in one of:
 
@@ -40,11 +40,13 @@ LESSONS = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "less
 
 #: a number, then perhaps its unit
 QUOTE = re.compile(r"(?<![\w.])([-+−]?\d+(?:\.\d+)?(?:e[-−]?\d+)?)\s*"
-                   r"(iterations|mm|cm|m/s|m|°|deg|%|ms|s|px|N m|rad/s|rad)?(?![\w/])")
+                   r"(iterations|mm|cm|m/s|m|°|deg|%|ms|s|px|N m|rad/s|rad|/s)?(?![\w/])")
 #: a quoted unit -> (the readout's unit it compares with, the factor from the quoted unit to that unit)
 UNITS = {"mm": ("m", 1e-3), "cm": ("m", 1e-2), "m": ("m", 1.0), "°": ("°", 1.0), "deg": ("°", 1.0),
          "rad": ("°", 180 / math.pi), "%": ("%", 1.0), "s": ("s", 1.0), "ms": ("s", 1e-3), "px": ("px", 1.0),
-         "iterations": ("iterations", 1.0), "m/s": ("m/s", 1.0), "rad/s": ("rad/s", 1.0), "N m": ("N m", 1.0), "": ("", 1.0)}
+         "iterations": ("iterations", 1.0), "m/s": ("m/s", 1.0), "rad/s": ("rad/s", 1.0), "/s": ("/s", 1.0), "N m": ("N m", 1.0), "": ("", 1.0)}
+#: the units of the figures a number quoted without a unit may be ("fx = 789.2": pixels)
+UNITLESS_MATCHES = ("", "px", "iterations")
 #: a readout's unit -> the unit quotes compare with, and the factor to it
 SHOWN = {"mm": ("m", 1e-3)}
 
@@ -68,8 +70,8 @@ def decimals(number: str) -> int:
 def agrees(number: str, unit: str, value: float, value_unit: str) -> bool:
     """Does ``value`` (in ``value_unit``) read as the quoted ``number unit`` at the precision quoted?"""
     quoted_unit, factor = UNITS[unit]
-    if unit and quoted_unit != value_unit:
-        return False
+    if quoted_unit != value_unit and (unit or value_unit not in UNITLESS_MATCHES):
+        return False  # a number quoted without a unit is a ratio, a norm, a count or a pixel coordinate
     v, q = value / factor, float(number)
     if not math.isfinite(v):
         return False
@@ -190,7 +192,7 @@ def where_found(name: str, number: str, unit: str) -> str | None:
             return f"{where}: {shown} {shown_unit}"
     for scenario in scenarios:
         for key, value in settings_numbers(scenario.raw):
-            for value_unit in ("m", "°", "", "s", "px", "iterations", "m/s", "rad/s"):
+            for value_unit in ("m", "°", "", "s", "px", "iterations", "m/s", "rad/s", "/s"):
                 if (unit == "" or UNITS[unit][0] == value_unit) and agrees(number, unit, value, value_unit):
                     return f"setting: {key} = {value:g}"
             if unit in ("°", "deg") and agrees(number, unit, math.degrees(value), "°"):  # a pose's rpy in rad
@@ -201,7 +203,7 @@ def where_found(name: str, number: str, unit: str) -> str | None:
 #: the quoted numbers the page does not show yet, per lesson, with why (issue 23)
 NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # joint angles of the runs the text compares, at the limit hit
-    "arm-joint-limits": [('166.1', '°'), ('178', '°'), ('161.0', '°')],
+    "arm-joint-limits": [('166.1', '°'), ('178', '°')],
     # the learned estimate's test motions and its distance to L(s*)+
     "broyden": [('1', 'cm'), ('2', '%')],
     # the calibration's estimates and reprojection errors
@@ -215,7 +217,7 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # a ratio the text derives
     "gaze-tracking": [('1.4', '')],
     # the paper's poses (RPY, rad) and figures, the depth estimate's history
-    "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
+    "helical-path-planning": [('-0.8', ''), ('-0.16', ''), ('0.62', ''), ('-1.97', ''), ('0.52', ''), ('-1.2', ''), ('0.8', ''), ('-0.65', ''), ('-0.55', ''), ('90', '°'), ('-0.75', ''), ('1.5', ''), ('0.4', 'mm'), ('0.17', 'mm'), ('100', 'iterations'), ('1.7', 's'), ('8e-7', 'm')],
     # the two-view figures (the two-view readout, per frame)
     "homography-decomposition": [('1e-13', ''), ('0.2805', ''), ('0.0893', ''), ('0.3618', '')],
     # the homography's figures and the runs of other settings
@@ -239,7 +241,7 @@ NOT_YET_ON_SCREEN: dict[str, list[tuple[str, str]]] = {
     # the stereo study's figures per law
     "stereo-seven-laws": [('5', 'rad/s'), ('3', '%'), ('0.005', '')],
     # the analytic rate de/dt and the noise study's statistics
-    "tracking-moving-target": [('0.0043', ''), ('5.1', '')],
+    "tracking-moving-target": [('0.0667', '/s'), ('0.022', '/s'), ('0.0043', '/s'), ('5.1', '')],
     # the planned trajectory's figures
     "trajectory-following": [('4', 's'), ('2.9e-5', ''), ('0.30', 'm'), ('6', 's')],
     # the triangulation's errors (the two-view readout, per frame)
@@ -328,7 +330,8 @@ def test_the_readout_of_a_robot_and_of_a_tracking_run():
 
 def test_figure_texts_keep_the_digits_a_lesson_quotes():
     assert Figure("t", 10.2, "s").text == "10.20 s" and Figure("k", 419, "iterations").text == "419 iterations"
-    assert Figure("d", 0.0912, "mm").text == "91.2 mm" and Figure("d", 0.8759, "m").text == "0.8759 m"
+    assert Figure("d", 0.0912, "mm").text == "91.20 mm" and Figure("d", 0.8759, "m").text == "0.8759 m"
+    assert Figure("q", 160.99964, "°").text == "161.0 °" and Figure("q", 60.0, "°").text == "60.00 °"
     assert Figure("r", 0.3222, "%").text == "32.22 %" and Figure("e", 9.617e-6).text == "9.617e-06"
     assert Figure("x", math.nan, "m").text == "undefined"
 

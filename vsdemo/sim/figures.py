@@ -125,8 +125,8 @@ class Figure:
             number = f"{value:.2f}"
         elif self.unit == "iterations" or (float(value).is_integer() and abs(value) < 1e6 and self.unit in ("", "steps")):
             number = f"{int(value)}"
-        else:
-            number = f"{value:.{READOUT_DIGITS}g}"
+        else:  # its significant zeros kept: 160.99964 is "161.0", not "161"
+            number = f"{value:#.{READOUT_DIGITS}g}".rstrip(".")
         return f"{number} {self.unit}".strip()
 
 
@@ -230,9 +230,14 @@ def _robot_figures(result: Result) -> list[Figure]:
         return []
     out = []
     kinds, names = robot["joint_kinds"], robot["joint_names"]
-    for name, kind, q in zip(names, kinds, robot["final_joints"]):
-        out.append(Figure(f"final {name}", math.degrees(q) if kind == "revolute" else q,
-                          "°" if kind == "revolute" else "m", "robot"))
+    joints = np.asarray(result.joints, dtype=float) if result.joints is not None else None
+    for j, (name, kind, q) in enumerate(zip(names, kinds, robot["final_joints"])):
+        shown = math.degrees if kind == "revolute" else float
+        unit = "°" if kind == "revolute" else "m"
+        out.append(Figure(f"final {name}", shown(q), unit, "robot"))
+        if joints is not None and j < joints.shape[1]:
+            out += [Figure(f"{name}, smallest over the run", shown(float(np.min(joints[:, j]))), unit, "robot"),
+                    Figure(f"{name}, largest over the run", shown(float(np.max(joints[:, j]))), unit, "robot")]
     torque = robot["control"] == "torque"
     peaks = robot["peak_command"]
     for name, kind, peak in zip(names, kinds, peaks):
