@@ -389,7 +389,8 @@ def test_a_robot_lesson_in_chromium(tmp_path):
         page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 50 of 371')", timeout=20_000)
         page.wait_for_timeout(600)
         page.screenshot(path=str(tmp_path / "8-scara-A-vs-C.png"))
-        page.get_by_text("Joint positions (deg, m)").first.scroll_into_view_if_needed()
+        page.get_by_text("Joint angles (deg)").first.scroll_into_view_if_needed()
+        assert page.get_by_text("Prismatic joints (m)").count() >= 1  # the quill on a plot of its own
         page.wait_for_timeout(300)
         page.screenshot(path=str(tmp_path / "9-scara-plots.png"))
         assert page.get_by_text("Joint torques u (N m, N)").count() >= 1

@@ -4,8 +4,9 @@ A quoted number is a number with a unit (iterations, mm, cm, m, °, rad, %, s, m
 number without one (a ||e||, a ratio); integers without a unit are counts and indices ("4 points", "class 4",
 "course 001") and are left out. Each is found in one of:
 
-- the **readout** ("Figures of the run", ``vsdemo.sim.figures.readout``) of the lesson's own run or of one of its
-  variants (the Variant box), at the precision quoted: "876 mm" is found in "875.9 mm";
+- the **readout** ("Figures of the run", ``vsdemo.sim.figures.readout``) of the lesson's own run, of one of its
+  variants (the Variant box) or of a run the text makes with Compare or a Setup widget (``PAGE_RUNS``, the
+  page's control named), at the precision quoted: "876 mm" is found in "875.9 mm";
 - the **two-view readout** under the camera image of a lesson that shows two views ([lesson] show:
   "epipolar", "triangulation", "homography"), at every 50th iteration and the last of each run: the core's
   ``readout`` of ``views.epipolar_view``, ``views.triangulation_view``, ``views.homography_candidates``, which
@@ -109,10 +110,26 @@ def settings_numbers(raw: dict, key: str = "") -> list[tuple[str, float]]:
     return out
 
 
+#: the runs a lesson's text quotes that the page makes with Compare's "Second run" or a Setup widget rather than
+#: a variant (the page's control named with each): their readout is on the page once picked
+RIG_ERROR_TWICE = {"calibration.left_misalignment_deg": [1.0, -1.0, 2.0], "calibration.right_misalignment_deg":
+                   [-1.0, 1.0, -1.0], "calibration.left_focal_scale": [1.06, 0.94],
+                   "calibration.right_focal_scale": [0.94, 1.06], "calibration.baseline_error": 0.006}
+PAGE_RUNS: dict[str, list[tuple[str, dict]]] = {
+    "stereo-seven-laws": [(f"Second run: law {law}", {"control.law": law}) for law in (
+        "stereo_2d_point", "point_3d", "linearized_2d_point_z", "point_2d_z_end_effector", "point_2d_z_camera",
+        "point_2d_z_direct")] + [("Setup: Rig error x = 2", RIG_ERROR_TWICE), ("Setup: Rig error x = 0", {"calibration": None}),
+                                 ("Setup: law 1, L+ of the stereo law plain",
+                                  {"control.law": "stereo_2d_point", "control.inverse": "plain"})],
+    "rotation-180": [("Setup: L-hat desired L(s*)", {"control.interaction": "desired"})],
+}
+
+
 @cache
 def lesson_runs(name: str) -> tuple:
     scenario = load_lesson(name)
     runs = [scenario] + [scenario.variant(v) for v, (_, changes) in scenario.lesson.variants.items() if changes]
+    runs += [scenario.with_overrides(overrides) for _, overrides in PAGE_RUNS.get(name, [])]
     return scenario, tuple(runs), tuple(vsdemo.simulate(s) for s in runs)
 
 
