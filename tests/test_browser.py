@@ -465,6 +465,38 @@ def test_the_helix_lesson_in_chromium(tmp_path):
 
 # ---------------------------------------------------------------------------------------------- benchmark
 
+#: what the eye meets at the viewport's 16 px grid (the 3D canvas's share), where the camera image is, and the
+#: median size of the page's visible text (each text node whose centre is not under another element)
+PROJECTOR_VIEW_JS = """() => {
+  const W = innerWidth, H = innerHeight;
+  const canvas = [...document.querySelectorAll('canvas')].filter(c => !c.closest('.uplot'))
+    .sort((a, b) => b.width * b.height - a.width * a.height)[0];
+  let hits = 0, n = 0;
+  for (let x = 4; x < W; x += 16) for (let y = 4; y < H; y += 16) {
+    n++;
+    if (document.elementFromPoint(x, y) === canvas) hits++;
+  }
+  const sizes = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    const node = walker.currentNode;
+    if (!node.textContent.trim()) continue;
+    const el = node.parentElement, r = el.getBoundingClientRect();
+    if (r.width === 0 || r.height === 0 || r.bottom < 0 || r.top > H || r.right < 0 || r.left > W) continue;
+    const cx = Math.min(Math.max(r.left + r.width / 2, 0), W - 1), cy = Math.min(Math.max(r.top + r.height / 2, 0), H - 1);
+    const top = document.elementFromPoint(cx, cy);
+    if (!top || !(el.contains(top) || top.contains(el))) continue;
+    sizes.push(parseFloat(getComputedStyle(el).fontSize));
+  }
+  sizes.sort((a, b) => a - b);
+  const picture = document.querySelector('#vs-panel-svg svg') ||
+    [...document.querySelectorAll('img')].find(i => i.naturalWidth >= 320);
+  const box = picture ? picture.getBoundingClientRect() : null;
+  return {canvas_share: hits / n, median_text_px: sizes[Math.floor(sizes.length / 2)],
+          image: box ? [box.left, box.top, box.right, box.bottom] : null};
+}"""
+
+
 
 BASIN_STATUS_JS = "() => document.querySelector('#vs-basin-status')?.innerText ?? ''"
 
@@ -574,10 +606,18 @@ def screenshot_set(folder: Path) -> dict:
             page.screenshot(path=str(folder / "1-default.png"))
             page.set_viewport_size({"width": 1280, "height": 720})
             page.get_by_text("Display", exact=True).first.click()
+            normal = page.evaluate(label_px, "Speed")
             set_checkbox(page, "Projector mode", True)
-            page.wait_for_function(f"() => ({label_px})('Speed') >= 20", timeout=10_000)
+            page.wait_for_function(f"() => ({label_px})('Speed') >= {1.4 * normal}", timeout=10_000)
             page.wait_for_timeout(1500)
             report["projector_label_px"] = page.evaluate(label_px, "Speed")
+            # issue 23's projector figures: the 3D view's share of what the eye meets, the median text size, the
+            # camera image's box (the software-WebGL notice closed: a GPU shows none)
+            for close in page.locator(".mantine-Notification-closeButton").all():
+                if close.is_visible():
+                    close.click()
+            page.wait_for_timeout(500)
+            report["projector_view"] = page.evaluate(PROJECTOR_VIEW_JS)
             page.screenshot(path=str(folder / "2-projector-1280x720.png"))
             set_checkbox(page, "Projector mode", False)
             page.set_viewport_size(VIEWPORT)

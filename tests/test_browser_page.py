@@ -12,8 +12,9 @@ from urllib.parse import quote
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from test_browser import (INPUT_JS, INPUT_VALUE_JS, ROTATION_TITLE, STATUS_JS, _require_chromium,  # noqa: E402
-                          chromium_page, free_port, input_value, pick, set_checkbox, vsdemo_server)
+from test_browser import (INPUT_JS, INPUT_VALUE_JS, PROJECTOR_VIEW_JS, ROTATION_TITLE, STATUS_JS,  # noqa: E402
+                          _require_chromium, chromium_page, free_port, input_value, pick, set_checkbox,
+                          vsdemo_server)
 
 LABEL_FONT_JS = """(label) => {
     const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
@@ -154,36 +155,7 @@ VISIBLE_LABEL_JS = """(label) => {
   }
   return false;
 }"""
-#: what the eye meets at the viewport's 16 px grid (the 3D canvas's share), where the camera image is, and the
-#: median size of the page's visible text (each text node whose centre is not under another element)
-PROJECTOR_VIEW_JS = """() => {
-  const W = innerWidth, H = innerHeight;
-  const canvas = [...document.querySelectorAll('canvas')].filter(c => !c.closest('.uplot'))
-    .sort((a, b) => b.width * b.height - a.width * a.height)[0];
-  let hits = 0, n = 0;
-  for (let x = 4; x < W; x += 16) for (let y = 4; y < H; y += 16) {
-    n++;
-    if (document.elementFromPoint(x, y) === canvas) hits++;
-  }
-  const sizes = [];
-  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
-  while (walker.nextNode()) {
-    const node = walker.currentNode;
-    if (!node.textContent.trim()) continue;
-    const el = node.parentElement, r = el.getBoundingClientRect();
-    if (r.width === 0 || r.height === 0 || r.bottom < 0 || r.top > H || r.right < 0 || r.left > W) continue;
-    const cx = Math.min(Math.max(r.left + r.width / 2, 0), W - 1), cy = Math.min(Math.max(r.top + r.height / 2, 0), H - 1);
-    const top = document.elementFromPoint(cx, cy);
-    if (!top || !(el.contains(top) || top.contains(el))) continue;
-    sizes.push(parseFloat(getComputedStyle(el).fontSize));
-  }
-  sizes.sort((a, b) => a - b);
-  const picture = document.querySelector('#vs-panel-svg svg') ||
-    [...document.querySelectorAll('img')].find(i => i.naturalWidth >= 320);
-  const box = picture ? picture.getBoundingClientRect() : null;
-  return {canvas_share: hits / n, median_text_px: sizes[Math.floor(sizes.length / 2)],
-          image: box ? [box.left, box.top, box.right, box.bottom] : null};
-}"""
+
 
 
 SHOWN_TABS_ROW_HIDDEN_JS = """(label) => {
