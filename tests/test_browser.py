@@ -139,14 +139,21 @@ def open_app(page, port: int, frames: int = 1) -> tuple[float, float]:
     first_frame = time.monotonic()
     page.get_by_text("Playback").first.wait_for(timeout=30_000)
     page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration')", timeout=30_000, polling=10)
+    close_cards(page)
+    return first_frame - started, first_frame
+
+
+def close_cards(page) -> None:
+    """Close the notification cards the page shows (the software-WebGL notice, the Start here card); a card may
+    go meanwhile (the Start here card goes with its lesson), and then there is nothing to close."""
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     for close in page.locator(".mantine-Notification-closeButton").all():
-        try:  # a card may go meanwhile (the "Start here" card goes with its lesson)
-            close.click(timeout=5_000)
+        try:
+            if close.is_visible():
+                close.click(timeout=5_000)
         except PlaywrightTimeout:
             pass
-    return first_frame - started, first_frame
 
 
 def input_value(page, label: str) -> str | None:
@@ -613,9 +620,7 @@ def screenshot_set(folder: Path) -> dict:
             report["projector_label_px"] = page.evaluate(label_px, "Speed")
             # issue 23's projector figures: the 3D view's share of what the eye meets, the median text size, the
             # camera image's box (the software-WebGL notice closed: a GPU shows none)
-            for close in page.locator(".mantine-Notification-closeButton").all():
-                if close.is_visible():
-                    close.click()
+            close_cards(page)
             page.wait_for_timeout(500)
             report["projector_view"] = page.evaluate(PROJECTOR_VIEW_JS)
             page.screenshot(path=str(folder / "2-projector-1280x720.png"))

@@ -13,8 +13,8 @@ from urllib.parse import quote
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_browser import (INPUT_JS, INPUT_VALUE_JS, PROJECTOR_VIEW_JS, ROTATION_TITLE, STATUS_JS,  # noqa: E402
-                          _require_chromium, chromium_page, free_port, input_value, pick, set_checkbox,
-                          vsdemo_server)
+                          _require_chromium, chromium_page, close_cards, free_port, input_value, pick,
+                          set_checkbox, vsdemo_server)
 
 LABEL_FONT_JS = """(label) => {
     const l = [...document.querySelectorAll('label')].find(e => e.textContent.trim() === label);
@@ -51,8 +51,7 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         page.get_by_text("Start here").first.wait_for(timeout=30_000)
         page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=30_000)
         page.screenshot(path=str(tmp_path / "1-first-visit.png"))
-        for close in page.locator(".mantine-Notification-closeButton").all():
-            close.click()
+        close_cards(page)
 
         # the keys, on the default lesson's 419 iterations: long enough that the pause comes before the end on
         # any machine (the focus on the page, not in an input; a click in the 3D view could pick a basin cell)
@@ -85,8 +84,7 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         page.wait_for_function(f"(t) => ({INPUT_VALUE_JS})('Lesson') === t", arg=ROTATION_TITLE, timeout=30_000)
         assert wait_for_value(page, "Gain λ (1/s)", "Number(v) === 0.8") == "0.8"
         assert "control.gain%3D0.8" in input_value(page, "Link")
-        for close in page.locator(".mantine-Notification-closeButton").all():
-            close.click()
+        close_cards(page)
 
         page.keyboard.press("ArrowRight")
         wait_for_value(page, "Iteration", "v === '1'")
@@ -119,9 +117,7 @@ def test_links_keys_projector_mode_and_the_first_visit_card(tmp_path: Path):
         page.wait_for_function(f"() => ({LABEL_FONT_JS})('Speed') >= {1.4 * normal}", timeout=10_000)
         page.wait_for_function(f"() => !({VISIBLE_LABEL_JS})('More plots')", timeout=10_000)
         page.wait_for_timeout(1500)
-        for close in page.locator(".mantine-Notification-closeButton").all():  # the software-WebGL notice
-            if close.is_visible():
-                close.click()
+        close_cards(page)  # the software-WebGL notice
         page.wait_for_timeout(500)
         view = page.evaluate(PROJECTOR_VIEW_JS)
         page.screenshot(path=str(tmp_path / "3-projector-1280x720.png"))
@@ -174,8 +170,7 @@ def test_the_page_tells_the_server_which_tab_it_shows_and_a_hidden_tab_is_drawn_
         page.set_viewport_size({"width": 1280, "height": 720})
         page.goto(f"http://127.0.0.1:{port}/?fixedDpr=1")
         page.wait_for_function(f"() => ({STATUS_JS[6:]}).includes('iteration 0 of 419')", timeout=30_000)
-        for close in page.locator(".mantine-Notification-closeButton").all():
-            close.click()
+        close_cards(page)
         assert wait_for_value(page, "Tabs shown", "v === 'Camera view'") == "Camera view"
         assert page.evaluate(SHOWN_TABS_ROW_HIDDEN_JS, "Tabs shown")  # the script's box is not for students
         page.get_by_role("tab", name="Image processing").click()
