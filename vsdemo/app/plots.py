@@ -413,12 +413,16 @@ class Plots:
         """The joint plots by unit: "deg" (revolute joints), "m" (prismatic ones)."""
         return {"deg": self.joints, "m": self.joints_m}
 
+    def _joints_in(self, unit: str) -> list[int]:
+        """The joints of the first robot run whose positions are in ``unit`` (none without a robot run)."""
+        first = self.robots[self.joint_runs[0]] if self.joint_runs else None
+        return [j for j, u in enumerate(first.units) if u == unit] if first is not None else []
+
     def _joint_plot(self, labels: list[str], duration: float) -> None:
         """The joint plots of the runs that move a robot, one per unit of the joints (hidden when none does)."""
         self.joint_runs = [r for r, robot in enumerate(self.robots) if robot is not None]
-        first = self.robots[self.joint_runs[0]] if self.joint_runs else None
         for unit, plot in self.joint_plots.items():
-            inside = [j for j, u in enumerate(first.units) if u == unit] if first is not None else []
+            inside = self._joints_in(unit)
             plot.visible = bool(inside)
             if inside:
                 self._one_joint_plot(plot, unit, inside, labels, duration)
@@ -592,7 +596,7 @@ class Plots:
         assert first is not None
         lower, upper = first.shown_limits
         for unit, plot in self.joint_plots.items():
-            inside = [j for j, u in enumerate(first.units) if u == unit]
+            inside = self._joints_in(unit)
             if not inside:
                 continue
             columns = []

@@ -384,6 +384,14 @@ def calibrate(object_points_per_view: PointsPerView, image_points_per_view: Poin
                   radial_distortion=radial_distortion)
 
 
+def intrinsic_errors(K: ArrayLike, K_true: ArrayLike) -> tuple[float, float]:
+    """(focal, principal point) error of intrinsics K against K_true: the larger relative error of fx and fy,
+    and the principal point's distance from the true one (pixels)."""
+    K, K_true = np.asarray(K, dtype=float), np.asarray(K_true, dtype=float)
+    focal = max(abs(K[0, 0] - K_true[0, 0]) / K_true[0, 0], abs(K[1, 1] - K_true[1, 1]) / K_true[1, 1])
+    return float(focal), float(np.hypot(K[0, 2] - K_true[0, 2], K[1, 2] - K_true[1, 2]))
+
+
 def error_vs_views(object_points_per_view: PointsPerView, image_points_per_view: PointsPerView,
                    image_size: tuple[int, int], K_true: ArrayLike, views: Sequence[int] | None = None,
                    *, zero_skew: bool = False) -> list[ViewCountError]:
@@ -395,16 +403,11 @@ def error_vs_views(object_points_per_view: PointsPerView, image_points_per_view:
     K_true = np.asarray(K_true, dtype=float)
     total = len(object_points_per_view)
     views = list(range(3, total + 1)) if views is None else list(views)
-
-    def errors(K: Array) -> tuple[float, float]:
-        focal = max(abs(K[0, 0] - K_true[0, 0]) / K_true[0, 0], abs(K[1, 1] - K_true[1, 1]) / K_true[1, 1])
-        return float(focal), float(np.hypot(K[0, 2] - K_true[0, 2], K[1, 2] - K_true[1, 2]))
-
     out = []
     for k in views:
         result = calibrate(object_points_per_view[:k], image_points_per_view[:k], image_size, zero_skew=zero_skew)
-        cf_focal, cf_principal = errors(result.closed_form.K)
-        focal, principal = errors(result.K)
+        cf_focal, cf_principal = intrinsic_errors(result.closed_form.K, K_true)
+        focal, principal = intrinsic_errors(result.K, K_true)
         out.append(ViewCountError(views=k, closed_form_focal_error=cf_focal, closed_form_principal_error=cf_principal,
                                   focal_error=focal, principal_error=principal, rms=result.rms))
     return out
@@ -637,14 +640,15 @@ def _study(K_true: tuple[float, ...], image_size: tuple[int, int]) -> Calibratio
     objects, images, _ = synthetic_views(K, STUDY_RADIAL, image_size, STUDY_CORNERS, STUDY_SQUARE_M, STUDY_VIEWS,
                                          STUDY_NOISE_PX, STUDY_SEED)
     result = calibrate(objects, images, image_size)
-    whole, few = error_vs_views(objects, images, image_size, K, views=[len(objects), STUDY_FEW_VIEWS])
+    closed_focal, closed_principal = intrinsic_errors(result.closed_form.K, K)
+    focal, principal = intrinsic_errors(result.K, K)
+    few, = error_vs_views(objects, images, image_size, K, views=[STUDY_FEW_VIEWS])
     _, K_cv, _, _, _ = cv2.calibrateCamera([o.astype(np.float32) for o in objects],
                                            [i.astype(np.float32).reshape(-1, 1, 2) for i in images], image_size,
                                            None, None, flags=cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3)
     return CalibrationStudy(closed_form_K=result.closed_form.K, refined_K=result.K,
-                            closed_form_focal_error=whole.closed_form_focal_error,
-                            closed_form_principal_error=whole.closed_form_principal_error,
-                            focal_error=whole.focal_error, principal_error=whole.principal_error, rms=result.rms,
+                            closed_form_focal_error=closed_focal, closed_form_principal_error=closed_principal,
+                            focal_error=focal, principal_error=principal, rms=result.rms,
                             opencv_difference=float(np.abs(K_cv - result.K).max()), few=few)
 
 
